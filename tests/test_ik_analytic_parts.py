@@ -16,7 +16,7 @@ from robokin.ik import get_solver
 from robokin.ik.analytic import IKSolutionsBatch
 from robokin.ik.analytic._frames import Affine, axis_frame, cs_mul, turn, unturn
 from robokin.ik.analytic._geometry import common_point, line_distance
-from robokin.ik.analytic._subproblems import SCALAR, Scalar, TwoAxes, Vectorised, distance_constants
+from robokin.ik.analytic._subproblems import MERGE, SCALAR, Scalar, TwoAxes, Vectorised, distance_constants
 
 VEC = Vectorised(1)
 finite = st.floats(-3.0, 3.0, allow_nan=False, allow_infinity=False)
@@ -45,7 +45,8 @@ def test_trig_roots_solve_the_equation(a, b, c):
         assert abs(cos * cos + sin * sin - 1.0) < 1e-12
         if ok and r > tol:
             assert abs(a * cos + b * sin - c) <= 1e-9 * max(1.0, r)
-        assert ok == ((abs(c) <= r + tol) and (sign > 0 or r - abs(c) > tol))
+        # the second root exists unless the two agree to rounding error (or the angle is free)
+        assert ok == ((abs(c) <= r + tol) and (sign > 0 or (r > tol and r - abs(c) > tol * MERGE)))
     # the vectorised backend agrees, branch by branch
     for sign, (cv, sv, okv, sgv) in zip((1.0, -1.0), vec_pick(VEC.trig, a, b, c, tol, 1.0, 0.0), strict=True):
         cs, ss, oks, sgs = SCALAR.pick(roots, sign)
@@ -53,6 +54,34 @@ def test_trig_roots_solve_the_equation(a, b, c):
         assert sgv == sgs
         assert abs(cv - cs) < 1e-15
         assert abs(sv - ss) < 1e-15
+
+
+@pytest.mark.parametrize("theta", [1e-4, 1e-6, 3e-7, 1e-7])
+def test_near_double_roots_keep_full_precision(theta):
+    # cos θ = c: the roots ±θ lie within the singularity tolerance of merging (flagged singular
+    # below θ ≈ √(2e-12)) but are still two roots, as accurate as the rounding of c allows.
+    for backend in (SCALAR, VEC):
+        roots = backend.trig(1.0, 0.0, math.cos(theta), 1e-12, 1.0, 0.0)
+        for sign in (1.0, -1.0):
+            cos, sin, ok, singular = (float(np.ravel(x)[0]) for x in backend.pick(roots, sign))
+            assert ok
+            assert bool(singular) == (theta <= 1.4e-6)
+            # cos θ itself carries a rounding error of ~1e-16, worth 1e-16/θ in θ
+            assert abs(math.atan2(sin, cos) - sign * theta) <= 4e-16 / theta
+    # an exact double root (a slack of rounding size) is one root
+    roots = SCALAR.trig(1.0, 0.0, math.cos(1e-9), 1e-12, 1.0, 0.0)
+    assert SCALAR.pick(roots, 1.0)[2:] == (True, True)
+    assert not SCALAR.pick(roots, -1.0)[2]
+
+
+def test_near_double_square_roots():
+    for v, two in ((1e-13, True), (1e-16, False), (-1e-16, False)):
+        root = SCALAR.root(v, 1e-12)
+        m, ok, singular = SCALAR.pick_root(root, 1.0)
+        assert ok
+        assert singular
+        assert m == (math.sqrt(v) if two else 0.0)
+        assert SCALAR.pick_root(root, -1.0)[1] == two
 
 
 def test_trig_roots_degenerate_cases():

@@ -67,7 +67,7 @@ class JointAxes:
         pitch: ``(n,)`` screw pitch ω·v [m/rad] (0 for prismatic joints).
         tip: ``(3,)`` home position of the tip.
         scale: A length [m] typical of the arm (largest distance between axis points and the
-            tip, at least 1 mm); tolerances on squared lengths are relative to it.
+            tip, at least 1 nm); tolerances on squared lengths are relative to it.
     """
 
     directions: FloatArray
@@ -89,7 +89,7 @@ class JointAxes:
         tip = np.array(chain.home[:3, 3])
         cloud = np.vstack((points[revolute], tip[None]))
         spread = float(np.max(np.linalg.norm(cloud[:, None] - cloud[None], axis=-1)))
-        return cls(directions, points, revolute, pitch, tip, max(spread, 1e-3))
+        return cls(directions, points, revolute, pitch, tip, max(spread, 1e-9))
 
     def angle(self, i: int, j: int) -> float:
         """Angle [rad] in [0, π/2] between the lines of axes i and j (0-based)."""

@@ -130,6 +130,40 @@ class JointLimits:
                 choices.append([value])
         return choices
 
+    def inside(self, row: FloatArray) -> np.ndarray:
+        """``(n,)`` whether each joint of ``row`` (revolute ones modulo 2π) is within its limits."""
+        lo, hi = self._lo, self._hi
+        span = hi - lo
+        wide = ~(span < _TWO_PI)  # also one-sided and unlimited ranges
+        offset = np.mod(row - np.where(wide, 0.0, lo), _TWO_PI)
+        periodic = wide | (offset <= np.where(wide, 0.0, span))
+        return np.asarray(np.where(self.revolute, periodic, (row >= lo) & (row <= hi)))
+
+    def slide(self, row: FloatArray, i: int, j: int, sign: float) -> float | None:
+        """The shift t of smallest |t| that puts θi + t and θj − sign·t within their limits.
+
+        For two revolute joints whose axes coincide (a singular wrist: only θi + sign·θj is
+        determined), modulo 2π each. None when no shift fits both ranges.
+        """
+        intervals = []
+        for joint, direction in ((i, 1.0), (j, -sign)):
+            lo, hi = self._lo[joint] - row[joint], self._hi[joint] - row[joint]
+            if not (np.isfinite(lo) and np.isfinite(hi)) or hi - lo >= _TWO_PI:
+                intervals.append([(-math.inf, math.inf)])
+                continue
+            if direction < 0.0:  # θ − t ∈ [lower, upper] ⇔ t ∈ [θ − upper, θ − lower]
+                lo, hi = -hi, -lo
+            intervals.append([(lo + _TWO_PI * k, hi + _TWO_PI * k) for k in range(-3, 4)])
+        best: float | None = None
+        for a_lo, a_hi in intervals[0]:
+            for b_lo, b_hi in intervals[1]:
+                lo, hi = max(a_lo, b_lo), min(a_hi, b_hi)
+                if lo <= hi:
+                    t = min(max(0.0, lo), hi)
+                    if best is None or abs(t) < abs(best):
+                        best = t
+        return best
+
     def nearest(self, q: FloatArray, ref: FloatArray) -> FloatArray:
         """Each revolute value as its 2π-equivalent nearest ``ref`` (broadcastable), if within limits."""
         near = ref + (np.mod(q - ref + math.pi, _TWO_PI) - math.pi)

@@ -40,16 +40,17 @@ class AnalyticSettings:
 
     Attributes:
         geometry: Tolerances of the axis relations: options ``angle_tolerance`` [rad]
-            (default 1e-3), ``distance_tolerance`` [m] (1e-3) and ``exact_tolerance`` [rad or m]
-            (1e-10; larger deviations make the match approximate and the answers refined).
+            (default 1e-3), ``distance_tolerance`` [m] (1e-3 · min(1, L), L the chain's length
+            scale in m) and ``exact_tolerance`` [rad or m] (1e-10; larger deviations make the
+            match approximate and the answers refined).
         singularity_tolerance: Relative tolerance (default 1e-12) under which a root counts as
             double (an arm stretched to the edge of its workspace) or free (two aligned axes):
             such solutions are reported once and flagged singular. A refined answer
             (approximate geometry) is flagged singular when the smallest singular value of the
             true chain's task Jacobian is below √singularity_tolerance times the largest.
         limit_tolerance: Slack [rad or m] (default 1e-10) allowed outside the joint limits.
-        position_tolerance: Largest tip position error [m] (default 1e-6) of a reported
-            solution, and the success threshold of :meth:`ClosedFormSolver.solve`.
+        position_tolerance: Largest tip position error [m] (default 1e-6 · min(1, L)) of a
+            reported solution, and the success threshold of :meth:`ClosedFormSolver.solve`.
         orientation_tolerance: Largest orientation error [rad] (default 1e-6), likewise.
         all_equivalents: If True, ``solve_all`` also lists every 2π-equivalent of a revolute
             joint value that lies within a joint range wider than 2π (default False).
@@ -69,14 +70,24 @@ class AnalyticSettings:
     refine_max_iterations: int = 20
 
     @classmethod
-    def from_options(cls, solver: str, options: Mapping[str, Any]) -> AnalyticSettings:
+    def from_options(cls, solver: str, options: Mapping[str, Any], length: float = 1.0) -> AnalyticSettings:
         """Validate keyword options (names as in :data:`OPTION_DEFAULTS`).
+
+        Args:
+            solver: The solver's name, for messages.
+            options: The keyword options.
+            length: The chain's length scale L [m]. For arms shorter than 1 m the default
+                ``position_tolerance`` and ``distance_tolerance`` (not values given explicitly)
+                are multiplied by L, so small arms are held to the same relative accuracy.
 
         Raises:
             UnknownNameError: An option name is not accepted (the message lists the accepted ones).
             InputError: An option has the wrong type or a non-positive value.
         """
         values: dict[str, Any] = dict(OPTION_DEFAULTS)
+        shrink = min(1.0, length) if math.isfinite(length) and length > 0.0 else 1.0
+        values["position_tolerance"] *= shrink
+        values["distance_tolerance"] *= shrink
         for name, value in options.items():
             if name not in OPTION_DEFAULTS:
                 raise UnknownNameError(f"option of solver {solver!r}", name, OPTION_DEFAULTS)

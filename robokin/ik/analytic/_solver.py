@@ -43,6 +43,7 @@ from .._base import (
     IKSolutions,
     IKSolutionsBatch,
 )
+from .._lm import length_scale_of
 from ._frames import Target
 from ._geometry import AxisMatcher, IdealAxes
 from ._limits import JointLimits
@@ -68,6 +69,13 @@ _SCALAR_TARGETS = 8
 _INV_SQRT2 = 1.0 / math.sqrt(2.0)
 # A twist tolerance no step meets: one unconditional Newton–Raphson step.
 _TINY = 1e-300
+# Newton–Raphson steps that polish a near-singular leaf, and the error (relative to the
+# tolerances) under which it counts as polished: 1e-6 of the default tolerances, ~1e-12.
+_POLISH_STEPS = 3
+_POLISHED = 1e-6
+# Largest difference of two unit screws (moments relative to the arm's scale) on one line: a
+# shift of the free pair along axes this close moves the tip by under 1e-10 per radian.
+_COINCIDENT = 1e-10
 
 Leaf = tuple[tuple[Any, ...], Any, Any]
 """One leaf of a branch tree, ``(values, ok, singular)``: ``values`` holds (cos θ, sin θ) for each
@@ -88,6 +96,19 @@ class _Found(NamedTuple):
     orientation_error: FloatArray
     refined: np.ndarray
     iterations: np.ndarray
+
+
+def _distances(d: FloatArray) -> FloatArray:
+    """A monotone measure of ‖d‖ along the last axis that cannot overflow (any finite d).
+
+    ‖d‖² itself, or (‖d‖/m)² with m the largest |dₖ| of the whole array when that exceeds
+    1e100 (a seed far beyond any joint range): only the order of the distances matters.
+    """
+    m = float(np.max(np.abs(d), initial=0.0))
+    if m > 1e100:
+        d = d / m
+    out: FloatArray = (d * d).sum(axis=-1)
+    return out
 
 
 def _frozen(array: Any) -> Any:
@@ -187,7 +208,7 @@ class ClosedFormSolver(AnalyticSolver):
                 its measured value).
             UnknownNameError, InputError: Bad options.
         """
-        settings = AnalyticSettings.from_options(cls.name, options)
+        settings = AnalyticSettings.from_options(cls.name, options, length_scale_of(chain))
         matcher = AxisMatcher(cls.name, chain, settings.geometry)
         return cls._match(chain, matcher, settings)
 
@@ -279,12 +300,21 @@ class ClosedFormSolver(AnalyticSolver):
             self._refine(T[None], q[None], converged, singular, refined, iterations)
             singular, refined, iterations, converged = singular[0], refined[0], iterations[0], converged[0]
             values = interleave(q)
+        elif any(flags):
+            singular = _frozen(np.array(flags, dtype=bool))
+            self._polish(T[None], q[None], singular[None])
+            values = interleave(q)
         else:
-            singular = _frozen(np.array(flags, dtype=bool)) if any(flags) else self._no_flags[count]
-        q, within = self._limits.wrap(q, principal=converged is None)
+            singular = self._no_flags[count]
+        q, within = self._limits.wrap(q, principal=converged is None and not any(flags))
+        if any(flags) and not within.all():
+            q, within = q.copy(), within.copy()
+            if self._slide(T[None], q[None], (singular & ~within)[None], within[None]):
+                values = interleave(q)
         norms = self._check.norms(values, q, T[:3])
         reached = norms <= self._bounds
-        if converged is None and reached.all():
+        polished = converged is None and any(flags)
+        if converged is None and not polished and reached.all():
             if self._small_angles:  # θ = 2 asin(‖ΔR‖_F/(2√2)) = ‖ΔR‖_F/√2 to a relative θ²/24 ≤ 5e-12
                 ori = norms[:, 1] * _INV_SQRT2
             else:
@@ -303,6 +333,7 @@ class ClosedFormSolver(AnalyticSolver):
         keep = reached.all(axis=1)
         if converged is not None:
             keep &= converged
+        if converged is not None or polished:  # refined leaves may meet: list each solution once
             self._dedupe(q[None], keep[None])
         rows_kept = np.flatnonzero(keep)
         norms = _frozen(norms[rows_kept])
@@ -332,7 +363,14 @@ class ClosedFormSolver(AnalyticSolver):
         if self.approximate:
             self._refine(T, q, ok, singular, refined, iterations)
             values = interleave(q)
+        loose = ok & singular
+        polished = not self.approximate and bool(loose.any())
+        if polished:
+            self._polish(T, q, loose)
+            values = interleave(q)
         q, within = self._limits.wrap(q)
+        if self._slide(T, q, ok & singular & ~within, within):
+            values = interleave(q)
         if verify:
             pos, ori = self._errors(values, q, T)
             reached = pos <= self.settings.position_tolerance
@@ -343,6 +381,8 @@ class ClosedFormSolver(AnalyticSolver):
             pos = ori = np.full((n_targets, b), np.nan)
         if self.approximate:
             self._dedupe(q, ok)
+        elif polished:
+            self._dedupe(q, ok, np.flatnonzero(loose.any(axis=1)).tolist())
         return _Block(q, ok, singular & ok, within & ok, pos, ori, refined & ok, iterations)
 
     def _refine(
@@ -391,6 +431,83 @@ class ClosedFormSolver(AnalyticSolver):
             iterations[i, k] = result.iterations + 1
             singular[i, k] = self._singular_at(q[i, k])
 
+    def _polish(self, T: FloatArray, q: FloatArray, rows: np.ndarray) -> None:
+        """Newton–Raphson steps on the near-singular leaves ``rows`` of ``q`` ``(N, B, n)``, in place.
+
+        Near a double root the closed form is ill-conditioned: a root computed from a
+        discriminant d carries an error of about √(rounding of d), so a leaf within the
+        singularity tolerance of a singular configuration may miss its target by ~1e-8. Up to
+        :data:`_POLISH_STEPS` body-form Newton–Raphson steps (MR §6.2) on the true chain remove
+        that; a step is kept only while it lowers the larger of the position and orientation
+        errors (each relative to its tolerance), so a leaf is never made worse.
+        """
+        from .._newton import newton_raphson
+
+        s = self.settings
+        scale = np.array([1.0 / s.position_tolerance, 1.0 / s.orientation_tolerance])
+        if self.position_only:
+            scale[1] = 0.0
+        for i, k in zip(*np.nonzero(rows), strict=True):
+            best = q[i, k]
+            pos, ori = self._check.errors(interleave(best[None]), best[None], T[i, :3])
+            worst = max(float(pos[0]) * scale[0], float(ori[0]) * scale[1])
+            for _ in range(_POLISH_STEPS):
+                if worst <= _POLISHED:
+                    break
+                step = newton_raphson(
+                    self.chain, T[i], best, form="body", eps_omega=_TINY, eps_v=_TINY, max_iterations=1
+                )
+                error = max(step.position_error * scale[0], step.orientation_error * scale[1])
+                if not (np.isfinite(step.q).all() and error < worst):
+                    break
+                best, worst = step.q, error
+            q[i, k] = best
+
+    def _slide(self, T: FloatArray, q: FloatArray, rows: np.ndarray, within: np.ndarray) -> bool:
+        """Bring singular leaves ``rows`` of ``q`` ``(N, B, n)`` into the limits along their free pair.
+
+        At a singular target two revolute joints may turn about one line (θ5 = 0 of a spherical
+        wrist lines up axes 4 and 6), so only θi + g·θj is determined (g = ±1 by the axis
+        directions) and the representative puts the whole sum into one joint, perhaps beyond
+        its limit. Such a pair is found where the space Jacobian's columns i and j agree up to
+        sign to rounding error (MR §5.3: the screw axes at q; the joints of a merely
+        near-singular wrist are not free and are left alone); the shift of smallest size that
+        puts both joints within their limits is applied if every other joint already is, and
+        kept only if the pose still meets the tolerances. Updates ``q`` and ``within`` in place.
+
+        Returns:
+            Whether any leaf changed.
+        """
+        changed = False
+        limits, revolute = self._limits, self._limits.revolute
+        scale = self.ideal.scale
+        close = _COINCIDENT
+        for i, k in zip(*np.nonzero(rows), strict=True):
+            row = q[i, k]
+            outside = np.flatnonzero(~limits.inside(row))
+            jac = self.chain.jacobian(row, "space")
+            gap = np.array([1.0, 1.0, 1.0, 1.0 / scale, 1.0 / scale, 1.0 / scale])[:, None]
+            for a, b in itertools.combinations(np.flatnonzero(revolute).tolist(), 2):
+                if not set(outside.tolist()) <= {a, b}:
+                    continue
+                for g in (1.0, -1.0):
+                    if np.abs((jac[:, a] - g * jac[:, b]) * gap[:, 0]).max() > close:
+                        continue
+                    t = limits.slide(row, a, b, g)
+                    if t is None:
+                        continue
+                    moved = row.copy()
+                    moved[a] += t
+                    moved[b] -= g * t
+                    moved, inside = limits.wrap(moved)
+                    norms = self._check.norms(interleave(moved[None]), moved[None], T[i, :3])
+                    if inside and (norms <= self._bounds).all():
+                        q[i, k], within[i, k], changed = moved, True, True
+                        break
+                if within[i, k]:
+                    break
+        return changed
+
     def _task_jacobian(self, q: FloatArray) -> FloatArray:
         """The space Jacobian ``(6, n)`` at ``q`` (MR eq. 5.11), or ``(3, n)`` for a position task.
 
@@ -413,9 +530,12 @@ class ClosedFormSolver(AnalyticSolver):
         sigma = np.linalg.svd(jac, compute_uv=False)
         return bool(sigma[min(jac.shape) - 1] <= math.sqrt(self.settings.singularity_tolerance) * sigma[0])
 
-    def _dedupe(self, q: FloatArray, ok: np.ndarray) -> None:
-        """Drop leaves equal (mod 2π for revolute joints) to an earlier leaf of the same target."""
-        for i in range(q.shape[0]):
+    def _dedupe(self, q: FloatArray, ok: np.ndarray, targets: Sequence[int] | None = None) -> None:
+        """Drop leaves equal (mod 2π for revolute joints) to an earlier leaf of the same target.
+
+        Only the ``targets`` given (default: all) are checked.
+        """
+        for i in range(q.shape[0]) if targets is None else targets:
             kept: list[FloatArray] = []
             for k in np.flatnonzero(ok[i]):
                 if any(self._limits.same(q[i, k], other) for other in kept):
@@ -565,7 +685,7 @@ class ClosedFormSolver(AnalyticSolver):
         ref = np.zeros((n_targets, self._n)) if q0 is None else np.broadcast_to(q0, (n_targets, self._n))
         ref3 = ref[:, None, :]
         q = self._limits.nearest(block.q, ref3)
-        dist = np.linalg.norm(q - ref3, axis=-1)
+        dist = _distances(q - ref3)
         good = block.ok & block.within
         usable = np.where(good.any(axis=1)[:, None], good, block.ok)
         best = np.argmin(np.where(usable, dist, np.inf), axis=1)
@@ -606,8 +726,7 @@ class ClosedFormSolver(AnalyticSolver):
                 message="the target is out of reach: no closed-form solution exists",
             )
         q = self._limits.nearest(found.q, start)
-        d = q - start
-        dist = (d * d).sum(axis=1)
+        dist = _distances(q - start)
         within = found.within
         best = int(np.argmin(np.where(within, dist, np.inf)))
         if not within[best]:  # no solution within the limits: the nearest of all

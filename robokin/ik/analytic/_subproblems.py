@@ -12,9 +12,12 @@ The closed forms are written once, against the small interface of :class:`Ops`, 
 Angles are carried as (cos θ, sin θ); no trigonometric function is evaluated before the final
 ``atan2``. Degenerate cases never produce NaN or raise: a *free* angle (any θ solves the
 equation, e.g. a vector on the rotation axis) takes the caller's reference (cos, sin) and is
-flagged singular; a *double* root (a tangency, e.g. a stretched arm) is flagged singular and
-reported only in the ``sign = +1`` branch; an equation without real roots marks its rows not
-``ok``. Tolerances are absolute, in the units of the quantity tested.
+flagged singular; a *near-double* root (a near-tangency, e.g. an arm stretched to within the
+singularity tolerance of its reach) is flagged singular, and its two roots are computed from the
+slack r − |c| so they keep full precision; only roots that agree to rounding error (a slack
+below :data:`MERGE` times the tolerance) are reported once, in the ``sign = +1`` branch, as one
+double root. An equation without real roots marks its rows not ``ok``. Tolerances are absolute,
+in the units of the quantity tested.
 
 Picking a branch from prepared roots is the same arithmetic for both backends (:func:`pick`,
 :func:`pick_root`: the flags combine with ``&``/``|``, which act on Python bools and on boolean
@@ -44,24 +47,43 @@ import numpy as np
 from ...typing import FloatArray
 from ._frames import Affine, Vec
 
-__all__ = ["SCALAR", "Ops", "Scalar", "TwoAxes", "Vectorised", "distance_constants", "pick", "pick_root"]
+#: Fraction of the singularity tolerance under which two roots count as one double root. The
+#: singularity tolerance (relative 1e-12 by default) flags roots within about 1e-6 of merging;
+#: within 1e-3 of it (a relative slack of 1e-15, a few rounding errors) they are one root.
+MERGE = 1e-3
+# Subproblem 1 compares ‖x‖‖y‖ (or ‖x‖) with its tolerance: the angle is free only below MERGE²
+# of it (vectors of rounding size). Vectors that are merely short (near a singularity, e.g.
+# θ5 ≈ 1e-7 of a wrist) still fix the angle to the precision the pose needs.
+_FREE = MERGE * MERGE
+
+__all__ = [
+    "MERGE",
+    "SCALAR",
+    "Ops",
+    "Scalar",
+    "TwoAxes",
+    "Vectorised",
+    "distance_constants",
+    "pick",
+    "pick_root",
+]
 
 
 def pick(roots: tuple[Any, ...], sign: Any) -> tuple[Any, Any, Any, Any]:
     """``(cos θ, sin θ, ok, singular)`` of the root θ = atan2(b, a) + sign · acos(c/r) (any backend).
 
     ``roots`` comes from :meth:`Ops.trig`: ``(cos, sin)`` of atan2(b, a), ``(x, y)`` = (cos, sin)
-    of acos(c/r), then the flags "within reach", "double root" and "two distinct roots".
+    of acos(c/r), then the flags "within reach", "(near-)double root" and "two distinct roots".
     """
-    ca, sa, x, y, reach, merged, multi = roots
+    ca, sa, x, y, reach, singular, multi = roots
     ys = y * sign
-    return ca * x - sa * ys, sa * x + ca * ys, reach & ((sign > 0) | multi), merged
+    return ca * x - sa * ys, sa * x + ca * ys, reach & ((sign > 0) | multi), singular
 
 
 def pick_root(root: tuple[Any, ...], sign: Any) -> tuple[Any, Any, Any]:
     """``(sign · √v, ok, singular)`` from :meth:`Ops.root` (any backend)."""
-    m, reach, merged, multi = root
-    return sign * m, reach & ((sign > 0) | multi), merged
+    m, reach, singular, multi = root
+    return sign * m, reach & ((sign > 0) | multi), singular
 
 
 class Ops(Protocol):
@@ -82,13 +104,25 @@ class Ops(Protocol):
     def angle(
         self, x0: Any, x1: Any, y0: Any, y1: Any, tol: float, ref_c: Any, ref_s: Any
     ) -> tuple[Any, Any, Any]:
-        """Subproblem 1 about z: ``(cos θ, sin θ, free)`` with Rz(θ)(x₀, x₁) ∥ (y₀, y₁)."""
+        """Subproblem 1 about z: ``(cos θ, sin θ, free)`` with Rz(θ)(x₀, x₁) ∥ (y₀, y₁).
+
+        Free (the reference) when ‖x‖‖y‖ ≤ ``tol`` · 1e-6: both vectors of rounding size.
+        """
 
     def unit(self, x0: Any, x1: Any, tol: float, ref_c: Any, ref_s: Any) -> tuple[Any, Any, Any]:
-        """Subproblem 1 from the x-axis: ``(cos θ, sin θ, free)`` of the direction of (x₀, x₁)."""
+        """Subproblem 1 from the x-axis: ``(cos θ, sin θ, free)`` of the direction of (x₀, x₁).
+
+        Free (the reference) when ‖x‖ ≤ ``tol`` · 1e-6.
+        """
 
     def root(self, v: Any, tol: float) -> tuple[Any, ...]:
         """Prepare ±√v (shared by both branches)."""
+
+    def where(self, condition: Any, a: Any, b: Any) -> Any:
+        """``a`` where ``condition`` holds, else ``b`` (elementwise)."""
+
+    def some(self, condition: Any) -> bool:
+        """Whether ``condition`` holds anywhere."""
 
     def pick_root(self, root: tuple[Any, ...], sign: Any) -> tuple[Any, Any, Any]:
         """``(sign · √v, ok, singular)``."""
@@ -123,20 +157,23 @@ class Scalar:
         reach = slack >= -tol * self.reach
         if r <= tol:
             return (ref_c, ref_s, 1.0, 0.0, reach, True, False)
-        merged = slack <= tol
-        x = math.copysign(1.0, c) if merged else c / r
+        singular = slack <= tol
         if self.split:  # two seeds about √(reach·tol/r) apart, as a unit (cos, sin)
+            x = math.copysign(1.0, c) if singular else c / r
             y = math.sqrt(max(1.0 - x * x, min(tol * self.reach / r, 1.0)))
             n = math.hypot(x, y)
-            return (a / r, b / r, x / n, y / n, reach, merged, True)
-        return (a / r, b / r, x, 0.0 if merged else math.sqrt(1.0 - x * x), reach, merged, not merged)
+            return (a / r, b / r, x / n, y / n, reach, singular, True)
+        if slack <= tol * MERGE:  # the two roots agree to rounding error: one double root
+            return (a / r, b / r, math.copysign(1.0, c), 0.0, reach, True, False)
+        # sin of acos(c/r) from the slack: √(1 − (c/r)²) would lose the digits of a near-double root.
+        return (a / r, b / r, c / r, math.sqrt(slack * (r + abs(c))) / r, reach, singular, True)
 
     pick = staticmethod(pick)
 
     def branches(self, roots: tuple[Any, ...], level: int) -> Sequence[tuple[Any, Any, Any, Any]]:
-        ca, sa, x, y, reach, merged, multi = roots
+        ca, sa, x, y, reach, singular, multi = roots
         cx, sy, sx, cy = ca * x, sa * y, sa * x, ca * y
-        return ((cx - sy, sx + cy, reach, merged), (cx + sy, sx - cy, reach and multi, merged))
+        return ((cx - sy, sx + cy, reach, singular), (cx + sy, sx - cy, reach and multi, singular))
 
     def angle(
         self, x0: Any, x1: Any, y0: Any, y1: Any, tol: float, ref_c: Any, ref_s: Any
@@ -144,27 +181,34 @@ class Scalar:
         cc = x0 * y0 + x1 * y1
         ss = x0 * y1 - x1 * y0
         n = math.hypot(cc, ss)
-        if n <= tol:
+        if n <= tol * _FREE:
             return ref_c, ref_s, True
         return cc / n, ss / n, False
 
     def unit(self, x0: Any, x1: Any, tol: float, ref_c: Any, ref_s: Any) -> tuple[Any, Any, Any]:
         n = math.hypot(x0, x1)
-        if n <= tol:
+        if n <= tol * _FREE:
             return ref_c, ref_s, True
         return x0 / n, x1 / n, False
 
     def root(self, v: Any, tol: float) -> tuple[Any, ...]:
+        singular = abs(v) <= tol
         if self.split:
-            return math.sqrt(max(v, tol * self.reach)), v >= -tol * self.reach, abs(v) <= tol, True
-        merged = abs(v) <= tol
-        return (0.0 if merged or v < 0.0 else math.sqrt(v)), v >= -tol * self.reach, merged, not merged
+            return math.sqrt(max(v, tol * self.reach)), v >= -tol * self.reach, singular, True
+        merged = v <= tol * MERGE
+        return (0.0 if merged else math.sqrt(v)), v >= -tol * self.reach, singular, not merged
+
+    def where(self, condition: Any, a: Any, b: Any) -> Any:
+        return a if condition else b
+
+    def some(self, condition: Any) -> bool:
+        return bool(condition)
 
     pick_root = staticmethod(pick_root)
 
     def root_branches(self, root: tuple[Any, ...], level: int) -> Sequence[tuple[Any, Any, Any]]:
-        m, reach, merged, multi = root
-        return ((m, reach, merged), (-m, reach and multi, merged))
+        m, reach, singular, multi = root
+        return ((m, reach, singular), (-m, reach and multi, singular))
 
 
 class Vectorised:
@@ -191,22 +235,24 @@ class Vectorised:
         any_free = bool(np.any(free))
         safe = np.where(free, 1.0, r) if any_free else r
         slack = r - np.abs(c)
-        merged = slack <= tol
-        x = np.where(merged, np.copysign(1.0, c), np.clip(c / safe, -1.0, 1.0))
+        singular = slack <= tol
         if self.split:  # two seeds about √(reach·tol/r) apart, as a unit (cos, sin)
+            x = np.where(singular, np.copysign(1.0, c), np.clip(c / safe, -1.0, 1.0))
             y = np.sqrt(np.maximum(1.0 - x * x, np.minimum(tol * self.reach / safe, 1.0)))
             n = np.hypot(x, y)
             x, y = x / n, y / n
             multi = ~free
         else:
-            y = np.where(merged, 0.0, np.sqrt(np.maximum(1.0 - x * x, 0.0)))
-            multi = ~merged
+            merged = slack <= tol * MERGE
+            x = np.where(merged, np.copysign(1.0, c), np.clip(c / safe, -1.0, 1.0))
+            y = np.where(merged, 0.0, np.sqrt(np.maximum(slack, 0.0) * (r + np.abs(c))) / safe)
+            multi = ~merged & ~free
         if any_free:
             ca, sa = np.where(free, ref_c, a / safe), np.where(free, ref_s, b / safe)
             x, y = np.where(free, 1.0, x), np.where(free, 0.0, y)
         else:
             ca, sa = a / safe, b / safe
-        return (ca, sa, x, y, slack >= -tol * self.reach, merged, multi)
+        return (ca, sa, x, y, slack >= -tol * self.reach, singular, multi)
 
     pick = staticmethod(pick)
 
@@ -219,7 +265,7 @@ class Vectorised:
         cc = x0 * y0 + x1 * y1
         ss = x0 * y1 - x1 * y0
         n = np.hypot(cc, ss)
-        free = n <= tol
+        free = n <= tol * _FREE
         if np.any(free):
             safe = np.where(free, 1.0, n)
             return np.where(free, ref_c, cc / safe), np.where(free, ref_s, ss / safe), free
@@ -227,18 +273,25 @@ class Vectorised:
 
     def unit(self, x0: Any, x1: Any, tol: float, ref_c: Any, ref_s: Any) -> tuple[Any, Any, Any]:
         n = np.hypot(x0, x1)
-        free = n <= tol
+        free = n <= tol * _FREE
         if np.any(free):
             safe = np.where(free, 1.0, n)
             return np.where(free, ref_c, x0 / safe), np.where(free, ref_s, x1 / safe), free
         return x0 / n, x1 / n, free
 
     def root(self, v: Any, tol: float) -> tuple[Any, ...]:
-        merged = np.abs(v) <= tol
+        singular = np.abs(v) <= tol
         reach = v >= -tol * self.reach
         if self.split:
-            return np.sqrt(np.maximum(v, tol * self.reach)), reach, merged, True
-        return np.where(merged, 0.0, np.sqrt(np.maximum(v, 0.0))), reach, merged, ~merged
+            return np.sqrt(np.maximum(v, tol * self.reach)), reach, singular, True
+        merged = v <= tol * MERGE
+        return np.where(merged, 0.0, np.sqrt(np.maximum(v, 0.0))), reach, singular, ~merged
+
+    def where(self, condition: Any, a: Any, b: Any) -> Any:
+        return np.where(condition, a, b)
+
+    def some(self, condition: Any) -> bool:
+        return bool(np.any(condition))
 
     pick_root = staticmethod(pick_root)
 
@@ -324,9 +377,9 @@ class TwoAxes:
         alpha, beta, a0, a1, b0, b1, root = prepared
         scale = self.scale
         out = []
-        for m, ok, merged in ops.root_branches(root, level):
+        for m, ok, near in ops.root_branches(root, level):
             gamma = m * scale
             ca, sa, free_a = ops.unit(beta * a0 + gamma * a1, beta * a1 - gamma * a0, tol, ref[0], ref[1])
             cb, sb, free_b = ops.unit(alpha * b0 + gamma * b1, alpha * b1 - gamma * b0, tol, ref[2], ref[3])
-            out.append((ca, sa, cb, sb, ok, merged | free_a | free_b))
+            out.append((ca, sa, cb, sb, ok, near | free_a | free_b))
         return out

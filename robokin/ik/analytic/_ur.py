@@ -23,14 +23,14 @@ the roots (``+`` root first), measured with the chain's own axis directions.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any, ClassVar
 
 import numpy as np
 
 from ..._chain import Chain
 from .._base import register_solver
-from ._frames import Affine, Target, axis_frame, swing, turn
+from ._frames import Affine, Target, Vec, axis_frame, swing, turn
 from ._geometry import AxisMatcher, IdealAxes
 from ._options import AnalyticSettings
 from ._solver import ClosedFormSolver, Emit
@@ -99,10 +99,33 @@ class URType(ClosedFormSolver):
         self._w3_f2 = swing(self._f3_to_f2, w3, sense=1.0, point=True)  # axis 4's point turned by θ3, in F2
         a3, bb3, k3, r3 = distance_constants(w3, np.array(f3.inverse().const_point(p[1])))
         self._eq3 = (a3, bb3, k3, tol * r3)
+        self._r3 = r3
         signs = d[1:4] @ b
         self._g2, self._g3, self._g4 = (float(np.sign(x)) for x in signs)
         self._tol = tol
         self._tol_turn = tol * ideal.scale * ideal.scale
+
+    def _reach_elbow(
+        self, ops: Ops, planar: Callable[[Any, Any], Any], loose: Any, c6: Any, s6: Any
+    ) -> tuple[Any, Any]:
+        """θ6 of a singular wrist, chosen so that the elbow can reach (where ``loose``).
+
+        With axis 6 parallel to axes 2–4 (θ5 at its double root) joints 2, 3, 4 and 6 form a
+        planar 4R chain, so θ6 is free but decides where axis 4 must be: turning about axis 6
+        moves that point on a circle, and ‖x(θ6)‖² = C + A cos θ6 + B sin θ6 (the distance
+        from axis 2, squared). The free value (the reference) may put it out of the elbow's
+        reach although other values do not; then θ6 solves ‖x‖² = 2k₃, the elbow at the middle
+        of its range (the root nearer the current θ6), or comes as close as the circle allows.
+        """
+        n0, n90, n180 = (
+            sum(v * v for v in planar(c, s)[0]) for c, s in ((1.0, 0.0), (0.0, 1.0), (-1.0, 0.0))
+        )
+        mid = 0.5 * (n0 + n180)
+        roots = ops.trig(0.5 * (n0 - n180), n90 - mid, 2.0 * self._eq3[2] - mid, self._tol_turn, c6, s6)
+        ca, sa, _, _ = ops.pick(roots, 1.0)
+        cb, sb, _, _ = ops.pick(roots, -1.0)
+        first = ca * c6 + sa * s6 >= cb * c6 + sb * s6
+        return ops.where(loose, ops.where(first, ca, cb), c6), ops.where(loose, ops.where(first, sa, sb), s6)
 
     @classmethod
     def _match(cls, chain: Chain, matcher: AxisMatcher, settings: AnalyticSettings) -> URType:
@@ -124,6 +147,7 @@ class URType(ClosedFormSolver):
         ga, gb, gc = bx * y6[0] + by * y6[1], bx * y6[1] - by * y6[0], bz * y6[2]
         a5, b5, k5 = self._eq5
         a3, b3, k3, tol3 = self._eq3
+        r3 = self._r3
         g2, g3, g4 = self._g2, self._g3, self._g4
         tip = t1.composed(self._f6_to_tip)  # F6 at the target, in F1
         f1_to_f2, tol, tol_turn = self._f1_to_f2, self._tol, self._tol_turn
@@ -142,14 +166,20 @@ class URType(ClosedFormSolver):
                     y[0], y[1], c5 * ba0 + s5 * bb0 + bc0, c5 * ba1 + s5 * bb1 + bc1, tol, *ref[5]
                 )
                 # 4. e^−[S₁]θ₁ T_e e^−[S₆]θ₆ e^−[S₅]θ₅ applied to axis 4's point and to F2's x-axis.
-                x, f = tip.unturn_pair(
-                    c6,
-                    s6,
-                    (c5 * pa0 + s5 * pb0 + pc0, c5 * pa1 + s5 * pb1 + pc1, c5 * pa2 + s5 * pb2 + pc2),
-                    (c5 * ea0 + s5 * eb0 + ec0, c5 * ea1 + s5 * eb1 + ec1, c5 * ea2 + s5 * eb2 + ec2),
-                )
-                (x0, x1, x2), (f0, f1, _) = f1_to_f2.unturn_pair(c1, s1, x, f)
-                elbow = ops.trig(a3, b3, k3 - 0.5 * (x0 * x0 + x1 * x1 + x2 * x2), tol3, *ref[2])
+                p4 = (c5 * pa0 + s5 * pb0 + pc0, c5 * pa1 + s5 * pb1 + pc1, c5 * pa2 + s5 * pb2 + pc2)
+                e2 = (c5 * ea0 + s5 * eb0 + ec0, c5 * ea1 + s5 * eb1 + ec1, c5 * ea2 + s5 * eb2 + ec2)
+
+                def planar(c6: Any, s6: Any, c1: Any = c1, s1: Any = s1, p4: Vec = p4, e2: Vec = e2) -> Any:
+                    return f1_to_f2.unturn_pair(c1, s1, *tip.unturn_pair(c6, s6, p4, e2))
+
+                (x0, x1, x2), (f0, f1, _) = planar(c6, s6)
+                h = k3 - 0.5 * (x0 * x0 + x1 * x1 + x2 * x2)
+                loose = free6 & (abs(h) > r3)
+                if ops.some(loose):
+                    c6, s6 = self._reach_elbow(ops, planar, loose, c6, s6)
+                    (x0, x1, x2), (f0, f1, _) = planar(c6, s6)
+                    h = k3 - 0.5 * (x0 * x0 + x1 * x1 + x2 * x2)
+                elbow = ops.trig(a3, b3, h, tol3, *ref[2])
                 ok15, sing156 = ok1 & ok5, sing1 | sing5 | free6
                 for c3, s3, ok3, sing3 in ops.branches(elbow, 2):
                     c2, s2, free2 = ops.angle(
