@@ -1,4 +1,8 @@
-"""Timing helpers shared by the benchmarks: medians of repeated runs, printed as tables."""
+"""Timing helpers shared by the benchmarks: medians of repeated runs, printed as tables.
+
+The UR5 and WAM screw models (MR Examples 4.5 and 4.7) are the tests' reference data
+(``tests/reference.py``), re-exported here; run the benchmarks from the repository root.
+"""
 
 from __future__ import annotations
 
@@ -6,35 +10,9 @@ import statistics
 import time
 from collections.abc import Callable, Sequence
 
-import numpy as np
+from tests.reference import UR5_HOME, UR5_SPACE, WAM_BODY, WAM_HOME
 
-W1, W2, L1, L2, H1, H2 = 0.109, 0.082, 0.425, 0.392, 0.089, 0.095
-UR5_HOME = np.array([[-1, 0, 0, L1 + L2], [0, 0, 1, W1 + W2], [0, 1, 0, H1 - H2], [0, 0, 0, 1]], float)
-UR5_SPACE = np.array(
-    [
-        (0, 0, 1, 0, 0, 0),
-        (0, 1, 0, -H1, 0, 0),
-        (0, 1, 0, -H1, 0, L1),
-        (0, 1, 0, -H1, 0, L1 + L2),
-        (0, 0, -1, -W1, L1 + L2, 0),
-        (0, 1, 0, H2 - H1, 0, L1 + L2),
-    ],
-    float,
-)
-WL1, WL2, WL3, WW1 = 0.550, 0.300, 0.060, 0.045
-WAM_HOME = np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, WL1 + WL2 + WL3], [0, 0, 0, 1]], float)
-WAM_BODY = np.array(
-    [
-        (0, 0, 1, 0, 0, 0),
-        (0, 1, 0, WL1 + WL2 + WL3, 0, 0),
-        (0, 0, 1, 0, 0, 0),
-        (0, 1, 0, WL2 + WL3, 0, WW1),
-        (0, 0, 1, 0, 0, 0),
-        (0, 1, 0, WL3, 0, 0),
-        (0, 0, 1, 0, 0, 0),
-    ],
-    float,
-)
+__all__ = ["UR5_HOME", "UR5_SPACE", "WAM_BODY", "WAM_HOME", "median_seconds", "table"]
 
 
 def median_seconds(fn: Callable[[], object], *, number: int, repeat: int = 15) -> float:

@@ -8,6 +8,18 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import robokin as rk
+from tests.reference import (
+    UR5_BODY,
+    UR5_HOME,
+    UR5_POSE,
+    UR5_Q,
+    UR5_SPACE,
+    WAM_BODY,
+    WAM_HOME,
+    WAM_POSE,
+    WAM_Q,
+    fd_jacobians,
+)
 from tests.strategies import (
     ad,
     chains,
@@ -49,47 +61,6 @@ J4_SPACE = np.array(
     ]
 )
 
-W1, W2, L1, L2, H1, H2 = 0.109, 0.082, 0.425, 0.392, 0.089, 0.095
-UR5_HOME = np.array([[-1, 0, 0, L1 + L2], [0, 0, 1, W1 + W2], [0, 1, 0, H1 - H2], [0, 0, 0, 1]])
-UR5_SPACE = np.array(
-    [
-        (0, 0, 1, 0, 0, 0),
-        (0, 1, 0, -H1, 0, 0),
-        (0, 1, 0, -H1, 0, L1),
-        (0, 1, 0, -H1, 0, L1 + L2),
-        (0, 0, -1, -W1, L1 + L2, 0),
-        (0, 1, 0, H2 - H1, 0, L1 + L2),
-    ]
-)
-UR5_BODY = np.array(
-    [
-        (0, 1, 0, W1 + W2, 0, L1 + L2),
-        (0, 0, 1, H2, -L1 - L2, 0),
-        (0, 0, 1, H2, -L2, 0),
-        (0, 0, 1, H2, 0, 0),
-        (0, -1, 0, -W2, 0, 0),
-        (0, 0, 1, 0, 0, 0),
-    ]
-)
-UR5_Q = np.array([0, -np.pi / 2, 0, 0, np.pi / 2, 0])
-UR5_POSE = np.array([[0, -1, 0, 0.095], [1, 0, 0, 0.109], [0, 0, 1, 0.988], [0, 0, 0, 1]])
-
-WL1, WL2, WL3, WW1 = 0.550, 0.300, 0.060, 0.045
-WAM_HOME = np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, WL1 + WL2 + WL3], [0, 0, 0, 1]])
-WAM_BODY = np.array(
-    [
-        (0, 0, 1, 0, 0, 0),
-        (0, 1, 0, WL1 + WL2 + WL3, 0, 0),
-        (0, 0, 1, 0, 0, 0),
-        (0, 1, 0, WL2 + WL3, 0, WW1),
-        (0, 0, 1, 0, 0, 0),
-        (0, 1, 0, WL3, 0, 0),
-        (0, 0, 1, 0, 0, 0),
-    ]
-)
-WAM_Q = np.array([0, np.pi / 4, 0, -np.pi / 4, 0, -np.pi / 2, 0])
-WAM_POSE = np.array([[0, 0, -1, 0.315729], [0, 1, 0, 0], [1, 0, 0, 0.657089], [0, 0, 0, 1]])
-
 
 def test_rrp_chain_fk_both_forms() -> None:
     q = [np.pi / 2, 3, np.pi]
@@ -122,20 +93,6 @@ def test_ur5_and_wam_reference_poses() -> None:
 # ---------------------------------------------------------------- properties over random chains
 
 
-def _fd_body_and_space(chain: rk.Chain, q: np.ndarray, h: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
-    """Central finite differences: [J_s,i] = (∂T/∂θi) T⁻¹, [J_b,i] = T⁻¹ ∂T/∂θi."""
-    t = chain.fk(q)
-    t_inv = np.linalg.inv(t)
-    js, jb = [], []
-    for i in range(chain.dof):
-        dq = np.zeros(chain.dof)
-        dq[i] = h
-        dt = (chain.fk(q + dq) - chain.fk(q - dq)) / (2 * h)
-        for mat, out in ((dt @ t_inv, js), (t_inv @ dt, jb)):
-            out.append([mat[2, 1], mat[0, 2], mat[1, 0], mat[0, 3], mat[1, 3], mat[2, 3]])
-    return np.array(js).T, np.array(jb).T
-
-
 @given(chains(), st.integers(0, 2**31))
 def test_fk_matches_naive_product_of_exponentials(chain_data, seed: int) -> None:
     screws, home, _ = chain_data
@@ -166,7 +123,7 @@ def test_jacobians_match_finite_differences(chain_data, seed: int) -> None:
     screws, home, _ = chain_data
     chain = rk.Chain.from_screws(screws, home)
     q = np.random.default_rng(seed).uniform(-np.pi, np.pi, chain.dof)
-    js, jb = _fd_body_and_space(chain, q)
+    js, jb = fd_jacobians(chain, q)
     scale = 1.0 + np.abs(chain.fk(q)[:3, 3]).max()
     np.testing.assert_allclose(chain.jacobian(q, "space"), js, atol=2e-7 * scale)
     np.testing.assert_allclose(chain.jacobian(q, "body"), jb, atol=2e-7 * scale)
@@ -398,7 +355,7 @@ def test_mimic_joint_follows_master() -> None:
     q = np.array([0.4, -0.7, 1.1])
     theta = np.array([0.4, -0.7, -2.0 * -0.7 + 0.3, 1.1])
     np.testing.assert_allclose(chain.fk(q), poe_fk(screws, home, theta), atol=1e-12)
-    js, jb = _fd_body_and_space(chain, q)
+    js, jb = fd_jacobians(chain, q)
     np.testing.assert_allclose(chain.jacobian(q), js, atol=1e-7)
     np.testing.assert_allclose(chain.jacobian(q, "body"), jb, atol=1e-7)
     np.testing.assert_allclose(chain.jacobian(q[None])[0], chain.jacobian(q), atol=1e-12)

@@ -3,7 +3,7 @@
 The scripts run side by side in separate processes (one fixture starts them all); viewer parts
 write their HTML into a temporary folder. Key numbers are checked against the book's values
 (Modern Robotics Example 6.1, Exercises 6.9, 6.12, 6.13) and against forward kinematics written
-here from the published parameters, independently of robokin.
+here from the published parameters (tests/reference.py), independently of robokin.
 """
 
 from __future__ import annotations
@@ -20,6 +20,18 @@ from pathlib import Path
 import numpy as np
 import pytest
 from scipy.linalg import expm
+
+from tests.reference import (
+    PUMA_DH,
+    PUMA_LIMITS_DEG,
+    UR5_HOME,
+    UR5_POSE,
+    UR5_SPACE,
+    UR5_TARGET,
+    WAM_BODY,
+    WAM_HOME,
+    WAM_TARGET,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
@@ -56,40 +68,6 @@ def _poe(screws: np.ndarray, home: np.ndarray, q: np.ndarray, frame: str) -> np.
     return T @ home if frame == "space" else home @ T
 
 
-# MR Example 4.5 (UR5) and 4.7 (WAM), from the reference figures.
-W1, W2, L1, L2, H1, H2 = 0.109, 0.082, 0.425, 0.392, 0.089, 0.095
-UR5_M = np.array([[-1, 0, 0, L1 + L2], [0, 0, 1, W1 + W2], [0, 1, 0, H1 - H2], [0, 0, 0, 1]], float)
-UR5_S = np.array(
-    [
-        (0, 0, 1, 0, 0, 0),
-        (0, 1, 0, -H1, 0, 0),
-        (0, 1, 0, -H1, 0, L1),
-        (0, 1, 0, -H1, 0, L1 + L2),
-        (0, 0, -1, -W1, L1 + L2, 0),
-        (0, 1, 0, H2 - H1, 0, L1 + L2),
-    ],
-    float,
-)
-WL1, WL2, WL3, WW1 = 0.550, 0.300, 0.060, 0.045
-WAM_M = np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, WL1 + WL2 + WL3], [0, 0, 0, 1]], float)
-WAM_B = np.array(
-    [
-        (0, 0, 1, 0, 0, 0),
-        (0, 1, 0, WL1 + WL2 + WL3, 0, 0),
-        (0, 0, 1, 0, 0, 0),
-        (0, 1, 0, WL2 + WL3, 0, WW1),
-        (0, 0, 1, 0, 0, 0),
-        (0, 1, 0, WL3, 0, 0),
-        (0, 0, 1, 0, 0, 0),
-    ],
-    float,
-)
-# Corke's standard-DH table of the PUMA 560: d, a, α.
-PUMA_DH = [(0.6718, 0, np.pi / 2), (0, 0.4318, 0), (0.15005, 0.0203, -np.pi / 2), (0.4318, 0, np.pi / 2),
-           (0, 0, -np.pi / 2), (0, 0, 0)]  # fmt: skip
-PUMA_LIMITS_DEG = [(-160, 160), (-45, 225), (-225, 45), (-110, 170), (-100, 100), (-266, 266)]
-
-
 def _puma_dh(q: np.ndarray) -> np.ndarray:
     T = np.eye(4)
     for (d, a, alpha), theta in zip(PUMA_DH, q, strict=True):
@@ -112,9 +90,7 @@ def check_quickstart(out: Output) -> None:
     lines = out.stdout.splitlines()
     start = next(i for i, line in enumerate(lines) if line.startswith("T_base_tip at q"))
     matrix = np.array([_floats(line) for line in lines[start + 1 : start + 5]])
-    # MR Example 4.5 at θ = (0, −π/2, 0, 0, π/2, 0).
-    expected = np.array([[0, -1, 0, 0.095], [1, 0, 0, 0.109], [0, 0, 1, 0.988], [0, 0, 0, 1]])
-    np.testing.assert_allclose(matrix, expected, atol=1e-4)
+    np.testing.assert_allclose(matrix, UR5_POSE, atol=1e-4)  # MR Example 4.5 at θ = (0, −π/2, 0, 0, π/2, 0)
     assert "batched fk: (1000, 4, 4)" in out.stdout
 
 
@@ -176,8 +152,7 @@ def _check_wrapped_nr(
 
 
 def check_exercise_6_12_ur5(out: Output) -> None:
-    T_sd = np.array([[0, 1, 0, -0.5], [0, 0, -1, 0.1], [-1, 0, 0, 0.1], [0, 0, 0, 1]], float)
-    _check_wrapped_nr(out, UR5_S, UR5_M, "space", T_sd)
+    _check_wrapped_nr(out, UR5_SPACE, UR5_HOME, "space", UR5_TARGET)
     assert float(_line(out.stdout, "largest |θ|").split("=")[1].split()[0]) == pytest.approx(82.79, abs=0.01)
     closed = out.stdout.split("closed form")[1].splitlines()[1:]
     q_closed = np.array([_floats(line.split(maxsplit=1)[1]) for line in closed if line.strip()])
@@ -187,8 +162,7 @@ def check_exercise_6_12_ur5(out: Output) -> None:
 
 
 def check_exercise_6_13_wam(out: Output) -> None:
-    T_sd = np.array([[1, 0, 0, 0.5], [0, 1, 0, 0], [0, 0, 1, 0.4], [0, 0, 0, 1]], float)
-    _check_wrapped_nr(out, WAM_B, WAM_M, "body", T_sd)
+    _check_wrapped_nr(out, WAM_BODY, WAM_HOME, "body", WAM_TARGET)
 
 
 def _scene_paths(html: Path) -> set[str]:

@@ -15,10 +15,11 @@ from scipy.linalg import null_space
 
 from robokin import Chain, InputError, JointType, OptionError, ShapeError
 from robokin.ik import RobustSolver, pose_errors
+from tests.reference import UR5_HOME, UR5_SPACE, UR5_TARGET, WAM_BODY, WAM_HOME, WAM_TARGET
 from tests.strategies import chains, poe_fk, poe_jacobian_space, random_transform
-from tests.test_ik_newton import UR5_HOME, UR5_SPACE, UR5_TARGET, WAM_BODY, WAM_HOME, WAM_TARGET
 
 TOL = 1e-6
+ChainData = tuple[np.ndarray, np.ndarray, str]  # what tests.strategies.chains draws
 
 
 def ur5_chain(limit: float = 2 * np.pi) -> Chain:
@@ -63,44 +64,44 @@ def limits_for(types: str, rng: np.random.Generator) -> tuple[np.ndarray, np.nda
     return np.array(lower), np.array(upper)
 
 
+def limited_chain(chain_data: ChainData, seed: int) -> tuple[Chain, np.random.Generator]:
+    """A drawn chain with random limits (``limits_for``), and the generator to draw on with."""
+    screws, home, types = chain_data
+    rng = np.random.default_rng(seed)
+    lower, upper = limits_for(types, rng)
+    return Chain.from_screws(screws, home, lower=lower, upper=upper), rng
+
+
 # ----------------------------------------------------------------------------- round trips
 
 
 @settings(max_examples=60)
 @given(chains(min_dof=1, max_dof=8), st.integers(0, 2**31 - 1))
-def test_fk_ik_round_trip_over_random_chains(
-    chain_data: tuple[np.ndarray, np.ndarray, str], seed: int
-) -> None:
-    screws, home, types = chain_data
-    rng = np.random.default_rng(seed)
-    lower, upper = limits_for(types, rng)
-    chain = Chain.from_screws(screws, home, lower=lower, upper=upper)
-    low = np.where(np.isfinite(lower), lower, -np.pi)
-    high = np.where(np.isfinite(upper), upper, np.pi)
+def test_fk_ik_round_trip_over_random_chains(chain_data: ChainData, seed: int) -> None:
+    chain, rng = limited_chain(chain_data, seed)
+    low = np.where(np.isfinite(chain.lower), chain.lower, -np.pi)
+    high = np.where(np.isfinite(chain.upper), chain.upper, np.pi)
     q_true = rng.uniform(low, high)
     target = poe_fk(chain.screws_space, chain.home, q_true)
     result = chain.ik(target, rng.uniform(low, high), solver="robust", max_restarts=200)
     assert result.success, result.message
     check_success(chain, chain.screws_space, result.q, target)
     revolute = np.array([t is JointType.REVOLUTE for t in chain.joint_types])
-    unlimited = revolute & ~np.isfinite(lower)
+    pitch = np.einsum("ij,ij->i", chain.screws_space[:, :3], chain.screws_space[:, 3:])
+    # Only joints that a 2π turn leaves in place (revolute, no pitch) are wrapped into (−π, π].
+    unlimited = revolute & (np.abs(pitch) < 1e-12) & ~np.isfinite(chain.lower)
     assert np.all(result.q[unlimited] > -np.pi)
     assert np.all(result.q[unlimited] <= np.pi)
 
 
 @settings(max_examples=60)
 @given(chains(min_dof=1, max_dof=7), st.integers(0, 2**31 - 1))
-def test_no_false_successes_and_never_outside_limits(
-    chain_data: tuple[np.ndarray, np.ndarray, str], seed: int
-) -> None:
-    screws, home, types = chain_data
-    rng = np.random.default_rng(seed)
-    lower, upper = limits_for(types, rng)
-    chain = Chain.from_screws(screws, home, lower=lower, upper=upper)
+def test_no_false_successes_and_never_outside_limits(chain_data: ChainData, seed: int) -> None:
+    chain, rng = limited_chain(chain_data, seed)
     target = random_transform(rng, scale=2.0)  # often out of reach
     result = chain.ik(target, solver="robust", max_restarts=3, seed=seed)
-    assert np.all(result.q >= lower)
-    assert np.all(result.q <= upper)
+    assert np.all(result.q >= chain.lower)
+    assert np.all(result.q <= chain.upper)
     dp, dw = pose_errors(poe_fk(chain.screws_space, chain.home, result.q), target)
     assert result.position_error == pytest.approx(float(dp), abs=1e-9)
     assert result.orientation_error == pytest.approx(float(dw), abs=1e-9)

@@ -2,7 +2,8 @@
 
 Each URDF is loaded with yourdfpy and its forward kinematics base_link -> tool0 is compared
 with an independent reference written here from the published parameters (standard and
-modified DH products, product of exponentials with Modern Robotics' screw axes).
+modified DH products, product of exponentials with Modern Robotics' screw axes, the UR5, WAM and
+PUMA 560 figures from tests/reference.py).
 robokin itself is deliberately not imported.
 """
 
@@ -15,6 +16,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yourdfpy
+
+from tests.reference import PUMA_DH, PUMA_LIMITS_DEG, UR5_HOME, UR5_SPACE, WAM_BODY, WAM_HOME
 
 ROBOTS_DIR = Path(__file__).resolve().parents[1] / "robots"
 N_SAMPLES = 20
@@ -106,42 +109,6 @@ P2_B = [(0, 0, 1, 0, 2, 0), (0, 0, 1, 0, 1, 0)]
 P3_M = trans(6, 0, 0)
 P3_S = [(0, 0, 1, 0, 0, 0), (0, 0, 1, 0, -3, 0), (0, 0, 1, 0, -5, 0)]
 
-# Modern Robotics Example 4.5: UR5 (space form).
-W1, W2, L1, L2, H1, H2 = 0.109, 0.082, 0.425, 0.392, 0.089, 0.095
-UR5_M = np.array([[-1, 0, 0, L1 + L2], [0, 0, 1, W1 + W2], [0, 1, 0, H1 - H2], [0, 0, 0, 1]], float)
-UR5_S = [
-    (0, 0, 1, 0, 0, 0),
-    (0, 1, 0, -H1, 0, 0),
-    (0, 1, 0, -H1, 0, L1),
-    (0, 1, 0, -H1, 0, L1 + L2),
-    (0, 0, -1, -W1, L1 + L2, 0),
-    (0, 1, 0, H2 - H1, 0, L1 + L2),
-]
-
-# Modern Robotics Example 4.7: Barrett WAM (body form).
-WL1, WL2, WL3, WW1 = 0.550, 0.300, 0.060, 0.045
-WAM_M = trans(0, 0, WL1 + WL2 + WL3)
-WAM_B = [
-    (0, 0, 1, 0, 0, 0),
-    (0, 1, 0, WL1 + WL2 + WL3, 0, 0),
-    (0, 0, 1, 0, 0, 0),
-    (0, 1, 0, WL2 + WL3, 0, WW1),
-    (0, 0, 1, 0, 0, 0),
-    (0, 1, 0, WL3, 0, 0),
-    (0, 0, 1, 0, 0, 0),
-]
-
-# Corke's PUMA 560, standard DH rows (d, a, alpha); theta_i = q_i.
-PUMA_DH = [
-    (0.6718, 0.0, PI / 2),
-    (0.0, 0.4318, 0.0),
-    (0.15005, 0.0203, -PI / 2),
-    (0.4318, 0.0, PI / 2),
-    (0.0, 0.0, -PI / 2),
-    (0.0, 0.0, 0.0),
-]
-PUMA_LIMITS_DEG = [(-160, 160), (-45, 225), (-225, 45), (-110, 170), (-100, 100), (-266, 266)]
-
 # Corke's Stanford arm, standard DH rows (theta, d, a, alpha); None marks the joint variable.
 STANFORD_DH = [
     (None, 0.412, 0.0, -PI / 2),
@@ -210,8 +177,8 @@ def fk_panda(q):
 ROBOTS = {
     "planar2r": (2, lambda q: poe_body(P2_M, P2_B, q), "RR", [(-PI, PI)] * 2),
     "planar3r": (3, lambda q: poe_space(P3_M, P3_S, q), "RRR", [(-PI, PI)] * 3),
-    "ur5": (6, lambda q: poe_space(UR5_M, UR5_S, q), "RRRRRR", [(-2 * PI, 2 * PI)] * 6),
-    "wam": (7, lambda q: poe_body(WAM_M, WAM_B, q), "RRRRRRR", None),
+    "ur5": (6, lambda q: poe_space(UR5_HOME, UR5_SPACE, q), "RRRRRR", [(-2 * PI, 2 * PI)] * 6),
+    "wam": (7, lambda q: poe_body(WAM_HOME, WAM_BODY, q), "RRRRRRR", None),
     "puma560": (6, fk_puma, "RRRRRR", [tuple(map(math.radians, lim)) for lim in PUMA_LIMITS_DEG]),
     "stanford": (6, fk_stanford, "RRPRRR", STANFORD_LIMITS),
     "panda": (7, fk_panda, "RRRRRRR", PANDA_LIMITS),
@@ -285,7 +252,7 @@ def test_planar2r_example_6_1_goal():
 
 
 def test_ur5_home_is_M():
-    np.testing.assert_allclose(fk_urdf(load("ur5"), np.zeros(6)), UR5_M, atol=TOL, rtol=0)
+    np.testing.assert_allclose(fk_urdf(load("ur5"), np.zeros(6)), UR5_HOME, atol=TOL, rtol=0)
 
 
 def test_ur5_reference_pose():
@@ -295,7 +262,7 @@ def test_ur5_reference_pose():
 
 
 def test_wam_home_is_M():
-    np.testing.assert_allclose(fk_urdf(load("wam"), np.zeros(7)), WAM_M, atol=TOL, rtol=0)
+    np.testing.assert_allclose(fk_urdf(load("wam"), np.zeros(7)), WAM_HOME, atol=TOL, rtol=0)
 
 
 def test_wam_reference_pose():
@@ -319,13 +286,11 @@ def space_screws_from_urdf(urdf: yourdfpy.URDF, dof: int) -> np.ndarray:
 
 
 def test_ur5_space_screws_are_mr():
-    np.testing.assert_allclose(
-        space_screws_from_urdf(load("ur5"), 6), np.array(UR5_S, float), atol=TOL, rtol=0
-    )
+    np.testing.assert_allclose(space_screws_from_urdf(load("ur5"), 6), UR5_SPACE, atol=TOL, rtol=0)
 
 
 def test_wam_space_screws_are_ad_M_of_body_screws():
-    expected = np.array([adjoint(WAM_M) @ np.array(B, float) for B in WAM_B])
+    expected = np.array([adjoint(WAM_HOME) @ B for B in WAM_BODY])
     np.testing.assert_allclose(space_screws_from_urdf(load("wam"), 7), expected, atol=TOL, rtol=0)
 
 

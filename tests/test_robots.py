@@ -7,7 +7,6 @@ WAM (Example 4.7, body form) fed to ``Chain.from_screws``.
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +16,7 @@ import yourdfpy
 import robokin.robots
 from robokin import Chain, RobokinError, UnknownNameError
 from robokin.robots import _locate
+from tests import reference
 
 ROBOTS = ("panda", "planar2r", "planar3r", "puma560", "stanford", "ur5", "wam")
 N_SAMPLES = 20
@@ -27,23 +27,6 @@ def samples(chain: Chain, seed: int, count: int = N_SAMPLES) -> np.ndarray:
     assert np.isfinite(chain.lower).all()
     assert np.isfinite(chain.upper).all()
     return np.random.default_rng(seed).uniform(chain.lower, chain.upper, size=(count, chain.dof))
-
-
-def vee(m: np.ndarray) -> np.ndarray:
-    return np.array([m[2, 1], m[0, 2], m[1, 0], m[0, 3], m[1, 3], m[2, 3]])
-
-
-def fd_jacobians(chain: Chain, q: np.ndarray, link: str | None = None, h: float = 1e-6):
-    """Central differences: [V_s] = Ṫ T⁻¹ and [V_b] = T⁻¹ Ṫ per joint (MR §5.1)."""
-    t_inv = np.linalg.inv(chain.fk(q, link))
-    js, jb = np.zeros((6, chain.dof)), np.zeros((6, chain.dof))
-    for i in range(chain.dof):
-        dq = np.zeros(chain.dof)
-        dq[i] = h
-        dt = (chain.fk(q + dq, link) - chain.fk(q - dq, link)) / (2 * h)
-        js[:, i] = vee(dt @ t_inv)
-        jb[:, i] = vee(t_inv @ dt)
-    return js, jb
 
 
 # ----------------------------------------------------------------------------- the loader
@@ -126,7 +109,7 @@ def test_jacobians_match_finite_differences(name):
     links = [None, *(f"link{i}" for i in range(2, chain.dof + 1, 2))]
     for q in samples(chain, seed=7, count=5):
         for link in links:
-            js, jb = fd_jacobians(chain, q, link)
+            js, jb = reference.fd_jacobians(chain, q, link)
             np.testing.assert_allclose(chain.jacobian(q, "space", link=link), js, atol=1e-7)
             np.testing.assert_allclose(chain.jacobian(q, "body", link=link), jb, atol=1e-7)
 
@@ -136,33 +119,12 @@ def test_jacobians_match_finite_differences(name):
 
 def ur5_reference() -> Chain:
     """MR Example 4.5: space screws and M."""
-    w1, w2, l1, l2, h1, h2 = 0.109, 0.082, 0.425, 0.392, 0.089, 0.095
-    screws = [
-        (0, 0, 1, 0, 0, 0),
-        (0, 1, 0, -h1, 0, 0),
-        (0, 1, 0, -h1, 0, l1),
-        (0, 1, 0, -h1, 0, l1 + l2),
-        (0, 0, -1, -w1, l1 + l2, 0),
-        (0, 1, 0, h2 - h1, 0, l1 + l2),
-    ]
-    home = [[-1, 0, 0, l1 + l2], [0, 0, 1, w1 + w2], [0, 1, 0, h1 - h2], [0, 0, 0, 1]]
-    return Chain.from_screws(screws, home, "space")
+    return Chain.from_screws(reference.UR5_SPACE, reference.UR5_HOME, "space")
 
 
 def wam_reference() -> Chain:
     """MR Example 4.7: body screws and M."""
-    l1, l2, l3, w1 = 0.550, 0.300, 0.060, 0.045
-    screws = [
-        (0, 0, 1, 0, 0, 0),
-        (0, 1, 0, l1 + l2 + l3, 0, 0),
-        (0, 0, 1, 0, 0, 0),
-        (0, 1, 0, l2 + l3, 0, w1),
-        (0, 0, 1, 0, 0, 0),
-        (0, 1, 0, l3, 0, 0),
-        (0, 0, 1, 0, 0, 0),
-    ]
-    home = [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, l1 + l2 + l3], [0, 0, 0, 1]]
-    return Chain.from_screws(screws, home, "body")
+    return Chain.from_screws(reference.WAM_BODY, reference.WAM_HOME, "body")
 
 
 @pytest.mark.parametrize(("name", "factory"), [("ur5", ur5_reference), ("wam", wam_reference)])
@@ -177,13 +139,8 @@ def test_urdf_matches_the_published_screw_model(name, factory):
 
 def test_book_poses_of_ur5_and_wam():
     """The worked poses in MR Examples 4.5 and 4.7 (6 decimals in the book)."""
-    ur5 = robokin.robots.load("ur5").fk([0, -math.pi / 2, 0, 0, math.pi / 2, 0])
-    np.testing.assert_allclose(
-        ur5, [[0, -1, 0, 0.095], [1, 0, 0, 0.109], [0, 0, 1, 0.988], [0, 0, 0, 1]], atol=1e-12
-    )
-    wam = robokin.robots.load("wam").fk([0, math.pi / 4, 0, -math.pi / 4, 0, -math.pi / 2, 0])
-    expected = [[0, 0, -1, 0.315729], [0, 1, 0, 0], [1, 0, 0, 0.657089], [0, 0, 0, 1]]
-    np.testing.assert_allclose(wam, expected, atol=1e-6)
+    np.testing.assert_allclose(robokin.robots.load("ur5").fk(reference.UR5_Q), reference.UR5_POSE, atol=1e-12)
+    np.testing.assert_allclose(robokin.robots.load("wam").fk(reference.WAM_Q), reference.WAM_POSE, atol=1e-6)
 
 
 def test_loader_does_not_depend_on_the_working_directory(tmp_path, monkeypatch):

@@ -22,6 +22,7 @@ from scipy.spatial.transform import Rotation
 import robokin
 from robokin import Chain, UnknownNameError, UnsupportedJointError, URDFError, XacroError
 from robokin._urdf import MAX_MOVING_JOINTS
+from tests.reference import fd_jacobians
 
 FIXTURES = Path(__file__).parent / "fixtures"
 GRIPPER = FIXTURES / "gripper_arm.urdf"
@@ -48,23 +49,6 @@ def sample(chain: Chain, rng: np.random.Generator) -> np.ndarray:
     lo = np.where(np.isfinite(chain.lower), chain.lower, -math.pi)
     hi = np.where(np.isfinite(chain.upper), chain.upper, math.pi)
     return rng.uniform(lo, hi)
-
-
-def vee(m: np.ndarray) -> np.ndarray:
-    return np.array([m[2, 1], m[0, 2], m[1, 0], m[0, 3], m[1, 3], m[2, 3]])
-
-
-def fd_jacobians(chain: Chain, q: np.ndarray, link: str | None = None, h: float = 1e-6):
-    """Central differences: [V_s] = Ṫ T⁻¹ and [V_b] = T⁻¹ Ṫ per joint (MR §5.1)."""
-    t_inv = np.linalg.inv(chain.fk(q, link))
-    js, jb = np.zeros((6, chain.dof)), np.zeros((6, chain.dof))
-    for i in range(chain.dof):
-        dq = np.zeros(chain.dof)
-        dq[i] = h
-        dt = (chain.fk(q + dq, link) - chain.fk(q - dq, link)) / (2 * h)
-        js[:, i] = vee(dt @ t_inv)
-        jb[:, i] = vee(t_inv @ dt)
-    return js, jb
 
 
 def check_jacobians(chain: Chain, q: np.ndarray, link: str | None = None) -> None:

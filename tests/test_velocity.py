@@ -19,8 +19,8 @@ from scipy.linalg import null_space
 import robokin.robots
 from robokin import Chain, Inertial, InputError, JointType, OptionError, ShapeError
 from robokin.ik import joint_velocities, mass_matrix
+from tests.reference import UR5_HOME, UR5_SPACE, WAM_BODY, WAM_HOME
 from tests.strategies import ad, poe_jacobian_space, random_rotation
-from tests.test_ik_newton import UR5_HOME, UR5_SPACE, WAM_BODY, WAM_HOME
 
 
 def wam() -> Chain:
@@ -38,17 +38,26 @@ def random_spd(rng: np.random.Generator, n: int) -> np.ndarray:
     return a @ a.T + 0.1 * np.eye(n)
 
 
+def wam_case(seed: int) -> tuple[np.random.Generator, Chain, np.ndarray, np.ndarray]:
+    """A generator seeded with ``seed``, the WAM, and a configuration and a twist drawn from it."""
+    rng = np.random.default_rng(seed)
+    return rng, wam(), rng.uniform(-np.pi, np.pi, 7), rng.normal(size=6)
+
+
+def check_solves(j: np.ndarray, qdot: np.ndarray, twist: np.ndarray) -> float:
+    """Assert J θ̇ = V; returns the tolerance scale, the largest joint speed (at least 1)."""
+    scale = max(1.0, float(np.abs(qdot).max()))  # random configurations may be near-singular
+    np.testing.assert_allclose(j @ qdot, twist, atol=1e-8 * scale)
+    return scale
+
+
 @settings(max_examples=30)
 @given(st.integers(0, 2**31 - 1), st.sampled_from(["space", "body"]))
 def test_pseudoinverse_solves_j_qdot_equals_v(seed: int, frame: str) -> None:
-    rng = np.random.default_rng(seed)
-    chain = wam()
-    q = rng.uniform(-np.pi, np.pi, 7)
-    twist = rng.normal(size=6)
+    _, chain, q, twist = wam_case(seed)
     qdot = joint_velocities(chain, q, twist, frame)  # type: ignore[arg-type]
     j = jacobians(chain, q)[frame]
-    scale = max(1.0, float(np.abs(qdot).max()))  # random configurations may be near-singular
-    np.testing.assert_allclose(j @ qdot, twist, atol=1e-8 * scale)
+    scale = check_solves(j, qdot, twist)
     # Least norm (eq. 6.7): no component in the null space.
     assert np.abs(null_space(j).T @ qdot).max() <= 1e-8 * scale
 
@@ -56,15 +65,11 @@ def test_pseudoinverse_solves_j_qdot_equals_v(seed: int, frame: str) -> None:
 @settings(max_examples=30)
 @given(st.integers(0, 2**31 - 1))
 def test_weighted_pseudoinverse_is_the_least_weighted_norm(seed: int) -> None:
-    rng = np.random.default_rng(seed)
-    chain = wam()
-    q = rng.uniform(-np.pi, np.pi, 7)
-    twist = rng.normal(size=6)
+    rng, chain, q, twist = wam_case(seed)
     m = random_spd(rng, 7)
     qdot = joint_velocities(chain, q, twist, weights=m)
     j = jacobians(chain, q)["space"]
-    scale = max(1.0, float(np.abs(qdot).max()))
-    np.testing.assert_allclose(j @ qdot, twist, atol=1e-8 * scale)
+    scale = check_solves(j, qdot, twist)
     m_inv = np.linalg.inv(m)
     expected = m_inv @ j.T @ np.linalg.solve(j @ m_inv @ j.T, twist)
     np.testing.assert_allclose(qdot, expected, rtol=1e-6, atol=1e-8 * scale)
@@ -78,16 +83,12 @@ def test_weighted_pseudoinverse_is_the_least_weighted_norm(seed: int) -> None:
 @settings(max_examples=30)
 @given(st.integers(0, 2**31 - 1))
 def test_potential_gradient_form(seed: int) -> None:
-    rng = np.random.default_rng(seed)
-    chain = wam()
-    q = rng.uniform(-np.pi, np.pi, 7)
-    twist = rng.normal(size=6)
+    rng, chain, q, twist = wam_case(seed)
     m = random_spd(rng, 7)
     grad = rng.normal(size=7)
     qdot = joint_velocities(chain, q, twist, "body", weights=m, secondary_gradient=grad)
     j = jacobians(chain, q)["body"]
-    scale = max(1.0, float(np.abs(qdot).max()))
-    np.testing.assert_allclose(j @ qdot, twist, atol=1e-8 * scale)
+    scale = check_solves(j, qdot, twist)
     m_inv = np.linalg.inv(m)
     g = m_inv @ j.T @ np.linalg.inv(j @ m_inv @ j.T)
     expected = g @ twist + (np.eye(7) - g @ j) @ m_inv @ grad

@@ -47,6 +47,7 @@ from robokin.viz._mesh import _corner_normals, load_mesh
 from robokin.viz._record import SceneRecord
 from robokin.viz._rig import _segment_frames
 from robokin.viz._wire import encode_frame, read_frame
+from tests.reference import UR5_HOME, UR5_SPACE
 
 REPO = Path(__file__).resolve().parents[1]
 SERVER_MODULE = "robokin.viz._server_main"
@@ -113,20 +114,7 @@ def objects(commands: list[dict]) -> dict[str, dict]:
 
 def ur5_screws() -> Chain:
     """MR Example 4.5 (UR5), space screws: a chain without visuals."""
-    w1, w2, l1, l2, h1, h2 = 0.109, 0.082, 0.425, 0.392, 0.089, 0.095
-    screws = np.array(
-        [
-            [0, 0, 1, 0, 0, 0],
-            [0, 1, 0, -h1, 0, 0],
-            [0, 1, 0, -h1, 0, l1],
-            [0, 1, 0, -h1, 0, l1 + l2],
-            [0, 0, -1, -w1, l1 + l2, 0],
-            [0, 1, 0, h2 - h1, 0, l1 + l2],
-        ],
-        dtype=float,
-    )
-    home = np.array([[-1, 0, 0, l1 + l2], [0, 0, 1, w1 + w2], [0, 1, 0, h1 - h2], [0, 0, 0, 1]], float)
-    return Chain.from_screws(screws, home)
+    return Chain.from_screws(UR5_SPACE, UR5_HOME)
 
 
 def poe(screws: np.ndarray, home: np.ndarray, q: np.ndarray) -> np.ndarray:

@@ -25,6 +25,7 @@ require_viz_extra()  # before anything that needs the viz extra
 import robokin.robots
 from robokin import Chain, se3_exp
 from robokin.viz import Viewer
+from tests.reference import UR5_HOME, UR5_SPACE
 
 SERVER_MODULE = "robokin.viz._server_main"
 Q0 = np.array([0.4, -0.6, 0.5, 0.3, 0.7, -0.2])
@@ -441,19 +442,7 @@ def test_saved_animation_plays_from_a_file(driver, viewer, puma, tmp_path):
 
 
 def test_a_screw_chain_is_drawn_as_sticks_and_joints(driver):
-    w1, w2, l1, l2, h1, h2 = 0.109, 0.082, 0.425, 0.392, 0.089, 0.095
-    screws = np.array(
-        [
-            [0, 0, 1, 0, 0, 0],
-            [0, 1, 0, -h1, 0, 0],
-            [0, 1, 0, -h1, 0, l1],
-            [0, 1, 0, -h1, 0, l1 + l2],
-            [0, 0, -1, -w1, l1 + l2, 0],
-            [0, 1, 0, h2 - h1, 0, l1 + l2],
-        ],
-        dtype=float,
-    )
-    home = np.array([[-1, 0, 0, l1 + l2], [0, 0, 1, w1 + w2], [0, 1, 0, h1 - h2], [0, 0, 0, 1]], float)
+    screws, home = UR5_SPACE, UR5_HOME  # MR Example 4.5
     chain = Chain.from_screws(screws, home)
     q = np.array([0.5, -0.7, 0.9, -0.4, 0.6, 0.3])
     tip = np.eye(4)

@@ -47,6 +47,23 @@ def _frozen_array(value: Any, dtype: Any = np.float64) -> Any:
     return array
 
 
+def _freeze_fields(
+    result: IKSolutions | IKSolutionsBatch, q: FloatArray, shape: tuple[int, ...], flags: tuple[str, ...]
+) -> None:
+    """Store ``q`` and a result's per-solution fields as read-only arrays, in ``__post_init__``.
+
+    ``flags`` name the boolean fields besides ``refined`` (all False when None). Every flag and
+    both error fields are reshaped to ``shape``, one value per solution (``(k,)`` or ``(N, K)``).
+    """
+    object.__setattr__(result, "q", _frozen_array(q))
+    refined = np.zeros(shape, bool) if result.refined is None else result.refined
+    object.__setattr__(result, "refined", _frozen_array(refined, bool).reshape(shape))
+    for name in flags:
+        object.__setattr__(result, name, _frozen_array(getattr(result, name), bool).reshape(shape))
+    for name in ("position_error", "orientation_error"):
+        object.__setattr__(result, name, _frozen_array(getattr(result, name)).reshape(shape))
+
+
 def pose_errors(T_base_tip: FloatArray, T_base_target: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Position error [m] and orientation error [rad] between achieved and target poses.
 
@@ -217,13 +234,7 @@ class IKSolutions:
         k = q.shape[0]
         if len(self.labels) != k:
             raise SolverError(f"IKSolutions needs {k} labels; got {len(self.labels)}")
-        object.__setattr__(self, "q", _frozen_array(q))
-        for name in ("singular", "within_limits"):
-            object.__setattr__(self, name, _frozen_array(getattr(self, name), bool).reshape(k))
-        refined = np.zeros(k, bool) if self.refined is None else self.refined
-        object.__setattr__(self, "refined", _frozen_array(refined, bool).reshape(k))
-        for name in ("position_error", "orientation_error"):
-            object.__setattr__(self, name, _frozen_array(getattr(self, name)).reshape(k))
+        _freeze_fields(self, q, (k,), ("singular", "within_limits"))
 
     @classmethod
     def _trusted(
@@ -297,13 +308,7 @@ class IKSolutionsBatch:
         shape = q.shape[:2]
         if len(self.labels) != shape[1]:
             raise SolverError(f"IKSolutionsBatch needs {shape[1]} slot labels; got {len(self.labels)}")
-        object.__setattr__(self, "q", _frozen_array(q))
-        refined = np.zeros(shape, bool) if self.refined is None else self.refined
-        object.__setattr__(self, "refined", _frozen_array(refined, bool).reshape(shape))
-        for name in ("valid", "singular", "within_limits"):
-            object.__setattr__(self, name, _frozen_array(getattr(self, name), bool).reshape(shape))
-        for name in ("position_error", "orientation_error"):
-            object.__setattr__(self, name, _frozen_array(getattr(self, name)).reshape(shape))
+        _freeze_fields(self, q, shape, ("valid", "singular", "within_limits"))
 
     def __len__(self) -> int:
         return int(self.q.shape[0])

@@ -28,6 +28,7 @@ __all__ = [
     "identity",
     "length_scale_of",
     "pose_errors_single",
+    "pose_gap_single",
     "restart_generator",
     "rotation_error_batch",
     "solve_spd",
@@ -99,8 +100,20 @@ def length_scale_of(chain: Chain) -> float:
     return total if total > 1e-9 else 1.0
 
 
-def pose_errors_single(tip: FloatArray, target: tuple[float, ...]) -> tuple[float, float]:
-    """Tip position error [m] and orientation error angle [rad], as :func:`pose_errors`."""
+def pose_gap_single(
+    tip: FloatArray, target: tuple[float, ...]
+) -> tuple[float, float, float, float, float, float, float]:
+    """The parts of the error of one tip pose against one target, in Python floats.
+
+    Args:
+        tip: ``(4, 4)`` tip pose (R, p).
+        target: The target's top three rows, flattened (12 floats): (R_d, p_d).
+
+    Returns:
+        ``(cos θ, ax, ay, az, dx, dy, dz)``: cos θ = (tr(R_d Rᵀ) − 1) / 2; a = sin θ · ω, the
+        axial vector of the antisymmetric part of R_d Rᵀ (so ‖a‖ = sin θ, but a vanishes at
+        θ = π); d = p_d − p [m].
+    """
     (a00, a01, a02, px), (a10, a11, a12, py), (a20, a21, a22, pz) = tip[:3].tolist()
     b00, b01, b02, qx, b10, b11, b12, qy, b20, b21, b22, qz = target
     cos_t = 0.5 * (
@@ -110,8 +123,14 @@ def pose_errors_single(tip: FloatArray, target: tuple[float, ...]) -> tuple[floa
     ax = (b20 * a10 + b21 * a11 + b22 * a12) - (b10 * a20 + b11 * a21 + b12 * a22)
     ay = (b00 * a20 + b01 * a21 + b02 * a22) - (b20 * a00 + b21 * a01 + b22 * a02)
     az = (b10 * a00 + b11 * a01 + b12 * a02) - (b00 * a10 + b01 * a11 + b02 * a12)
+    return cos_t, ax, ay, az, qx - px, qy - py, qz - pz
+
+
+def pose_errors_single(tip: FloatArray, target: tuple[float, ...]) -> tuple[float, float]:
+    """Tip position error [m] and orientation error angle [rad], as :func:`pose_errors`."""
+    cos_t, ax, ay, az, dx, dy, dz = pose_gap_single(tip, target)
     angle = math.atan2(0.5 * math.sqrt(ax * ax + ay * ay + az * az), cos_t)
-    return math.sqrt((qx - px) ** 2 + (qy - py) ** 2 + (qz - pz) ** 2), angle
+    return math.sqrt(dx**2 + dy**2 + dz**2), angle
 
 
 def damped_step(j: FloatArray, e: FloatArray, lam: float) -> FloatArray:

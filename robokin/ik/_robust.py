@@ -60,6 +60,7 @@ from ._lm import (
     TINY_SIN,
     damped_step,
     pose_errors_single,
+    pose_gap_single,
     restart_generator,
 )
 from ._lm import solve_spd_batch as _solve_spd_batch  # noqa: F401  (its former home; tests use it)
@@ -417,27 +418,18 @@ class RobustSolver(IKSolver):
             ``(e, orientation error [rad], position error [m])``: e is the masked error twist
             (ω, v/L), the norms cover only the constrained rows.
         """
-        (a00, a01, a02, px), (a10, a11, a12, py), (a20, a21, a22, pz) = tip[:3].tolist()
-        b00, b01, b02, qx, b10, b11, b12, qy, b20, b21, b22, qz = target
         # Rd Rᵀ: trace and antisymmetric part (= sin θ · ω).
-        cos_t = 0.5 * (
-            a00 * b00 + a01 * b01 + a02 * b02 + a10 * b10 + a11 * b11 + a12 * b12 + a20 * b20 + a21 * b21
-            + a22 * b22 - 1.0
-        )  # fmt: skip
-        ax = (b20 * a10 + b21 * a11 + b22 * a12) - (b10 * a20 + b11 * a21 + b12 * a22)
-        ay = (b00 * a20 + b01 * a21 + b02 * a22) - (b20 * a00 + b21 * a01 + b22 * a02)
-        az = (b10 * a00 + b11 * a01 + b12 * a02) - (b00 * a10 + b01 * a11 + b02 * a12)
+        cos_t, ax, ay, az, vx, vy, vz = pose_gap_single(tip, target)
         sin_t = 0.5 * math.sqrt(ax * ax + ay * ay + az * az)
         theta = math.atan2(sin_t, cos_t)
         if sin_t < TINY_SIN and cos_t < 0.0:
-            r_tip = np.array(((a00, a01, a02), (a10, a11, a12), (a20, a21, a22)))
-            r_target = np.array(((b00, b01, b02), (b10, b11, b12), (b20, b21, b22)))
+            r_tip = np.array(tip[:3, :3])
+            r_target = np.array(target).reshape(3, 4)[:, :3].copy()
             wx, wy, wz = _log_rotation_single(r_target @ r_tip.T)
         else:
             # ω θ = (θ / sin θ) · (sin θ · ω); θ / sin θ → 1 + θ²/6 at small angles.
             scale = 0.5 + theta * theta / 12.0 if theta < 1e-3 else 0.5 * theta / sin_t
             wx, wy, wz = scale * ax, scale * ay, scale * az
-        vx, vy, vz = qx - px, qy - py, qz - pz
         s = self._inv_length
         e = np.array((wx, wy, wz, vx * s, vy * s, vz * s))
         if self._full:

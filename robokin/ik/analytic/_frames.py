@@ -11,6 +11,7 @@ Everything here is arithmetic only (``+ - *``), so it works for floats and array
 
 from __future__ import annotations
 
+import types
 from typing import Any
 
 import numpy as np
@@ -48,43 +49,54 @@ def cs_mul(a: tuple[Any, Any], b: tuple[Any, Any]) -> tuple[Any, Any]:
     return (a[0] * b[0] - a[1] * b[1], a[0] * b[1] + a[1] * b[0])
 
 
-class Affine:
-    """A constant rigid map x ↦ R x + t, stored as 12 Python floats.
+class _RigidMap:
+    """The component arithmetic shared by :class:`Affine` and :class:`Target`: x ↦ R x + p.
 
-    For an axis frame F (local → base), ``F`` maps local coordinates to base coordinates and
-    ``F.inverse()`` base coordinates to local ones; ``A @ B`` applies B first.
+    R is held as its 9 entries ``r00`` … ``r22`` and p as ``p0``, ``p1``, ``p2``, each a float (a
+    constant map) or an array of the batch shape (target poses). Every method is written out in
+    ``+ - *`` so that it serves both.
     """
 
-    __slots__ = ("_r", "_t", "r00", "r01", "r02", "r10", "r11", "r12", "r20", "r21", "r22", "t0", "t1", "t2")
+    __slots__ = ("p0", "p1", "p2", "r00", "r01", "r02", "r10", "r11", "r12", "r20", "r21", "r22")
+    r00: Any
+    r01: Any
+    r02: Any
+    r10: Any
+    r11: Any
+    r12: Any
+    r20: Any
+    r21: Any
+    r22: Any
+    p0: Any
+    p1: Any
+    p2: Any
 
-    def __init__(self, rotation: FloatArray, translation: FloatArray | None = None) -> None:
-        r = np.array(rotation, dtype=np.float64).reshape(3, 3)
-        t = np.zeros(3) if translation is None else np.array(translation, dtype=np.float64).reshape(3)
-        self._r, self._t = r, t
-        (self.r00, self.r01, self.r02), (self.r10, self.r11, self.r12), (self.r20, self.r21, self.r22) = (
-            tuple(float(x) for x in row) for row in r
-        )
-        self.t0, self.t1, self.t2 = (float(x) for x in t)
+    _PER_CLASS = (
+        "point",
+        "vector",
+        "inverse_vector",
+        "turn_point",
+        "unturn_point",
+        "unturn_vectors",
+        "unturn_pair",
+    )
 
-    @property
-    def rotation(self) -> FloatArray:
-        """``(3, 3)`` R (a copy)."""
-        return self._r.copy()
-
-    def inverse(self) -> Affine:
-        """The inverse map, x ↦ Rᵀ(x − t)."""
-        return Affine(self._r.T, -self._r.T @ self._t)
-
-    def __matmul__(self, other: Affine) -> Affine:
-        return Affine(self._r @ other._r, self._r @ other._t + self._t)
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        # CPython specialises attribute reads per code object, for one type: a method shared by
+        # Affine and Target would see both and fall back to slow reads (about 7 % of a UR5
+        # solve on CPython 3.11). Each subclass gets its own copy of the code, seeing one type only.
+        super().__init_subclass__(**kwargs)
+        for name in _RigidMap._PER_CLASS:
+            f = getattr(_RigidMap, name)
+            setattr(cls, name, types.FunctionType(f.__code__.replace(), f.__globals__, name))
 
     def point(self, v: Vec) -> Vec:
-        """R v + t."""
+        """R v + p."""
         x, y, z = v
         return (
-            self.r00 * x + self.r01 * y + self.r02 * z + self.t0,
-            self.r10 * x + self.r11 * y + self.r12 * z + self.t1,
-            self.r20 * x + self.r21 * y + self.r22 * z + self.t2,
+            self.r00 * x + self.r01 * y + self.r02 * z + self.p0,
+            self.r10 * x + self.r11 * y + self.r12 * z + self.p1,
+            self.r20 * x + self.r21 * y + self.r22 * z + self.p2,
         )
 
     def vector(self, v: Vec) -> Vec:
@@ -96,47 +108,35 @@ class Affine:
             self.r20 * x + self.r21 * y + self.r22 * z,
         )
 
-    def turn_point(self, c: Any, s: Any, v: Vec) -> Vec:
-        """R Rz(θ) v + t: turn about the local z-axis, then map (one step of a chain)."""
+    def inverse_vector(self, v: Vec) -> Vec:
+        """Rᵀ v."""
         x, y, z = v
-        x, y = c * x - s * y, s * x + c * y
         return (
-            self.r00 * x + self.r01 * y + self.r02 * z + self.t0,
-            self.r10 * x + self.r11 * y + self.r12 * z + self.t1,
-            self.r20 * x + self.r21 * y + self.r22 * z + self.t2,
+            self.r00 * x + self.r10 * y + self.r20 * z,
+            self.r01 * x + self.r11 * y + self.r21 * z,
+            self.r02 * x + self.r12 * y + self.r22 * z,
         )
 
-    def unturn_point(self, c: Any, s: Any, v: Vec) -> Vec:
-        """R Rz(−θ) v + t."""
+    def turn_point(self, c: Any, s: Any, v: Vec) -> Vec:
+        """R Rz(θ) v + p: turn about the local z-axis, then map (one step of a chain)."""
         x, y, z = v
-        x, y = c * x + s * y, c * y - s * x
-        return (
-            self.r00 * x + self.r01 * y + self.r02 * z + self.t0,
-            self.r10 * x + self.r11 * y + self.r12 * z + self.t1,
-            self.r20 * x + self.r21 * y + self.r22 * z + self.t2,
-        )
+        return self.point((c * x - s * y, s * x + c * y, z))
+
+    def unturn_point(self, c: Any, s: Any, v: Vec) -> Vec:
+        """R Rz(−θ) v + p."""
+        x, y, z = v
+        return self.point((c * x + s * y, c * y - s * x, z))
 
     def unturn_vectors(self, c: Any, s: Any, u: Vec, v: Vec) -> tuple[Vec, Vec]:
         """R Rz(−θ) applied to two vectors at once."""
-        ux, uy, uz = u
-        vx, vy, vz = v
-        ux, uy = c * ux + s * uy, c * uy - s * ux
-        vx, vy = c * vx + s * vy, c * vy - s * vx
-        return (
-            (
-                self.r00 * ux + self.r01 * uy + self.r02 * uz,
-                self.r10 * ux + self.r11 * uy + self.r12 * uz,
-                self.r20 * ux + self.r21 * uy + self.r22 * uz,
-            ),
-            (
-                self.r00 * vx + self.r01 * vy + self.r02 * vz,
-                self.r10 * vx + self.r11 * vy + self.r12 * vz,
-                self.r20 * vx + self.r21 * vy + self.r22 * vz,
-            ),
+        (ux, uy, uz), (vx, vy, vz) = u, v
+        return self.vector((c * ux + s * uy, c * uy - s * ux, uz)), self.vector(
+            (c * vx + s * vy, c * vy - s * vx, vz)
         )
 
     def unturn_pair(self, c: Any, s: Any, p: Vec, v: Vec) -> tuple[Vec, Vec]:
-        """R Rz(−θ) p + t and R Rz(−θ) v: a point and a vector through one step of a chain."""
+        """R Rz(−θ) p plus the translation, and R Rz(−θ) v: a point and a vector through one step."""
+        # Written out (not point() and vector()): the UR5 solver's inner step, called per branch.
         (px, py, pz), (vx, vy, vz) = p, v
         px, py = c * px + s * py, c * py - s * px
         vx, vy = c * vx + s * vy, c * vy - s * vx
@@ -144,16 +144,57 @@ class Affine:
         r20, r21, r22 = self.r20, self.r21, self.r22
         return (
             (
-                r00 * px + r01 * py + r02 * pz + self.t0,
-                r10 * px + r11 * py + r12 * pz + self.t1,
-                r20 * px + r21 * py + r22 * pz + self.t2,
+                r00 * px + r01 * py + r02 * pz + self.p0,
+                r10 * px + r11 * py + r12 * pz + self.p1,
+                r20 * px + r21 * py + r22 * pz + self.p2,
             ),
             (r00 * vx + r01 * vy + r02 * vz, r10 * vx + r11 * vy + r12 * vz, r20 * vx + r21 * vy + r22 * vz),
         )
 
+
+def _compose(outer: _RigidMap, inner: _RigidMap) -> Target:
+    """The composition ``outer ∘ inner`` (inner first) as poses: R = R_o R_i, p = R_o p_i + p_o."""
+    out = Target.__new__(Target)
+    out.r00, out.r10, out.r20 = outer.vector((inner.r00, inner.r10, inner.r20))
+    out.r01, out.r11, out.r21 = outer.vector((inner.r01, inner.r11, inner.r21))
+    out.r02, out.r12, out.r22 = outer.vector((inner.r02, inner.r12, inner.r22))
+    out.p0, out.p1, out.p2 = outer.point((inner.p0, inner.p1, inner.p2))
+    return out
+
+
+class Affine(_RigidMap):
+    """A constant rigid map x ↦ R x + p, stored as 12 Python floats.
+
+    For an axis frame F (local → base), ``F`` maps local coordinates to base coordinates and
+    ``F.inverse()`` base coordinates to local ones; ``A @ B`` applies B first.
+    """
+
+    __slots__ = ("_p", "_r")
+
+    def __init__(self, rotation: FloatArray, translation: FloatArray | None = None) -> None:
+        r = np.array(rotation, dtype=np.float64).reshape(3, 3)
+        p = np.zeros(3) if translation is None else np.array(translation, dtype=np.float64).reshape(3)
+        self._r, self._p = r, p
+        (self.r00, self.r01, self.r02), (self.r10, self.r11, self.r12), (self.r20, self.r21, self.r22) = (
+            tuple(float(x) for x in row) for row in r
+        )
+        self.p0, self.p1, self.p2 = (float(x) for x in p)
+
+    @property
+    def rotation(self) -> FloatArray:
+        """``(3, 3)`` R (a copy)."""
+        return self._r.copy()
+
+    def inverse(self) -> Affine:
+        """The inverse map, x ↦ Rᵀ(x − p)."""
+        return Affine(self._r.T, -self._r.T @ self._p)
+
+    def __matmul__(self, other: Affine) -> Affine:
+        return Affine(self._r @ other._r, self._r @ other._p + self._p)
+
     def const_point(self, v: FloatArray) -> Vec:
-        """R v + t for a constant ``(3,)`` vector, as floats."""
-        return const(self._r @ np.asarray(v, dtype=np.float64) + self._t)
+        """R v + p for a constant ``(3,)`` vector, as floats."""
+        return const(self._r @ np.asarray(v, dtype=np.float64) + self._p)
 
     def const_vector(self, v: FloatArray) -> Vec:
         """R v for a constant ``(3,)`` vector, as floats."""
@@ -203,10 +244,10 @@ def axis_frame(direction: FloatArray, origin: FloatArray, x_hint: FloatArray | N
     return Affine(np.column_stack((x, np.cross(z, x), z)), origin)
 
 
-class Target:
+class Target(_RigidMap):
     """Target poses T_base_target in component form (9 rotation entries, 3 position entries)."""
 
-    __slots__ = ("p0", "p1", "p2", "r00", "r01", "r02", "r10", "r11", "r12", "r20", "r21", "r22")
+    __slots__ = ()
 
     def __init__(self, values: Any) -> None:
         """Build from the first 12 row-major entries (floats, or arrays of one batch shape)."""
@@ -215,101 +256,8 @@ class Target:
 
     def mapped(self, a: Affine) -> Target:
         """The same poses expressed through the constant map ``a`` (A T: e.g. in an axis frame)."""
-        out = Target.__new__(Target)
-        a00, a01, a02, a10, a11, a12 = a.r00, a.r01, a.r02, a.r10, a.r11, a.r12
-        a20, a21, a22 = a.r20, a.r21, a.r22
-        x, y, z = self.r00, self.r10, self.r20
-        out.r00, out.r10, out.r20 = (
-            a00 * x + a01 * y + a02 * z,
-            a10 * x + a11 * y + a12 * z,
-            a20 * x + a21 * y + a22 * z,
-        )
-        x, y, z = self.r01, self.r11, self.r21
-        out.r01, out.r11, out.r21 = (
-            a00 * x + a01 * y + a02 * z,
-            a10 * x + a11 * y + a12 * z,
-            a20 * x + a21 * y + a22 * z,
-        )
-        x, y, z = self.r02, self.r12, self.r22
-        out.r02, out.r12, out.r22 = (
-            a00 * x + a01 * y + a02 * z,
-            a10 * x + a11 * y + a12 * z,
-            a20 * x + a21 * y + a22 * z,
-        )
-        x, y, z = self.p0, self.p1, self.p2
-        out.p0 = a00 * x + a01 * y + a02 * z + a.t0
-        out.p1 = a10 * x + a11 * y + a12 * z + a.t1
-        out.p2 = a20 * x + a21 * y + a22 * z + a.t2
-        return out
+        return _compose(a, self)
 
     def composed(self, a: Affine) -> Target:
         """T A: the map ``a`` first, then the pose (e.g. a constant frame carried by the target)."""
-        out = Target.__new__(Target)
-        r00, r01, r02, r10, r11, r12 = self.r00, self.r01, self.r02, self.r10, self.r11, self.r12
-        r20, r21, r22 = self.r20, self.r21, self.r22
-        x, y, z = a.r00, a.r10, a.r20
-        out.r00, out.r10, out.r20 = (
-            r00 * x + r01 * y + r02 * z,
-            r10 * x + r11 * y + r12 * z,
-            r20 * x + r21 * y + r22 * z,
-        )
-        x, y, z = a.r01, a.r11, a.r21
-        out.r01, out.r11, out.r21 = (
-            r00 * x + r01 * y + r02 * z,
-            r10 * x + r11 * y + r12 * z,
-            r20 * x + r21 * y + r22 * z,
-        )
-        x, y, z = a.r02, a.r12, a.r22
-        out.r02, out.r12, out.r22 = (
-            r00 * x + r01 * y + r02 * z,
-            r10 * x + r11 * y + r12 * z,
-            r20 * x + r21 * y + r22 * z,
-        )
-        x, y, z = a.t0, a.t1, a.t2
-        out.p0 = r00 * x + r01 * y + r02 * z + self.p0
-        out.p1 = r10 * x + r11 * y + r12 * z + self.p1
-        out.p2 = r20 * x + r21 * y + r22 * z + self.p2
-        return out
-
-    def unturn_pair(self, c: Any, s: Any, p: Vec, v: Vec) -> tuple[Vec, Vec]:
-        """R Rz(−θ) p + p_T and R Rz(−θ) v (as :meth:`Affine.unturn_pair`, for the pose)."""
-        (px, py, pz), (vx, vy, vz) = p, v
-        px, py = c * px + s * py, c * py - s * px
-        vx, vy = c * vx + s * vy, c * vy - s * vx
-        r00, r01, r02, r10, r11, r12 = self.r00, self.r01, self.r02, self.r10, self.r11, self.r12
-        r20, r21, r22 = self.r20, self.r21, self.r22
-        return (
-            (
-                r00 * px + r01 * py + r02 * pz + self.p0,
-                r10 * px + r11 * py + r12 * pz + self.p1,
-                r20 * px + r21 * py + r22 * pz + self.p2,
-            ),
-            (r00 * vx + r01 * vy + r02 * vz, r10 * vx + r11 * vy + r12 * vz, r20 * vx + r21 * vy + r22 * vz),
-        )
-
-    def point(self, v: Vec) -> Vec:
-        """R v + p: a point given in target coordinates, in the base frame."""
-        x, y, z = v
-        return (
-            self.r00 * x + self.r01 * y + self.r02 * z + self.p0,
-            self.r10 * x + self.r11 * y + self.r12 * z + self.p1,
-            self.r20 * x + self.r21 * y + self.r22 * z + self.p2,
-        )
-
-    def vector(self, v: Vec) -> Vec:
-        """R v."""
-        x, y, z = v
-        return (
-            self.r00 * x + self.r01 * y + self.r02 * z,
-            self.r10 * x + self.r11 * y + self.r12 * z,
-            self.r20 * x + self.r21 * y + self.r22 * z,
-        )
-
-    def inverse_vector(self, v: Vec) -> Vec:
-        """Rᵀ v."""
-        x, y, z = v
-        return (
-            self.r00 * x + self.r10 * y + self.r20 * z,
-            self.r01 * x + self.r11 * y + self.r21 * z,
-            self.r02 * x + self.r12 * y + self.r22 * z,
-        )
+        return _compose(self, a)

@@ -106,7 +106,13 @@ class URType(ClosedFormSolver):
         self._tol_turn = tol * ideal.scale * ideal.scale
 
     def _reach_elbow(
-        self, ops: Ops, planar: Callable[[Any, Any], Any], loose: Any, c6: Any, s6: Any
+        self,
+        ops: Ops,
+        unturn6: Callable[..., Any],
+        at: tuple[Any, Any, Vec, Vec],
+        loose: Any,
+        c6: Any,
+        s6: Any,
     ) -> tuple[Any, Any]:
         """θ6 of a singular wrist, chosen so that the elbow can reach (where ``loose``).
 
@@ -117,9 +123,13 @@ class URType(ClosedFormSolver):
         reach although other values do not; then θ6 solves ‖x‖² = 2k₃, the elbow at the middle
         of its range (the root nearer the current θ6), or comes as close as the circle allows.
         """
-        n0, n90, n180 = (
-            sum(v * v for v in planar(c, s)[0]) for c, s in ((1.0, 0.0), (0.0, 1.0), (-1.0, 0.0))
-        )
+        c1, s1, p4, e2 = at
+
+        def distance2(c: float, s: float) -> Any:
+            x = self._f1_to_f2.unturn_pair(c1, s1, *unturn6(c, s, p4, e2))[0]
+            return x[0] * x[0] + x[1] * x[1] + x[2] * x[2]
+
+        n0, n90, n180 = distance2(1.0, 0.0), distance2(0.0, 1.0), distance2(-1.0, 0.0)
         mid = 0.5 * (n0 + n180)
         roots = ops.trig(0.5 * (n0 - n180), n90 - mid, 2.0 * self._eq3[2] - mid, self._tol_turn, c6, s6)
         ca, sa, _, _ = ops.pick(roots, 1.0)
@@ -168,17 +178,16 @@ class URType(ClosedFormSolver):
                 # 4. e^−[S₁]θ₁ T_e e^−[S₆]θ₆ e^−[S₅]θ₅ applied to axis 4's point and to F2's x-axis.
                 p4 = (c5 * pa0 + s5 * pb0 + pc0, c5 * pa1 + s5 * pb1 + pc1, c5 * pa2 + s5 * pb2 + pc2)
                 e2 = (c5 * ea0 + s5 * eb0 + ec0, c5 * ea1 + s5 * eb1 + ec1, c5 * ea2 + s5 * eb2 + ec2)
-
-                def planar(c6: Any, s6: Any, c1: Any = c1, s1: Any = s1, p4: Vec = p4, e2: Vec = e2) -> Any:
-                    return f1_to_f2.unturn_pair(c1, s1, *tip.unturn_pair(c6, s6, p4, e2))
-
-                (x0, x1, x2), (f0, f1, _) = planar(c6, s6)
+                (x0, x1, x2), (f0, f1, _) = f1_to_f2.unturn_pair(c1, s1, *tip.unturn_pair(c6, s6, p4, e2))
                 h = k3 - 0.5 * (x0 * x0 + x1 * x1 + x2 * x2)
-                loose = free6 & (abs(h) > r3)
-                if ops.some(loose):
-                    c6, s6 = self._reach_elbow(ops, planar, loose, c6, s6)
-                    (x0, x1, x2), (f0, f1, _) = planar(c6, s6)
-                    h = k3 - 0.5 * (x0 * x0 + x1 * x1 + x2 * x2)
+                if ops.some(free6):  # a singular wrist (rare): θ6 may have to let the elbow reach
+                    loose = free6 & (abs(h) > r3)
+                    if ops.some(loose):
+                        c6, s6 = self._reach_elbow(ops, tip.unturn_pair, (c1, s1, p4, e2), loose, c6, s6)
+                        (x0, x1, x2), (f0, f1, _) = f1_to_f2.unturn_pair(
+                            c1, s1, *tip.unturn_pair(c6, s6, p4, e2)
+                        )
+                        h = k3 - 0.5 * (x0 * x0 + x1 * x1 + x2 * x2)
                 elbow = ops.trig(a3, b3, h, tol3, *ref[2])
                 ok15, sing156 = ok1 & ok5, sing1 | sing5 | free6
                 for c3, s3, ok3, sing3 in ops.branches(elbow, 2):
