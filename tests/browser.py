@@ -18,8 +18,11 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
+import psutil
 import pytest
 
+#: The module the viewer's server process runs (how its command line is recognised).
+SERVER_MODULE = "robokin.viz._server_main"
 CHROMIUM = Path(os.environ.get("ROBOKIN_CHROMIUM", "/usr/bin/chromium"))
 CHROMEDRIVER = Path(os.environ.get("ROBOKIN_CHROMEDRIVER", "/usr/bin/chromedriver"))
 
@@ -36,6 +39,18 @@ FLAGS = (
     "--disable-sync",
     "--window-size=800,600",
 )
+
+
+def server_processes() -> list[psutil.Process]:
+    """Viewer servers started by this process or its children (zombies excluded)."""
+    found = []
+    for child in psutil.Process().children(recursive=True):
+        try:
+            if SERVER_MODULE in " ".join(child.cmdline()) and child.status() != psutil.STATUS_ZOMBIE:
+                found.append(child)
+        except psutil.NoSuchProcess:
+            continue
+    return found
 
 
 def _in_ci() -> bool:

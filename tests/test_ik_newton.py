@@ -15,6 +15,7 @@ from scipy.linalg import expm, logm
 
 from robokin import Chain, InputError, NotSE3Error, OptionError, ShapeError
 from robokin.ik import NewtonRaphson, newton_raphson, pose_errors
+from tests.reference import UR5_HOME, UR5_SPACE, UR5_TARGET, WAM_BODY, WAM_HOME, WAM_TARGET
 from tests.strategies import ad, hat6
 
 DEG = math.pi / 180.0
@@ -28,35 +29,6 @@ RRP_HOME = np.array([[-1.0, 0, 0, 0], [0, 1, 0, 6], [0, 0, -1, 2], [0, 0, 0, 1]]
 RRP_BODY = np.array([[0.0, 0, -1, 2, 0, 0], [0, 0, 0, 0, 1, 0], [0, 0, 1, 0, 0, 0.1]])
 RRP_SPACE = np.array([[0.0, 0, 1, 4, 0, 0], [0, 0, 0, 0, 1, 0], [0, 0, -1, -6, 0, -0.1]])
 RRP_TARGET = np.array([[0.0, 1, 0, -5], [1, 0, 0, 4], [0, 0, -1, 1.6858], [0, 0, 0, 1]])
-
-W1, W2, L1, L2, H1, H2 = 0.109, 0.082, 0.425, 0.392, 0.089, 0.095
-UR5_HOME = np.array([[-1.0, 0, 0, L1 + L2], [0, 0, 1, W1 + W2], [0, 1, 0, H1 - H2], [0, 0, 0, 1]])
-UR5_SPACE = np.array(
-    [
-        [0.0, 0, 1, 0, 0, 0],
-        [0, 1, 0, -H1, 0, 0],
-        [0, 1, 0, -H1, 0, L1],
-        [0, 1, 0, -H1, 0, L1 + L2],
-        [0, 0, -1, -W1, L1 + L2, 0],
-        [0, 1, 0, H2 - H1, 0, L1 + L2],
-    ]
-)
-UR5_TARGET = np.array([[0.0, 1, 0, -0.5], [0, 0, -1, 0.1], [-1, 0, 0, 0.1], [0, 0, 0, 1]])
-
-WL1, WL2, WL3, WW1 = 0.550, 0.300, 0.060, 0.045
-WAM_HOME = np.array([[1.0, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, WL1 + WL2 + WL3], [0, 0, 0, 1]])
-WAM_BODY = np.array(
-    [
-        [0.0, 0, 1, 0, 0, 0],
-        [0, 1, 0, WL1 + WL2 + WL3, 0, 0],
-        [0, 0, 1, 0, 0, 0],
-        [0, 1, 0, WL2 + WL3, 0, WW1],
-        [0, 0, 1, 0, 0, 0],
-        [0, 1, 0, WL3, 0, 0],
-        [0, 0, 1, 0, 0, 0],
-    ]
-)
-WAM_TARGET = np.array([[1.0, 0, 0, 0.5], [0, 1, 0, 0], [0, 0, 1, 0.4], [0, 0, 0, 1]])
 
 
 @pytest.fixture(scope="module")

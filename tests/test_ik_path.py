@@ -7,8 +7,8 @@ import pytest
 
 from robokin import Chain, InputError, ShapeError
 from robokin.ik import PathResult, loop_closure_error, pose_errors, solve_path
+from tests.reference import UR5_HOME, UR5_SPACE, WAM_BODY, WAM_HOME
 from tests.strategies import poe_fk
-from tests.test_ik_newton import UR5_HOME, UR5_SPACE, WAM_BODY, WAM_HOME
 
 TOL = 1e-6
 

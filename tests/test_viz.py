@@ -28,7 +28,7 @@ import psutil
 import pytest
 import trimesh
 import yourdfpy
-from browser import require_viz_extra
+from browser import require_viz_extra, server_processes
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -50,7 +50,6 @@ from robokin.viz._wire import encode_frame, read_frame
 from tests.reference import UR5_HOME, UR5_SPACE
 
 REPO = Path(__file__).resolve().parents[1]
-SERVER_MODULE = "robokin.viz._server_main"
 ROBOTS = robokin.robots.names()
 
 # --------------------------------------------------------------------------- helpers
@@ -66,18 +65,6 @@ def run_python(code: str, timeout: float = 60.0) -> subprocess.CompletedProcess[
         env=env,
         cwd=str(REPO),
     )
-
-
-def server_processes() -> list[psutil.Process]:
-    """Viewer servers started by this process (direct children)."""
-    found = []
-    for child in psutil.Process().children(recursive=True):
-        try:
-            if SERVER_MODULE in " ".join(child.cmdline()) and child.status() != psutil.STATUS_ZOMBIE:
-                found.append(child)
-        except psutil.NoSuchProcess:
-            continue
-    return found
 
 
 def gone(pid: int, timeout: float = 10.0) -> bool:

@@ -15,10 +15,9 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-import psutil
 import pytest
 import yourdfpy
-from browser import chromium, png_pixels, require_viz_extra, severe_console_entries
+from browser import chromium, png_pixels, require_viz_extra, server_processes, severe_console_entries
 
 require_viz_extra()  # before anything that needs the viz extra
 
@@ -27,7 +26,6 @@ from robokin import Chain, se3_exp
 from robokin.viz import Viewer
 from tests.reference import UR5_HOME, UR5_SPACE
 
-SERVER_MODULE = "robokin.viz._server_main"
 Q0 = np.array([0.4, -0.6, 0.5, 0.3, 0.7, -0.2])
 Q1 = np.array([-0.8, 0.3, -0.9, -0.5, 0.4, 1.1])
 
@@ -100,17 +98,6 @@ def eventually(check: Callable[[], Any], timeout: float = 15.0) -> Any:
 def load_page(driver: Any, url: str) -> None:
     driver.get(url)
     driver.execute_script(JS_FIND)
-
-
-def server_processes() -> list[psutil.Process]:
-    found = []
-    for child in psutil.Process().children(recursive=True):
-        try:
-            if SERVER_MODULE in " ".join(child.cmdline()) and child.status() != psutil.STATUS_ZOMBIE:
-                found.append(child)
-        except psutil.NoSuchProcess:
-            continue
-    return found
 
 
 @pytest.fixture(scope="module")
