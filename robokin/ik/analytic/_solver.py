@@ -98,15 +98,17 @@ class _Found(NamedTuple):
     iterations: np.ndarray
 
 
-def _distances(d: FloatArray) -> FloatArray:
+def _distances(d: FloatArray, huge: bool = True) -> FloatArray:
     """A monotone measure of ‖d‖ along the last axis that cannot overflow (any finite d).
 
     ‖d‖² itself, or (‖d‖/m)² with m the largest |dₖ| of the whole array when that exceeds
     1e100 (a seed far beyond any joint range): only the order of the distances matters.
+    ``huge=False`` says the caller knows every |dₖ| is far below that (skips the test).
     """
-    m = float(np.max(np.abs(d), initial=0.0))
-    if m > 1e100:
-        d = d / m
+    if huge:
+        m = float(np.max(np.abs(d), initial=0.0))
+        if m > 1e100:
+            d = d / m
     out: FloatArray = (d * d).sum(axis=-1)
     return out
 
@@ -726,7 +728,8 @@ class ClosedFormSolver(AnalyticSolver):
                 message="the target is out of reach: no closed-form solution exists",
             )
         q = self._limits.nearest(found.q, start)
-        dist = _distances(q - start)
+        # Solutions are bounded by the arm's geometry: only a seed can make the distances overflow.
+        dist = _distances(q - start, huge=ref is not None and max(map(abs, start.tolist())) > 1e100)
         within = found.within
         best = int(np.argmin(np.where(within, dist, np.inf)))
         if not within[best]:  # no solution within the limits: the nearest of all
