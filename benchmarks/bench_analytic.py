@@ -11,6 +11,10 @@ the batch size). Figures are medians of repeated runs on a shared machine: compa
 * Completeness: for N random configurations q within the limits, the share of poses fk(q) whose
   solutions include q (revolute joints modulo 2π, to 1e-9), and the largest pose error of any
   returned solution, measured with ``Chain.fk`` (not with the solver's own check).
+* Singular wrists: configurations with θ5 at (0, π) or within 1e-7 / 1e-6 rad of the wrist
+  singularity: the share of targets with solutions, of in-limit targets that ``solve_batch``
+  solves within the limits, of targets whose solutions include q to 1e-7 (near a singularity
+  θ4 and θ6 are determined only to ~1e-16/|θ5|), the mean number of solutions and the worst error.
 """
 
 from __future__ import annotations
@@ -21,10 +25,11 @@ import numpy as np
 
 import robokin.robots
 from benchmarks._common import median_seconds, table
-from robokin.ik import get_solver
+from robokin.ik import IKSolutionsBatch, get_solver
 
 TIMED = ("puma560", "ur5")
 COMPLETE = ("puma560", "stanford", "ur5", "planar2r", "planar3r")
+SINGULAR = ("puma560", "stanford", "ur5")
 TARGETS = {"single": 50.0, "batched": 5.0, "complete": 99.99, "error": 1e-9}
 
 
@@ -34,17 +39,16 @@ def random_q(chain: robokin.Chain, rng: np.random.Generator, n: int) -> np.ndarr
     return rng.uniform(lo, hi, (n, chain.dof))
 
 
-def completeness(name: str, n: int, rng: np.random.Generator) -> tuple[float, float, float]:
-    """(share of q found [%], largest position error [m], largest orientation error [rad])."""
-    chain = robokin.robots.load(name)
-    solver = get_solver(chain.analytic_solver).for_chain(chain)
-    q = random_q(chain, rng, n)
-    T = chain.fk(q)
-    found = solver.solve_all_batch(T)
+def joint_gaps(chain: robokin.Chain, found: IKSolutionsBatch, q: np.ndarray) -> np.ndarray:
+    """Per target, the smallest largest-joint difference of a valid solution from ``q`` (mod 2π)."""
     revolute = np.array([t is robokin.JointType.REVOLUTE for t in chain.joint_types])
     d = found.q - q[:, None, :]
     d[..., revolute] = (d[..., revolute] + np.pi) % (2 * np.pi) - np.pi
-    gap = np.where(found.valid, np.abs(d).max(axis=-1), np.inf).min(axis=1)
+    return np.where(found.valid, np.abs(np.nan_to_num(d, nan=np.inf)).max(axis=-1), np.inf).min(axis=1)
+
+
+def worst_errors(chain: robokin.Chain, found: IKSolutionsBatch, T: np.ndarray, position_only: bool):
+    """(largest position error [m], largest orientation error [rad]) of any valid solution, by fk."""
     rows, slots = np.nonzero(found.valid)
     tip = chain.fk(found.q[rows, slots])
     dp = np.linalg.norm(tip[:, :3, 3] - T[rows, :3, 3], axis=-1)
@@ -52,9 +56,54 @@ def completeness(name: str, n: int, rng: np.random.Generator) -> tuple[float, fl
     cos = np.clip((np.trace(r, axis1=-2, axis2=-1) - 1.0) / 2.0, -1.0, 1.0)
     skew = np.stack((r[:, 2, 1] - r[:, 1, 2], r[:, 0, 2] - r[:, 2, 0], r[:, 1, 0] - r[:, 0, 1]), axis=-1)
     dw = np.arctan2(0.5 * np.linalg.norm(skew, axis=-1), cos)
-    if solver.position_only:
+    if position_only:
         dw = np.zeros_like(dw)
-    return 100.0 * float(np.mean(gap <= 1e-9)), float(dp.max()), float(dw.max())
+    return float(dp.max(initial=0.0)), float(dw.max(initial=0.0))
+
+
+def completeness(name: str, n: int, rng: np.random.Generator) -> tuple[float, float, float]:
+    """(share of q found [%], largest position error [m], largest orientation error [rad])."""
+    chain = robokin.robots.load(name)
+    solver = get_solver(chain.analytic_solver).for_chain(chain)
+    q = random_q(chain, rng, n)
+    T = chain.fk(q)
+    found = solver.solve_all_batch(T)
+    dp, dw = worst_errors(chain, found, T, solver.position_only)
+    return 100.0 * float(np.mean(joint_gaps(chain, found, q) <= 1e-9)), dp, dw
+
+
+def singular_rows(n: int, rng: np.random.Generator) -> list[list[str]]:
+    """Targets with the wrist at (θ5 = 0, π) or near (1e-7, 1e-6 rad) its singularity."""
+    rows = []
+    for name in SINGULAR:
+        chain = robokin.robots.load(name)
+        solver = get_solver(chain.analytic_solver).for_chain(chain)
+        for theta5 in (0.0, np.pi, 1e-7, 1e-6):
+            if not chain.lower[4] <= theta5 <= chain.upper[4]:
+                continue
+            q = random_q(chain, rng, n)
+            q[:, 4] = theta5
+            inside = np.all((q >= chain.lower) & (q <= chain.upper), axis=1)
+            T = chain.fk(q)
+            found = solver.solve_all_batch(T)
+            nearest = solver.solve_batch(T)
+            dp, dw = worst_errors(chain, found, T, False)
+            rows.append(
+                [
+                    name,
+                    f"{theta5:.3g}",
+                    f"{100.0 * np.mean(found.valid.any(axis=1)):.2f}",
+                    f"{100.0 * np.mean(np.asarray(nearest.success)[inside]):.2f}",
+                    # at θ5 = 0 or π a joint is free: the answer is a representative, not q itself
+                    f"{100.0 * np.mean(joint_gaps(chain, found, q) <= 1e-7):.2f}"
+                    if theta5 % np.pi
+                    else "(free joint)",
+                    f"{found.valid.sum(axis=1).mean():.2f}",
+                    f"{dp:.1e}",
+                    f"{dw:.1e}",
+                ]
+            )
+    return rows
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -130,6 +179,23 @@ def main(argv: list[str] | None = None) -> None:
                 "target",
             ],
             rows,
+        )
+    )
+    print()
+    print(
+        table(
+            f"singular and near-singular wrists, {min(args.batch, 2000)} random configurations each",
+            [
+                "robot",
+                "θ5 [rad]",
+                "solved [%]",
+                "ik in limits [%]",
+                "q found to 1e-7 [%]",
+                "solutions",
+                "max position error [m]",
+                "max orientation error [rad]",
+            ],
+            singular_rows(min(args.batch, 2000), rng),
         )
     )
 

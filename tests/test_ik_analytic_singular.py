@@ -255,3 +255,41 @@ def test_arms_of_any_size_are_recognised_and_solved(name: str, factor: float) ->
         assert (dp <= 1e-12 * max(factor, 1.0) + 1e-9 * factor).all()
         if not solver.position_only:
             assert (dw <= TOL).all()
+
+
+# ------------------------------------------------------------------------ regressions (found while hardening)
+
+
+def test_regression_ur_singular_target_with_an_unreachable_reference_theta6() -> None:
+    chain = robokin.robots.load("ur5")
+    q = np.array([2.6074662, -6.26810964, 0.04227284, -0.79586529, 0.0, -2.19983561])  # θ5 = 0
+    target = chain.fk(q)
+    found = chain.ik_all(target)
+    assert len(found) > 0  # was 0: θ6 = 0 put axis 4 out of the elbow's reach
+    check_all(chain, found, target)
+    assert chain.ik(target).success
+
+
+def test_regression_ur_singular_target_keeps_its_shoulder_branch() -> None:
+    chain = robokin.robots.load("ur5")
+    q = np.array([0.3, -0.7, 0.3, 0.4, 0.0, 0.6])
+    assert "lefty" in {label[0] for label in chain.ik_all(chain.fk(q)).labels}  # was righty only
+
+
+def test_regression_ur_near_singular_target_keeps_eight_branches() -> None:
+    chain = robokin.robots.load("ur5")
+    q = np.array([0.3, -0.7, 0.9, 0.4, 1e-6, 0.6])
+    found = chain.ik_all(chain.fk(q))
+    assert len(found) == 8  # was 4: merged wrist roots missed the target by 1e-6 rad
+    check_all(chain, found, chain.fk(q))
+
+
+def test_regression_stanford_singular_target_within_the_limits() -> None:
+    chain = robokin.robots.load("stanford")
+    q = np.array([-1.32073782, 2.89471412, 0.84581343, -0.44538479, 0.0, -2.72424608])
+    assert np.all(q >= chain.lower)
+    assert np.all(q <= chain.upper)
+    result = chain.ik(chain.fk(q))
+    assert result.success  # was "no closed-form solution within the joint limits"
+    assert np.all(result.q >= chain.lower - 1e-10)
+    assert np.all(result.q <= chain.upper + 1e-10)
