@@ -44,8 +44,11 @@ class AnalyticSettings:
             scale in m) and ``exact_tolerance`` [rad or m] (1e-10; larger deviations make the
             match approximate and the answers refined).
         singularity_tolerance: Relative tolerance (default 1e-12) under which a root counts as
-            double (an arm stretched to the edge of its workspace) or free (two aligned axes):
-            such solutions are reported once and flagged singular. A refined answer
+            near-double (an arm within about 1e-6 of the edge of its workspace, a wrist within
+            1e-6 rad of aligning two axes): such solutions are flagged singular and polished by
+            Newton–Raphson; roots that agree to rounding error (1e-3 of the tolerance) are
+            reported once, and a free joint (exactly aligned axes) takes its reference value.
+            A refined answer
             (approximate geometry) is flagged singular when the smallest singular value of the
             true chain's task Jacobian is below √singularity_tolerance times the largest.
         limit_tolerance: Slack [rad or m] (default 1e-10) allowed outside the joint limits.
