@@ -154,11 +154,24 @@ class _RigidMap:
 
 def _compose(outer: _RigidMap, inner: _RigidMap) -> Target:
     """The composition ``outer ∘ inner`` (inner first) as poses: R = R_o R_i, p = R_o p_i + p_o."""
+    # Written out (not vector() and point() per column): called once or twice per solve.
+    o00, o01, o02, o10, o11, o12 = outer.r00, outer.r01, outer.r02, outer.r10, outer.r11, outer.r12
+    o20, o21, o22 = outer.r20, outer.r21, outer.r22
+    i00, i01, i02, i10, i11, i12 = inner.r00, inner.r01, inner.r02, inner.r10, inner.r11, inner.r12
+    i20, i21, i22, x, y, z = inner.r20, inner.r21, inner.r22, inner.p0, inner.p1, inner.p2
     out = Target.__new__(Target)
-    out.r00, out.r10, out.r20 = outer.vector((inner.r00, inner.r10, inner.r20))
-    out.r01, out.r11, out.r21 = outer.vector((inner.r01, inner.r11, inner.r21))
-    out.r02, out.r12, out.r22 = outer.vector((inner.r02, inner.r12, inner.r22))
-    out.p0, out.p1, out.p2 = outer.point((inner.p0, inner.p1, inner.p2))
+    out.r00 = o00 * i00 + o01 * i10 + o02 * i20
+    out.r10 = o10 * i00 + o11 * i10 + o12 * i20
+    out.r20 = o20 * i00 + o21 * i10 + o22 * i20
+    out.r01 = o00 * i01 + o01 * i11 + o02 * i21
+    out.r11 = o10 * i01 + o11 * i11 + o12 * i21
+    out.r21 = o20 * i01 + o21 * i11 + o22 * i21
+    out.r02 = o00 * i02 + o01 * i12 + o02 * i22
+    out.r12 = o10 * i02 + o11 * i12 + o12 * i22
+    out.r22 = o20 * i02 + o21 * i12 + o22 * i22
+    out.p0 = o00 * x + o01 * y + o02 * z + outer.p0
+    out.p1 = o10 * x + o11 * y + o12 * z + outer.p1
+    out.p2 = o20 * x + o21 * y + o22 * z + outer.p2
     return out
 
 

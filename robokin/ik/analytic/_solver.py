@@ -113,6 +113,9 @@ def _distances(d: FloatArray, huge: bool = True) -> FloatArray:
     return out
 
 
+_chained = itertools.chain.from_iterable
+
+
 def _frozen(array: Any) -> Any:
     array.setflags(write=False)
     return array
@@ -180,6 +183,7 @@ class ClosedFormSolver(AnalyticSolver):
         # Read-only arrays shared by the answers of one target: all-False flags, 0 iterations.
         self._no_flags = [_frozen(np.zeros(k, bool)) for k in range(len(self.branches) + 1)]
         self._no_iterations = [_frozen(np.zeros(k, np.int64)) for k in range(len(self.branches) + 1)]
+        self._all_slots = tuple(range(len(self.branches)))
         empty = _frozen(np.zeros(0))
         self._nothing = _Found(
             (),
@@ -278,20 +282,24 @@ class ClosedFormSolver(AnalyticSolver):
         """
         leaves: list[Leaf] = []
         self._tree(self._scalar, Target(T.ravel().tolist()), self._refs(ref), leaves.append)
-        rows, slots, flags = [], [], []
-        for k, (leaf, ok, flag) in enumerate(leaves):
-            if ok:
-                rows.append(leaf)
-                slots.append(k)
-                flags.append(flag)
-        if not rows:
+        kept = [leaf for leaf in leaves if leaf[1]]
+        count = len(kept)
+        if not count:
             return self._nothing
-        values = np.array(rows, dtype=np.float64)
+        if count == len(leaves):
+            slots = self._all_slots
+        else:
+            slots = tuple(k for k, leaf in enumerate(leaves) if leaf[1])
+        flags = [leaf[2] for leaf in kept]
+        flagged = any(flags)
+        # One flat pass over the floats (faster than np.array of a list of tuples).
+        width = 2 * self._n
+        flat = _chained([leaf[0] for leaf in kept])
+        values = np.fromiter(flat, np.float64, count * width).reshape(count, width)
         # Adding 0.0 turns a sine of −0.0 into +0.0, so that atan2 gives (−π, π], never −π.
         q = np.arctan2(values[:, 1::2] + 0.0, values[:, 0::2])
         if self._prismatic.size:
             q[:, self._prismatic] = values[:, 2 * self._prismatic]
-        count = len(rows)
         refined, iterations = self._no_flags[count], self._no_iterations[count]
         converged = None
         if self.approximate:
@@ -302,21 +310,22 @@ class ClosedFormSolver(AnalyticSolver):
             self._refine(T[None], q[None], converged, singular, refined, iterations)
             singular, refined, iterations, converged = singular[0], refined[0], iterations[0], converged[0]
             values = interleave(q)
-        elif any(flags):
+        elif flagged:
             singular = _frozen(np.array(flags, dtype=bool))
             self._polish(T[None], q[None], singular[None])
             values = interleave(q)
         else:
             singular = self._no_flags[count]
-        q, within = self._limits.wrap(q, principal=converged is None and not any(flags))
-        if any(flags) and not within.all():
+        q, within = self._limits.wrap(q, principal=converged is None and not flagged)
+        if flagged and not within.all():
             q, within = q.copy(), within.copy()
             if self._slide(T[None], q[None], (singular & ~within)[None], within[None]):
                 values = interleave(q)
         norms = self._check.norms(values, q, T[:3])
         reached = norms <= self._bounds
-        polished = converged is None and any(flags)
-        if converged is None and not polished and reached.all():
+        polished = converged is None and flagged
+        # count_nonzero: a much cheaper "all" than a ufunc reduction on a few values.
+        if converged is None and not polished and np.count_nonzero(reached) == reached.size:
             if self._small_angles:  # θ = 2 asin(‖ΔR‖_F/(2√2)) = ‖ΔR‖_F/√2 to a relative θ²/24 ≤ 5e-12
                 ori = norms[:, 1] * _INV_SQRT2
             else:

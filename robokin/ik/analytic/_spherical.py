@@ -219,6 +219,7 @@ class PumaType(ClosedFormSolver):
         f1_to_f2, f2_to_f3, f3_to_f4 = self._f1_to_f2, self._f2_to_f3, self._f3_to_f4
         wa0, wa1, wa2, wb0, wb1, wb2, wc0, wc1, wc2 = self._w_f2
         tol_turn, wrist = self._tol_turn, self._wr.solve
+        (r2c, r2s), (r3c, r3s) = ref[1], ref[2]  # unpacked once, not per call in the loops
         if self._mode == "elbow":
             bx, by, bz = self._b
             u0, u1, u2 = u
@@ -229,10 +230,10 @@ class PumaType(ClosedFormSolver):
             for c1, s1, ok1, sing1 in ops.branches(shoulder, 0):
                 v0, v1, v2 = f1_to_f2.unturn_point(c1, s1, u)  # the wrist centre from axis 2, in F2
                 ya1, yb1 = f1_to_f2.unturn_vectors(c1, s1, ya, yb)  # R₁ᵀ applied to R_w's columns
-                elbow = ops.trig(a, b, k - 0.5 * (v0 * v0 + v1 * v1 + v2 * v2), tol3, *ref[2])
+                elbow = ops.trig(a, b, k - 0.5 * (v0 * v0 + v1 * v1 + v2 * v2), tol3, r3c, r3s)
                 for c3, s3, ok3, sing3 in ops.branches(elbow, 1):
                     c2, s2, free2 = ops.angle(
-                        c3 * wa0 + s3 * wb0 + wc0, c3 * wa1 + s3 * wb1 + wc1, v0, v1, tol_turn, *ref[1]
+                        c3 * wa0 + s3 * wb0 + wc0, c3 * wa1 + s3 * wb1 + wc1, v0, v1, tol_turn, r2c, r2s
                     )
                     # R₃ᵀR₂ᵀ applied to R_w's columns (given in F2), then the wrist.
                     c23, s23 = c2 * c3 - g3 * s2 * s3, s2 * c3 + g3 * c2 * s3
@@ -240,7 +241,7 @@ class PumaType(ClosedFormSolver):
                     head = (c1, s1, c2, s2, c3, s3)
                     wrist(ops, ya3, yb3, ref, 2, emit, head, ok1 & ok3, sing1 | sing3 | free2)
         else:
-            elbow = ops.trig(a, b, k - 0.5 * dot(u, u), tol3, *ref[2])
+            elbow = ops.trig(a, b, k - 0.5 * dot(u, u), tol3, r3c, r3s)
             sp2, ref12 = self._shoulder, (*ref[0], *ref[1])
             for c3, s3, ok3, sing3 in ops.branches(elbow, 0):
                 x = (c3 * wa0 + s3 * wb0 + wc0, c3 * wa1 + s3 * wb1 + wc1, c3 * wa2 + s3 * wb2 + wc2)

@@ -165,15 +165,18 @@ class URType(ClosedFormSolver):
         pa0, pa1, pa2, pb0, pb1, pb2, pc0, pc1, pc2 = self._p4_f6
         ea0, ea1, ea2, eb0, eb1, eb2, ec0, ec1, ec2 = self._e_f6
         wa0, wa1, _, wb0, wb1, _, wc0, wc1, _ = self._w3_f2
+        # The references unpacked once (not per call in the loops).
+        (r2c, r2s), (r3c, r3s), (r5c, r5s), (r6c, r6s) = ref[1], ref[2], ref[4], ref[5]
+        b1, base_to_f6, tol5 = self._b1, self._base_to_f6, self._tol5
         for c1, s1, ok1, sing1 in ops.branches(shoulder, 0):
             # 2. θ5 from g = (R₁ b)·(R_e ω₆).
-            wrist = ops.trig(a5, b5, c1 * ga + s1 * gb + gc - k5, self._tol5, *ref[4])
+            wrist = ops.trig(a5, b5, c1 * ga + s1 * gb + gc - k5, tol5, r5c, r5s)
             # 3. y = Mᵣ R_tᵀ R₁ b, in F6.
-            y = self._base_to_f6.vector(t1.inverse_vector(turn(c1, s1, self._b1)))
+            y0, y1, _ = base_to_f6.vector(t1.inverse_vector(turn(c1, s1, b1)))
             for c5, s5, ok5, sing5 in ops.branches(wrist, 1):
                 # R₅ᵀ b in F6 (x, y), and θ6 turning it onto y.
                 c6, s6, free6 = ops.angle(
-                    y[0], y[1], c5 * ba0 + s5 * bb0 + bc0, c5 * ba1 + s5 * bb1 + bc1, tol, *ref[5]
+                    y0, y1, c5 * ba0 + s5 * bb0 + bc0, c5 * ba1 + s5 * bb1 + bc1, tol, r6c, r6s
                 )
                 # 4. e^−[S₁]θ₁ T_e e^−[S₆]θ₆ e^−[S₅]θ₅ applied to axis 4's point and to F2's x-axis.
                 p4 = (c5 * pa0 + s5 * pb0 + pc0, c5 * pa1 + s5 * pb1 + pc1, c5 * pa2 + s5 * pb2 + pc2)
@@ -188,11 +191,11 @@ class URType(ClosedFormSolver):
                             c1, s1, *tip.unturn_pair(c6, s6, p4, e2)
                         )
                         h = k3 - 0.5 * (x0 * x0 + x1 * x1 + x2 * x2)
-                elbow = ops.trig(a3, b3, h, tol3, *ref[2])
+                elbow = ops.trig(a3, b3, h, tol3, r3c, r3s)
                 ok15, sing156 = ok1 & ok5, sing1 | sing5 | free6
                 for c3, s3, ok3, sing3 in ops.branches(elbow, 2):
                     c2, s2, free2 = ops.angle(
-                        c3 * wa0 + s3 * wb0 + wc0, c3 * wa1 + s3 * wb1 + wc1, x0, x1, tol_turn, *ref[1]
+                        c3 * wa0 + s3 * wb0 + wc0, c3 * wa1 + s3 * wb1 + wc1, x0, x1, tol_turn, r2c, r2s
                     )
                     # θ4 = g4 (φ − g2 θ2 − g3 θ3), φ the turn of F2's x-axis about b, as (cos, sin).
                     h0, h1 = f0 * c2 + g2 * f1 * s2, f1 * c2 - g2 * f0 * s2

@@ -73,7 +73,8 @@ class StackedCheck:
             values: ``(M, 2n)`` (cos θ, sin θ) per joint, interleaved (unused for prismatic joints).
             q: ``(M, n)`` joint values (for prismatic joints and screw pitches).
         """
-        a = values @ self._cs + self._one
+        a = values @ self._cs
+        a += self._one
         if self._linear is not None:
             a += q @ self._linear
         n, half = self._n, self._half
@@ -94,9 +95,12 @@ class StackedCheck:
             q: As for :meth:`tips`.
             target: ``(3, 4)`` or ``(M, 3, 4)`` tops [R | p] of the target poses.
         """
-        d = self.tips(values, q) - target
-        roots: FloatArray = np.sqrt((d * d).reshape(-1, 12) @ _SPLIT)
-        return roots
+        # In place on the fresh arrays: fewer temporaries, the same arithmetic.
+        d = self.tips(values, q)
+        d -= target
+        np.square(d, out=d)
+        roots: FloatArray = d.reshape(-1, 12) @ _SPLIT
+        return np.sqrt(roots, out=roots)
 
     def errors(self, values: FloatArray, q: FloatArray, target: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Position [m] and orientation [rad] errors of ``(M,)`` rows (arguments as for :meth:`norms`)."""
