@@ -368,8 +368,9 @@ def solve_family(
     check_answers(arm, found, T, position_only=position_only, n_max=len(solver.branches))
     if approximate:
         assert np.asarray(found.refined).all()
-    else:
-        assert not np.asarray(found.refined).any()
+    else:  # exact answers are polished only near a singularity, where the closed form loses digits
+        for row in np.asarray(found.q)[np.asarray(found.refined)]:
+            assert task_rank_deficiency(arm.screws, arm.home, row, position_only) < 1e-3
     # The batched paths agree: one target (floats) and nine (numpy arrays, 8 more random targets).
     others = [
         reference_fk(arm.screws, arm.home, row)

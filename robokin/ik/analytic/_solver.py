@@ -73,6 +73,8 @@ _TINY = 1e-300
 # tolerances) under which it counts as polished: 1e-6 of the default tolerances, ~1e-12.
 _POLISH_STEPS = 3
 _POLISHED = 1e-6
+# Leaves whose errors exceed this fraction of the tolerances (1e-10 by default) are polished.
+_SHARP = 1e-4
 # Largest difference of two unit screws (moments relative to the arm's scale) on one line: a
 # shift of the free pair along axes this close moves the tip by under 1e-10 per radian.
 _COINCIDENT = 1e-10
@@ -179,6 +181,8 @@ class ClosedFormSolver(AnalyticSolver):
         # Acceptance of a solution: bounds on ‖p − p_target‖ [m] and ‖R − R_target‖_F.
         rotation_bound = math.inf if self.position_only else frobenius_bound(settings.orientation_tolerance)
         self._bounds = _frozen(np.array([settings.position_tolerance, rotation_bound]))
+        self._sharp = _frozen(self._bounds * _SHARP)
+        self._sharp_angle = math.inf if self.position_only else settings.orientation_tolerance * _SHARP
         self._small_angles = not self.position_only and settings.orientation_tolerance <= 1e-5
         # Read-only arrays shared by the answers of one target: all-False flags, 0 iterations.
         self._no_flags = [_frozen(np.zeros(k, bool)) for k in range(len(self.branches) + 1)]
@@ -312,20 +316,17 @@ class ClosedFormSolver(AnalyticSolver):
             values = interleave(q)
         elif flagged:
             singular = _frozen(np.array(flags, dtype=bool))
-            self._polish(T[None], q[None], singular[None])
-            values = interleave(q)
         else:
             singular = self._no_flags[count]
-        q, within = self._limits.wrap(q, principal=converged is None and not flagged)
+        q, within = self._limits.wrap(q, principal=converged is None)
         if flagged and not within.all():
             q, within = q.copy(), within.copy()
             if self._slide(T[None], q[None], (singular & ~within)[None], within[None]):
                 values = interleave(q)
         norms = self._check.norms(values, q, T[:3])
-        reached = norms <= self._bounds
-        polished = converged is None and flagged
+        sharp = norms <= self._sharp
         # count_nonzero: a much cheaper "all" than a ufunc reduction on a few values.
-        if converged is None and not polished and np.count_nonzero(reached) == reached.size:
+        if converged is None and np.count_nonzero(sharp) == sharp.size:  # all exact: all reached
             if self._small_angles:  # θ = 2 asin(‖ΔR‖_F/(2√2)) = ‖ΔR‖_F/√2 to a relative θ²/24 ≤ 5e-12
                 ori = norms[:, 1] * _INV_SQRT2
             else:
@@ -341,7 +342,16 @@ class ClosedFormSolver(AnalyticSolver):
                 refined,
                 iterations,
             )
-        keep = reached.all(axis=1)
+        polished = False
+        if converged is None:  # exact geometry, but some leaves are off (near a singularity)
+            refined, iterations = np.zeros(count, bool), np.zeros(count, np.int64)
+            loose = ~sharp.all(axis=1)
+            if self._polish(T[None], q[None], loose[None], refined[None], iterations[None]):
+                polished = True
+                q, within = self._limits.wrap(q)
+                values = interleave(q)
+                norms = self._check.norms(values, q, T[:3])
+        keep = (norms <= self._bounds).all(axis=1)
         if converged is not None:
             keep &= converged
         if converged is not None or polished:  # refined leaves may meet: list each solution once
@@ -374,16 +384,18 @@ class ClosedFormSolver(AnalyticSolver):
         if self.approximate:
             self._refine(T, q, ok, singular, refined, iterations)
             values = interleave(q)
-        loose = ok & singular
-        polished = not self.approximate and bool(loose.any())
-        if polished:
-            self._polish(T, q, loose)
-            values = interleave(q)
         q, within = self._limits.wrap(q)
         if self._slide(T, q, ok & singular & ~within, within):
             values = interleave(q)
+        polished = False
         if verify:
             pos, ori = self._errors(values, q, T)
+            loose = ok & ((pos > self._sharp[0]) | (ori > self._sharp_angle))
+            if not self.approximate and loose.any() and self._polish(T, q, loose, refined, iterations):
+                polished = True
+                rows = np.nonzero(loose)
+                q[rows], within[rows] = self._limits.wrap(q[rows])
+                pos[rows], ori[rows] = self._errors_at(q[rows], T[rows[0]])
             reached = pos <= self.settings.position_tolerance
             if not self.position_only:
                 reached &= ori <= self.settings.orientation_tolerance
@@ -442,37 +454,43 @@ class ClosedFormSolver(AnalyticSolver):
             iterations[i, k] = result.iterations + 1
             singular[i, k] = self._singular_at(q[i, k])
 
-    def _polish(self, T: FloatArray, q: FloatArray, rows: np.ndarray) -> None:
-        """Newton–Raphson steps on the near-singular leaves ``rows`` of ``q`` ``(N, B, n)``, in place.
+    def _polish(
+        self, T: FloatArray, q: FloatArray, rows: np.ndarray, refined: np.ndarray, iterations: np.ndarray
+    ) -> bool:
+        """Newton–Raphson steps on the leaves ``rows`` of ``q`` ``(N, B, n)`` that miss by > 1e-10.
 
-        Near a double root the closed form is ill-conditioned: a root computed from a
-        discriminant d carries an error of about √(rounding of d), so a leaf within the
-        singularity tolerance of a singular configuration may miss its target by ~1e-8. Up to
+        Near a singularity the closed form is ill-conditioned: a root computed from a
+        discriminant d carries an error of about √(rounding of d), so a leaf near a singular
+        configuration may miss its target by up to ~1e-8 (exact leaves miss by ~1e-16). Up to
         :data:`_POLISH_STEPS` body-form Newton–Raphson steps (MR §6.2) on the true chain remove
         that; a step is kept only while it lowers the larger of the position and orientation
-        errors (each relative to its tolerance), so a leaf is never made worse.
+        errors (each relative to its tolerance), so a leaf is never made worse. Changed leaves
+        are flagged in ``refined`` with their step count in ``iterations`` (in place).
+
+        Returns:
+            Whether any leaf changed.
         """
         from .._newton import newton_raphson
 
         s = self.settings
-        scale = np.array([1.0 / s.position_tolerance, 1.0 / s.orientation_tolerance])
-        if self.position_only:
-            scale[1] = 0.0
+        scale = (1.0 / s.position_tolerance, 0.0 if self.position_only else 1.0 / s.orientation_tolerance)
+        changed = False
         for i, k in zip(*np.nonzero(rows), strict=True):
             best = q[i, k]
             pos, ori = self._check.errors(interleave(best[None]), best[None], T[i, :3])
             worst = max(float(pos[0]) * scale[0], float(ori[0]) * scale[1])
-            for _ in range(_POLISH_STEPS):
-                if worst <= _POLISHED:
-                    break
+            steps = 0
+            while steps < _POLISH_STEPS and worst > _POLISHED:
                 step = newton_raphson(
                     self.chain, T[i], best, form="body", eps_omega=_TINY, eps_v=_TINY, max_iterations=1
                 )
                 error = max(step.position_error * scale[0], step.orientation_error * scale[1])
                 if not (np.isfinite(step.q).all() and error < worst):
                     break
-                best, worst = step.q, error
-            q[i, k] = best
+                best, worst, steps = step.q, error, steps + 1
+            if steps:
+                q[i, k], refined[i, k], iterations[i, k], changed = best, True, steps, True
+        return changed
 
     def _slide(self, T: FloatArray, q: FloatArray, rows: np.ndarray, within: np.ndarray) -> bool:
         """Bring singular leaves ``rows`` of ``q`` ``(N, B, n)`` into the limits along their free pair.
@@ -492,17 +510,16 @@ class ClosedFormSolver(AnalyticSolver):
         changed = False
         limits, revolute = self._limits, self._limits.revolute
         scale = self.ideal.scale
-        close = _COINCIDENT
+        weights = np.array([1.0, 1.0, 1.0, 1.0 / scale, 1.0 / scale, 1.0 / scale])
         for i, k in zip(*np.nonzero(rows), strict=True):
             row = q[i, k]
             outside = np.flatnonzero(~limits.inside(row))
             jac = self.chain.jacobian(row, "space")
-            gap = np.array([1.0, 1.0, 1.0, 1.0 / scale, 1.0 / scale, 1.0 / scale])[:, None]
             for a, b in itertools.combinations(np.flatnonzero(revolute).tolist(), 2):
                 if not set(outside.tolist()) <= {a, b}:
                     continue
                 for g in (1.0, -1.0):
-                    if np.abs((jac[:, a] - g * jac[:, b]) * gap[:, 0]).max() > close:
+                    if np.abs((jac[:, a] - g * jac[:, b]) * weights).max() > _COINCIDENT:
                         continue
                     t = limits.slide(row, a, b, g)
                     if t is None:
