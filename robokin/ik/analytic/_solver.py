@@ -35,6 +35,7 @@ import numpy as np
 
 from ..._chain import Chain
 from ..._kinematics import PoEModel
+from ..._lie import _inverse, _log_transform
 from ...typing import FloatArray
 from .._base import (
     AnalyticSolver,
@@ -75,6 +76,13 @@ _POLISH_STEPS = 3
 _POLISHED = 1e-6
 # Leaves whose errors exceed this fraction of the tolerances (1e-10 by default) are polished.
 _SHARP = 1e-4
+# Singular values below this fraction of the largest are left out of a local Newton step.
+_RCOND = 1e-6
+# Local Newton steps from the seed at a singular target, and the error (relative to the
+# tolerances) the result must meet to be preferred to the closed form's representative.
+_TRACK_STEPS = 5
+_TRACKED = 1e-3
+_MUCH_NEARER = 0.01  # squared: a tenth of the distance
 # Largest difference of two unit screws (moments relative to the arm's scale) on one line: a
 # shift of the free pair along axes this close moves the tip by under 1e-10 per radian.
 _COINCIDENT = 1e-10
@@ -419,14 +427,21 @@ class ClosedFormSolver(AnalyticSolver):
     ) -> None:
         """Polish every valid leaf on the true chain in place (leaves that do not converge drop).
 
-        The singular flags of the idealised tree are replaced by :meth:`_singular_at` of the
-        refined answers: a near-double root of the idealised equations is not a singularity of
-        the true chain.
+        First by :meth:`_local_newton`, which stays on the leaf's branch; a leaf it cannot bring
+        to ~1e-12 goes through the book's Newton–Raphson (:func:`robokin.ik.newton_raphson`,
+        body form) instead. The singular flags of the idealised tree are replaced by
+        :meth:`_singular_at` of the refined answers: a near-double root of the idealised
+        equations is not a singularity of the true chain.
         """
         from .._newton import newton_raphson
 
         s = self.settings
         for i, k in zip(*np.nonzero(ok), strict=True):
+            local, steps, error = self._local_newton(T[i], q[i, k], s.refine_max_iterations)
+            if error <= _POLISHED:  # converged without leaving the branch (the usual case)
+                q[i, k], refined[i, k], iterations[i, k] = local, True, steps
+                singular[i, k] = self._singular_at(local)
+                continue
             result = newton_raphson(
                 self.chain,
                 T[i],
@@ -457,40 +472,59 @@ class ClosedFormSolver(AnalyticSolver):
     def _polish(
         self, T: FloatArray, q: FloatArray, rows: np.ndarray, refined: np.ndarray, iterations: np.ndarray
     ) -> bool:
-        """Newton–Raphson steps on the leaves ``rows`` of ``q`` ``(N, B, n)`` that miss by > 1e-10.
+        """Local Newton–Raphson steps on the leaves ``rows`` of ``q`` ``(N, B, n)`` that miss by > 1e-10.
 
         Near a singularity the closed form is ill-conditioned: a root computed from a
         discriminant d carries an error of about √(rounding of d), so a leaf near a singular
         configuration may miss its target by up to ~1e-8 (exact leaves miss by ~1e-16). Up to
-        :data:`_POLISH_STEPS` body-form Newton–Raphson steps (MR §6.2) on the true chain remove
-        that; a step is kept only while it lowers the larger of the position and orientation
-        errors (each relative to its tolerance), so a leaf is never made worse. Changed leaves
-        are flagged in ``refined`` with their step count in ``iterations`` (in place).
+        :data:`_POLISH_STEPS` steps of :meth:`_local_newton` on the true chain remove that
+        without leaving the leaf's branch. Changed leaves are flagged in ``refined`` with their
+        step count in ``iterations`` (in place).
 
         Returns:
             Whether any leaf changed.
         """
-        from .._newton import newton_raphson
-
-        s = self.settings
-        scale = (1.0 / s.position_tolerance, 0.0 if self.position_only else 1.0 / s.orientation_tolerance)
         changed = False
         for i, k in zip(*np.nonzero(rows), strict=True):
-            best = q[i, k]
-            pos, ori = self._check.errors(interleave(best[None]), best[None], T[i, :3])
-            worst = max(float(pos[0]) * scale[0], float(ori[0]) * scale[1])
-            steps = 0
-            while steps < _POLISH_STEPS and worst > _POLISHED:
-                step = newton_raphson(
-                    self.chain, T[i], best, form="body", eps_omega=_TINY, eps_v=_TINY, max_iterations=1
-                )
-                error = max(step.position_error * scale[0], step.orientation_error * scale[1])
-                if not (np.isfinite(step.q).all() and error < worst):
-                    break
-                best, worst, steps = step.q, error, steps + 1
+            best, steps, _ = self._local_newton(T[i], q[i, k], _POLISH_STEPS)
             if steps:
                 q[i, k], refined[i, k], iterations[i, k], changed = best, True, steps, True
         return changed
+
+    def _local_newton(self, T: FloatArray, q: FloatArray, max_steps: int) -> tuple[FloatArray, int, float]:
+        """Newton–Raphson (MR §6.2) from ``q`` ``(n,)`` towards ``T`` that stays near ``q``.
+
+        Each step solves J Δθ = V (body twist and Jacobian; tip position for a position task)
+        with the pseudoinverse truncated at singular values below :data:`_RCOND` times the
+        largest: near a singularity the plain pseudoinverse turns a 1e-9 error into a step of
+        radians along the near-self-motion (e.g. θ4 − θ6 of a nearly straight wrist), onto
+        another branch. A step is kept only while it lowers the larger of the position and
+        orientation errors (each relative to its tolerance), so ``q`` is never made worse.
+
+        Returns:
+            ``(q, steps kept, error relative to the tolerances)``.
+        """
+        s = self.settings
+        scale = (1.0 / s.position_tolerance, 0.0 if self.position_only else 1.0 / s.orientation_tolerance)
+        best = np.array(q, dtype=np.float64)
+        pos, ori = self._check.errors(interleave(best[None]), best[None], T[:3])
+        worst = max(float(pos[0]) * scale[0], float(ori[0]) * scale[1])
+        steps = 0
+        while steps < max_steps and worst > _POLISHED:
+            tip = self.chain.fk(best)
+            if self.position_only:
+                jac, error = self._task_jacobian(best), T[:3, 3] - tip[:3, 3]
+            else:
+                jac, error = self.chain.jacobian(best, "body"), _log_transform(_inverse(tip) @ T)
+            u, sigma, vt = np.linalg.svd(jac, full_matrices=False)
+            keep = sigma > _RCOND * sigma[0]
+            trial = best + vt[keep].T @ ((u[:, keep].T @ error) / sigma[keep])
+            pos, ori = self._check.errors(interleave(trial[None]), trial[None], T[:3])
+            error_now = max(float(pos[0]) * scale[0], float(ori[0]) * scale[1])
+            if not (np.isfinite(trial).all() and error_now < worst):
+                break
+            best, worst, steps = trial, error_now, steps + 1
+        return best, steps, worst
 
     def _slide(self, T: FloatArray, q: FloatArray, rows: np.ndarray, within: np.ndarray) -> bool:
         """Bring singular leaves ``rows`` of ``q`` ``(N, B, n)`` into the limits along their free pair.
@@ -766,6 +800,18 @@ class ClosedFormSolver(AnalyticSolver):
         if not self.position_only:
             ok = ok and orientation_error <= self.settings.orientation_tolerance
         refined = bool(found.refined[best])
+        answer, iterations = q[best], int(found.iterations[best])
+        label, singular = self._labels[found.slots[best]], bool(found.singular[best])
+        # Near a singularity the representative may lie far from a seed that solves the target
+        # too; on approximate geometry a branch may also be lost there: then follow the seed.
+        if ref is not None and (
+            (ok and found.singular[best]) or (self.approximate and (not ok or dist[best] > 1e-12))
+        ):
+            tracked = self._track(T, start, float(dist[best]) if ok else math.inf)
+            if tracked is not None:  # not a leaf of the tree: no branch label
+                answer, position_error, orientation_error, iterations = tracked
+                ok = refined = True
+                label, singular = (), self._singular_at(answer)
         if not ok:
             message = "no closed-form solution within the joint limits"
         elif refined:
@@ -773,17 +819,44 @@ class ClosedFormSolver(AnalyticSolver):
         else:
             message = "closed-form solution"
         return IKResult(
-            q=q[best],
+            q=answer,
             success=ok,
             position_error=position_error,
             orientation_error=orientation_error,
-            iterations=int(found.iterations[best]),
+            iterations=iterations,
             solver=self.name,
             message=message,
-            label=self._labels[found.slots[best]],
-            singular=bool(found.singular[best]),
+            label=label,
+            singular=singular,
             refined=refined,
         )
+
+    def _track(
+        self, T: FloatArray, seed: FloatArray, distance: float
+    ) -> tuple[FloatArray, float, float, int] | None:
+        """A solution near ``seed`` when the closed form's nearest one is singular, or None.
+
+        At (or within ~1e-7 of) a singularity the solutions form a near-continuum (θ4 ± θ6 of a
+        straight wrist): the closed form returns one representative, which can lie radians
+        from a seed that solves the target as well (a robot holding a straight wrist, asked
+        for the pose it is at); on approximate geometry the refinement may even lose the
+        seed's branch there. :meth:`_local_newton` from the seed is kept when it meets the
+        tolerances to within 1e-3 of them, respects the limits and is at most a tenth as far
+        from the seed as the representative (``distance``, squared as by :func:`_distances`),
+        so that otherwise the free joint keeps the seed's value as documented in :meth:`solve`.
+
+        Returns:
+            ``(q, position error, orientation error, steps)`` or None.
+        """
+        q, steps, error = self._local_newton(T, seed, _TRACK_STEPS)
+        if error > _TRACKED:
+            return None
+        wrapped, within = self._limits.wrap(q[None])
+        near = self._limits.nearest(wrapped, seed)[0]
+        if not within[0] or float(((near - seed) ** 2).sum()) >= _MUCH_NEARER * distance:
+            return None
+        pos, ori = self._check.errors(interleave(near[None]), near[None], T[:3])
+        return near, float(pos[0]), float(ori[0]), steps
 
     def solve_batch(self, T_base_target: FloatArray, q0: FloatArray | None = None) -> IKBatchResult:
         """The solution nearest ``q0[i]`` for each of ``(N, 4, 4)`` targets, in one vectorised call.

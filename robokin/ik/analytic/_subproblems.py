@@ -51,10 +51,11 @@ from ._frames import Affine, Vec
 #: singularity tolerance (relative 1e-12 by default) flags roots within about 1e-6 of merging;
 #: within 1e-3 of it (a relative slack of 1e-15, a few rounding errors) they are one root.
 MERGE = 1e-3
-# Subproblem 1 compares ‖x‖‖y‖ (or ‖x‖) with its tolerance: the angle is free only below MERGE²
-# of it (vectors of rounding size). Vectors that are merely short (near a singularity, e.g.
-# θ5 ≈ 1e-7 of a wrist) still fix the angle to the precision the pose needs.
-_FREE = MERGE * MERGE
+# Subproblem 1 compares ‖x‖‖y‖ (or ‖x‖) with its tolerance: the angle is free only below 1e-4
+# of it (1e-16 by default: e.g. a vector of the 1e-10 an exact match may deviate, times one
+# of the ~5e-8 a merged double root hides). Vectors that are merely short (near a
+# singularity, e.g. θ5 ≈ 1e-7 of a wrist) still fix the angle to the precision the pose needs.
+_FREE = 1e-4
 
 __all__ = [
     "MERGE",
@@ -106,13 +107,13 @@ class Ops(Protocol):
     ) -> tuple[Any, Any, Any]:
         """Subproblem 1 about z: ``(cos θ, sin θ, free)`` with Rz(θ)(x₀, x₁) ∥ (y₀, y₁).
 
-        Free (the reference) when ‖x‖‖y‖ ≤ ``tol`` · 1e-6: both vectors of rounding size.
+        Free (the reference) when ‖x‖‖y‖ ≤ ``tol`` · 1e-4: vectors of rounding size.
         """
 
     def unit(self, x0: Any, x1: Any, tol: float, ref_c: Any, ref_s: Any) -> tuple[Any, Any, Any]:
         """Subproblem 1 from the x-axis: ``(cos θ, sin θ, free)`` of the direction of (x₀, x₁).
 
-        Free (the reference) when ‖x‖ ≤ ``tol`` · 1e-6.
+        Free (the reference) when ‖x‖ ≤ ``tol`` · 1e-4.
         """
 
     def root(self, v: Any, tol: float) -> tuple[Any, ...]:

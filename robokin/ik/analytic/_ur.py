@@ -171,6 +171,9 @@ class URType(ClosedFormSolver):
         for c1, s1, ok1, sing1 in ops.branches(shoulder, 0):
             # 2. θ5 from g = (R₁ b)·(R_e ω₆).
             wrist = ops.trig(a5, b5, c1 * ga + s1 * gb + gc - k5, tol5, r5c, r5s)
+            # θ5 at its (merged) double root: the tool axis is taken as parallel to b, so θ6 is
+            # free; the vectors θ6 would be read from are then rounding noise.
+            aligned = ops.where(wrist[6], False, True)
             # 3. y = Mᵣ R_tᵀ R₁ b, in F6.
             y0, y1, _ = base_to_f6.vector(t1.inverse_vector(turn(c1, s1, b1)))
             for c5, s5, ok5, sing5 in ops.branches(wrist, 1):
@@ -178,6 +181,8 @@ class URType(ClosedFormSolver):
                 c6, s6, free6 = ops.angle(
                     y0, y1, c5 * ba0 + s5 * bb0 + bc0, c5 * ba1 + s5 * bb1 + bc1, tol, r6c, r6s
                 )
+                if ops.some(aligned):
+                    c6, s6, free6 = ops.where(aligned, r6c, c6), ops.where(aligned, r6s, s6), free6 | aligned
                 # 4. e^−[S₁]θ₁ T_e e^−[S₆]θ₆ e^−[S₅]θ₅ applied to axis 4's point and to F2's x-axis.
                 p4 = (c5 * pa0 + s5 * pb0 + pc0, c5 * pa1 + s5 * pb1 + pc1, c5 * pa2 + s5 * pb2 + pc2)
                 e2 = (c5 * ea0 + s5 * eb0 + ec0, c5 * ea1 + s5 * eb1 + ec1, c5 * ea2 + s5 * eb2 + ec2)
