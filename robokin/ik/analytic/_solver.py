@@ -766,7 +766,9 @@ class ClosedFormSolver(AnalyticSolver):
 
         In-limit solutions are preferred; each revolute joint takes the 2π-equivalent of its
         value nearest ``q0`` that respects its limits, so a seed outside (−π, π] is tracked. At a
-        singular target the free joint keeps its value from ``q0``.
+        singular target the free joint keeps its value from ``q0``; if ``q0`` itself (nearly)
+        solves such a target, the answer is ``q0`` polished by local Newton steps instead of a
+        representative radians away (see :meth:`_track`; the label is then empty).
 
         Returns:
             ``success=False`` with ``q = q0`` (or zeros) when the target is out of reach, and
