@@ -374,3 +374,18 @@ def configurations(n: int, scale: float = np.pi) -> st.SearchStrategy[np.ndarray
     return st.lists(
         st.floats(-scale, scale, allow_nan=False, allow_infinity=False), min_size=n, max_size=n
     ).map(np.array)
+
+
+def scaled_chain(chain, scale: float):  # (robokin.Chain, float) -> robokin.Chain
+    """The same arm with every length multiplied by ``scale`` (revolute v = −ω × p scales too)."""
+    from robokin import Chain, JointType
+
+    s = np.array(chain.screws_space)
+    revolute = np.array([t is JointType.REVOLUTE for t in chain.joint_types])
+    s[revolute, 3:] *= scale
+    home = np.array(chain.home)
+    home[:3, 3] *= scale
+    lower, upper = np.array(chain.lower), np.array(chain.upper)
+    lower[~revolute] *= scale
+    upper[~revolute] *= scale
+    return Chain.from_screws(s, home, lower=lower, upper=upper)

@@ -22,7 +22,7 @@ from scipy.spatial.transform import Rotation
 import robokin as rk
 import robokin.robots
 from robokin.ik import joint_velocities, mass_matrix, newton_raphson, pose_errors, solve_path
-from tests.strategies import REVOLUTE, poe_fk, random_chain_case, rotation_error, scaled
+from tests.strategies import REVOLUTE, poe_fk, random_chain_case, rotation_error, scaled, scaled_chain
 
 TOL = 1e-6
 SLACK = 1.0 + 1e-6
@@ -330,19 +330,6 @@ def test_exponentials_and_logs_of_tiny_twists() -> None:
 # ------------------------------------------------------------------------------ arm size
 
 SCALES = [1e-4, 1e-2, 1.0, 1e2, 1e3]
-
-
-def scaled_chain(chain: rk.Chain, scale: float) -> rk.Chain:
-    """The same arm with every length multiplied by ``scale`` (revolute v = −ω × p scales too)."""
-    s = np.array(chain.screws_space)
-    revolute = np.array([t is rk.JointType.REVOLUTE for t in chain.joint_types])
-    s[revolute, 3:] *= scale
-    home = np.array(chain.home)
-    home[:3, 3] *= scale
-    lower, upper = np.array(chain.lower), np.array(chain.upper)
-    lower[~revolute] *= scale
-    upper[~revolute] *= scale
-    return rk.Chain.from_screws(s, home, lower=lower, upper=upper)
 
 
 @pytest.mark.parametrize("scale", SCALES)

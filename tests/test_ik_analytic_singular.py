@@ -20,6 +20,7 @@ from scipy.linalg import expm
 import robokin as rk
 import robokin.robots
 from robokin.ik import get_solver
+from tests.strategies import scaled_chain
 
 TOL = 1e-9
 
@@ -221,25 +222,12 @@ def test_huge_finite_seeds_neither_overflow_nor_fail(name: str, seed_value: floa
     assert dw[0] <= TOL
 
 
-def scaled(chain: rk.Chain, factor: float) -> rk.Chain:
-    """The same arm with every length multiplied by ``factor`` (revolute angles unchanged)."""
-    screws = np.array(chain.screws_space)
-    revolute = np.linalg.norm(screws[:, :3], axis=1) > 0.5
-    screws[revolute, 3:] *= factor
-    home = np.array(chain.home)
-    home[:3, 3] *= factor
-    lower, upper = np.array(chain.lower), np.array(chain.upper)
-    lower[~revolute] *= factor
-    upper[~revolute] *= factor
-    return rk.Chain.from_screws(screws, home, lower=lower, upper=upper)
-
-
 @pytest.mark.parametrize("factor", [1e-4, 1e-2, 1e3])
 @pytest.mark.parametrize("name", ["ur5", "puma560", "stanford", "planar2r", "planar3r"])
 def test_arms_of_any_size_are_recognised_and_solved(name: str, factor: float) -> None:
     """A 0.1 mm or a 1 km arm has the same geometry: the same solver matches, exactly."""
     base = robokin.robots.load(name)
-    chain = scaled(base, factor)
+    chain = scaled_chain(base, factor)
     assert chain.analytic_solver == base.analytic_solver
     solver = get_solver(chain.analytic_solver).for_chain(chain)
     assert not solver.approximate
