@@ -807,7 +807,8 @@ class ClosedFormSolver(AnalyticSolver):
         # Near a singularity the representative may lie far from a seed that solves the target
         # too; on approximate geometry a branch may also be lost there: then follow the seed.
         if ref is not None and (
-            (ok and found.singular[best]) or (self.approximate and (not ok or dist[best] > 1e-12))
+            (ok and found.singular[best])
+            or (self.approximate and (not ok or dist[best] > 1e-12) and self._near_solution(T, start))
         ):
             tracked = self._track(T, start, float(dist[best]) if ok else math.inf)
             if tracked is not None:  # not a leaf of the tree: no branch label
@@ -832,6 +833,15 @@ class ClosedFormSolver(AnalyticSolver):
             singular=singular,
             refined=refined,
         )
+
+    def _near_solution(self, T: FloatArray, q: FloatArray) -> bool:
+        """Whether ``q`` reaches ``T`` within 1e3 times the tolerances (a seed worth following)."""
+        pos, ori = self._check.errors(interleave(q[None]), q[None], T[:3])
+        s = self.settings
+        far = float(pos[0]) > 1e3 * s.position_tolerance
+        if not self.position_only:
+            far = far or float(ori[0]) > 1e3 * s.orientation_tolerance
+        return not far
 
     def _track(
         self, T: FloatArray, seed: FloatArray, distance: float
