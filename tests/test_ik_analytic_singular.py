@@ -15,30 +15,19 @@ import warnings
 
 import numpy as np
 import pytest
-from scipy.linalg import expm
 
 import robokin as rk
 import robokin.robots
 from robokin.ik import get_solver
-from tests.strategies import scaled_chain
+from tests.strategies import poe_fk, scaled_chain
 
 TOL = 1e-9
 
 
 def naive_fk(chain: rk.Chain, q: np.ndarray) -> np.ndarray:
     """T(q) = e^[S₁]q₁ ⋯ e^[Sₙ]qₙ M (MR eq. 4.14), one ``expm`` per joint: ``(k, 4, 4)``."""
-    screws = np.asarray(chain.screws_space)
-    out = []
-    for row in np.atleast_2d(q):
-        t = np.eye(4)
-        for s, theta in zip(screws, row, strict=True):
-            w, v = s[:3], s[3:]
-            hat = np.zeros((4, 4))
-            hat[:3, :3] = [[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]]
-            hat[:3, 3] = v
-            t = t @ expm(hat * theta)
-        out.append(t @ np.asarray(chain.home))
-    return np.array(out)
+    screws, home = np.asarray(chain.screws_space), np.asarray(chain.home)
+    return np.array([poe_fk(screws, home, row) for row in np.atleast_2d(q)])
 
 
 def pose_gaps(chain: rk.Chain, q: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -23,10 +23,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yourdfpy
-from scipy.linalg import expm
 
 from robokin import Chain, URDFError
 from tests.reference import UR5_HOME, UR5_SPACE
+from tests.strategies import poe_fk
 
 FIXTURES = Path(__file__).resolve().parent / "fixtures" / "industrial"
 N_FK = 20
@@ -160,17 +160,6 @@ class NaiveURDF:
 def _screw(direction: tuple[float, ...], point: tuple[float, ...]) -> np.ndarray:
     w = np.array(direction, dtype=float)
     return np.concatenate((w, -np.cross(w, point)))
-
-
-def _poe(screws: list[np.ndarray], home: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """T = e^[S1]q1 ⋯ e^[Sn]qn M (MR eq. 4.14), with scipy's matrix exponential."""
-    t = np.eye(4)
-    for s, angle in zip(screws, q, strict=True):
-        hat = np.zeros((4, 4))
-        hat[:3, :3] = [[0, -s[2], s[1]], [s[2], 0, -s[0]], [-s[1], s[0], 0]]
-        hat[:3, 3] = s[3:]
-        t = t @ expm(hat * angle)
-    return t @ home
 
 
 def _pose(rotation: list[list[float]], position: tuple[float, ...]) -> np.ndarray:
@@ -389,7 +378,7 @@ def test_fixture_encodes_the_published_parameters(loaded: Loaded) -> None:
     else:
         model = {"kuka_kr6": kuka_kr6_model, "seven_dof": seven_dof_model}.get(key, abb_irb2400_model)
         screws, home = model()
-        expected = np.array([_poe(screws, home, q) for q in qs])
+        expected = np.array([poe_fk(screws, home, q) for q in qs])
     np.testing.assert_allclose(loaded.reference_fk(qs), expected, rtol=0, atol=tol)
     np.testing.assert_allclose(loaded.chain.fk(qs), expected, rtol=0, atol=tol)
 

@@ -504,11 +504,8 @@ class ClosedFormSolver(AnalyticSolver):
         Returns:
             ``(q, steps kept, error relative to the tolerances)``.
         """
-        s = self.settings
-        scale = (1.0 / s.position_tolerance, 0.0 if self.position_only else 1.0 / s.orientation_tolerance)
         best = np.array(q, dtype=np.float64)
-        pos, ori = self._check.errors(interleave(best[None]), best[None], T[:3])
-        worst = max(float(pos[0]) * scale[0], float(ori[0]) * scale[1])
+        worst = self._relative_error(T, best)
         steps = 0
         while steps < max_steps and worst > _POLISHED:
             tip = self.chain.fk(best)
@@ -519,9 +516,10 @@ class ClosedFormSolver(AnalyticSolver):
             u, sigma, vt = np.linalg.svd(jac, full_matrices=False)
             keep = sigma > _RCOND * sigma[0]
             trial = best + vt[keep].T @ ((u[:, keep].T @ error) / sigma[keep])
-            pos, ori = self._check.errors(interleave(trial[None]), trial[None], T[:3])
-            error_now = max(float(pos[0]) * scale[0], float(ori[0]) * scale[1])
-            if not (np.isfinite(trial).all() and error_now < worst):
+            if not np.isfinite(trial).all():
+                break
+            error_now = self._relative_error(T, trial)
+            if not error_now < worst:
                 break
             best, worst, steps = trial, error_now, steps + 1
         return best, steps, worst
@@ -547,10 +545,10 @@ class ClosedFormSolver(AnalyticSolver):
         weights = np.array([1.0, 1.0, 1.0, 1.0 / scale, 1.0 / scale, 1.0 / scale])
         for i, k in zip(*np.nonzero(rows), strict=True):
             row = q[i, k]
-            outside = np.flatnonzero(~limits.inside(row))
+            outside = set(np.flatnonzero(~limits.inside(row)).tolist())
             jac = self.chain.jacobian(row, "space")
             for a, b in itertools.combinations(np.flatnonzero(revolute).tolist(), 2):
-                if not set(outside.tolist()) <= {a, b}:
+                if not outside <= {a, b}:
                     continue
                 for g in (1.0, -1.0):
                     if np.abs((jac[:, a] - g * jac[:, b]) * weights).max() > _COINCIDENT:
@@ -808,7 +806,7 @@ class ClosedFormSolver(AnalyticSolver):
         # too; on approximate geometry a branch may also be lost there: then follow the seed.
         if ref is not None and (
             (ok and found.singular[best])
-            or (self.approximate and (not ok or dist[best] > 1e-12) and self._near_solution(T, start))
+            or (self.approximate and (not ok or dist[best] > 1e-12) and self._relative_error(T, start) <= 1e3)
         ):
             tracked = self._track(T, start, float(dist[best]) if ok else math.inf)
             if tracked is not None:  # not a leaf of the tree: no branch label
@@ -834,14 +832,15 @@ class ClosedFormSolver(AnalyticSolver):
             refined=refined,
         )
 
-    def _near_solution(self, T: FloatArray, q: FloatArray) -> bool:
-        """Whether ``q`` reaches ``T`` within 1e3 times the tolerances (a seed worth following)."""
+    def _relative_error(self, T: FloatArray, q: FloatArray) -> float:
+        """The larger of ``q``'s position and orientation errors at ``T``, each over its tolerance.
+
+        The orientation is left out for a position task.
+        """
         pos, ori = self._check.errors(interleave(q[None]), q[None], T[:3])
         s = self.settings
-        far = float(pos[0]) > 1e3 * s.position_tolerance
-        if not self.position_only:
-            far = far or float(ori[0]) > 1e3 * s.orientation_tolerance
-        return not far
+        error = float(pos[0]) / s.position_tolerance
+        return error if self.position_only else max(error, float(ori[0]) / s.orientation_tolerance)
 
     def _track(
         self, T: FloatArray, seed: FloatArray, distance: float

@@ -23,7 +23,7 @@ the roots (``+`` root first), measured with the chain's own axis directions.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from typing import Any, ClassVar
 
 import numpy as np
@@ -106,13 +106,7 @@ class URType(ClosedFormSolver):
         self._tol_turn = tol * ideal.scale * ideal.scale
 
     def _reach_elbow(
-        self,
-        ops: Ops,
-        unturn6: Callable[..., Any],
-        at: tuple[Any, Any, Vec, Vec],
-        loose: Any,
-        c6: Any,
-        s6: Any,
+        self, ops: Ops, tip: Target, c1: Any, s1: Any, p4: Vec, e2: Vec, loose: Any, c6: Any, s6: Any
     ) -> tuple[Any, Any]:
         """θ6 of a singular wrist, chosen so that the elbow can reach (where ``loose``).
 
@@ -123,10 +117,9 @@ class URType(ClosedFormSolver):
         reach although other values do not; then θ6 solves ‖x‖² = 2k₃, the elbow at the middle
         of its range (the root nearer the current θ6), or comes as close as the circle allows.
         """
-        c1, s1, p4, e2 = at
 
         def distance2(c: float, s: float) -> Any:
-            x = self._f1_to_f2.unturn_pair(c1, s1, *unturn6(c, s, p4, e2))[0]
+            x = self._f1_to_f2.unturn_pair(c1, s1, *tip.unturn_pair(c, s, p4, e2))[0]
             return x[0] * x[0] + x[1] * x[1] + x[2] * x[2]
 
         n0, n90, n180 = distance2(1.0, 0.0), distance2(0.0, 1.0), distance2(-1.0, 0.0)
@@ -191,7 +184,7 @@ class URType(ClosedFormSolver):
                 if ops.some(free6):  # a singular wrist (rare): θ6 may have to let the elbow reach
                     loose = free6 & (abs(h) > r3)
                     if ops.some(loose):
-                        c6, s6 = self._reach_elbow(ops, tip.unturn_pair, (c1, s1, p4, e2), loose, c6, s6)
+                        c6, s6 = self._reach_elbow(ops, tip, c1, s1, p4, e2, loose, c6, s6)
                         (x0, x1, x2), (f0, f1, _) = f1_to_f2.unturn_pair(
                             c1, s1, *tip.unturn_pair(c6, s6, p4, e2)
                         )
