@@ -148,6 +148,7 @@ class Chain:
         "_variable_joints",
         "_velocity",
         "_visuals",
+        "_collisions",
         "_warnings",
     )
 
@@ -170,6 +171,7 @@ class Chain:
         inertials: Sequence[Inertial] = (),
         warnings: Sequence[str] = (),
         metadata: Mapping[str, object] | None = None,
+        collisions: Sequence[Visual] = (),
     ) -> None:
         """Assemble a chain from validated parts; use :meth:`from_screws` or ``from_urdf``.
 
@@ -190,6 +192,8 @@ class Chain:
             tip: Name of the tip frame.
             visuals: Visual geometry of the frames in ``links`` (and base/tip).
             inertials: Mass properties of the frames in ``links``.
+            collisions: Collision geometry of the frames in ``links`` (a URDF's ``<collision>``
+                elements), in the same form as visuals.
             warnings: Problems found while building the chain that do not affect kinematics
                 (for example mesh files that could not be found).
             metadata: Free-form information kept with the chain (source file, …).
@@ -243,10 +247,11 @@ class Chain:
         self._links = frames
         self._link_names = tuple(frames)
         self._link_index = {name: i for i, name in enumerate(self._link_names)}
-        for link in [v.link for v in visuals] + [i.link for i in inertials]:
+        for link in [v.link for v in (*visuals, *collisions)] + [i.link for i in inertials]:
             if link not in self._link_index:
                 raise UnknownNameError("link", link, self._link_names)
         self._visuals = tuple(visuals)
+        self._collisions = tuple(collisions)
         self._inertials = tuple(inertials)
         self._warnings = tuple(warnings)
         self._metadata = dict(metadata or {})
@@ -457,6 +462,11 @@ class Chain:
     def visuals(self) -> tuple[Visual, ...]:
         """Visual geometry of the links (empty for chains built from screws)."""
         return self._visuals
+
+    @property
+    def collisions(self) -> tuple[Visual, ...]:
+        """Collision geometry of the chain's links (URDF ``<collision>``), empty when none."""
+        return self._collisions
 
     @property
     def inertials(self) -> tuple[Inertial, ...]:

@@ -1,6 +1,8 @@
 """The robokin exception hierarchy.
 
-Every error robokin raises on purpose derives from :class:`RobokinError`. Errors about bad
+Every error robokin raises on purpose derives from :class:`RobokinError`; every warning it
+issues (findings a user should act on, that do not stop the work) derives from
+:class:`RobokinWarning`. Errors about bad
 arguments also derive from :class:`ValueError` (or :class:`LookupError` for unknown names), so
 code that already catches those keeps working. Each error carries the data needed to debug it
 as attributes, and its message says what was received and what is accepted.
@@ -14,13 +16,17 @@ from collections.abc import Iterable, Sequence
 __all__ = [
     "InputError",
     "InvalidScrewError",
+    "MeshWarning",
     "NonFiniteError",
     "NotSE3Error",
     "OptionError",
     "RobokinError",
+    "RobokinWarning",
     "ShapeError",
     "SolverError",
+    "SolverWarning",
     "URDFError",
+    "URDFWarning",
     "UnknownNameError",
     "UnsupportedJointError",
     "XacroError",
@@ -175,3 +181,23 @@ class XacroError(URDFError):
 
 class SolverError(RobokinError):
     """An IK solver cannot be used as asked (for example it does not apply to the chain)."""
+
+
+class RobokinWarning(UserWarning):
+    """Root of every warning robokin issues: something worth acting on that did not stop the work.
+
+    Filter them all with ``warnings.simplefilter("ignore", robokin.RobokinWarning)``, or turn them
+    into errors with ``"error"``.
+    """
+
+
+class URDFWarning(RobokinWarning):
+    """A robot description loaded, but with a finding (missing limits, ignored vendor elements, …)."""
+
+
+class MeshWarning(URDFWarning):
+    """A mesh referenced by a robot description could not be found or read."""
+
+
+class SolverWarning(RobokinWarning):
+    """A solver ran, but not as asked or not as well as it could (a slower path, a fallback, …)."""

@@ -1,8 +1,8 @@
 """Shared test configuration: hypothesis profiles.
 
-``thorough`` (the default locally) explores more examples; ``ci`` (selected when CI=true, or with
-HYPOTHESIS_PROFILE=ci) is bounded so the whole suite stays within CI's time; ``fuzz``
-(HYPOTHESIS_PROFILE=fuzz) is for long hunting sessions. All are derandomised so that every run
+``ci`` (the default, locally and in CI) is bounded so that the whole suite finishes in a few
+minutes on a 2-core machine; ``thorough`` (opt-in: HYPOTHESIS_PROFILE=thorough) explores more
+examples; ``fuzz`` (HYPOTHESIS_PROFILE=fuzz) is for long hunting sessions. All are derandomised so that every run
 tries the same examples. Tests that set their own ``max_examples`` scale it with
 ``tests.strategies.scaled`` so that the profiles keep their proportions.
 """
@@ -30,5 +30,4 @@ settings.register_profile(
     derandomize=True,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
 )
-_default = "ci" if os.environ.get("CI", "").lower() in ("1", "true", "yes") else "thorough"
-settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", _default))
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
