@@ -369,6 +369,7 @@ class Chain:
         tip: str | None = None,
         *,
         package_dirs: Mapping[str, str | os.PathLike[str]] | None = None,
+        collision_from_visual: bool = False,
     ) -> Chain:
         """Build the chain from ``base`` to ``tip`` of a URDF (parsed with yourdfpy).
 
@@ -380,6 +381,8 @@ class Chain:
             base: Base link (default: the URDF's root link).
             tip: Tip link (default: the single leaf below ``base``).
             package_dirs: Folder of each ROS package, for ``package://`` mesh references.
+            collision_from_visual: Use a link's visual geometry as its collision geometry when
+                the link has no ``<collision>`` element (off by default: such a link has none).
 
         Returns:
             The chain; its :attr:`link_names` cover every link rigidly attached to the path.
@@ -391,7 +394,9 @@ class Chain:
         """
         from ._urdf import chain_from_urdf
 
-        return chain_from_urdf(source, base, tip, package_dirs=package_dirs)
+        return chain_from_urdf(
+            source, base, tip, package_dirs=package_dirs, collision_from_visual=collision_from_visual
+        )
 
     # ------------------------------------------------------------------ properties
 

@@ -36,7 +36,7 @@ import yourdfpy
 from .._chain import Chain, JointType, Mimic
 from .._geometry import Inertial, Visual
 from .._lie import _inverse
-from ..errors import UnsupportedJointError, URDFError
+from ..errors import InputError, UnsupportedJointError, URDFError
 from ..typing import FloatArray
 from ._source import parse_checked, read_source
 from ._tree import Tree, close_matches
@@ -65,8 +65,11 @@ def chain_from_urdf(
     tip: str | None = None,
     *,
     package_dirs: Mapping[str, str | os.PathLike[str]] | None = None,
+    collision_from_visual: bool = False,
 ) -> Chain:
     """Build the chain from ``base`` to ``tip`` of a URDF; see :meth:`robokin.Chain.from_urdf`."""
+    if not isinstance(collision_from_visual, bool):
+        raise InputError(f"collision_from_visual must be True or False; got {collision_from_visual!r}")
     src = read_source(source)
     xml, warnings = parse_checked(src)
     try:
