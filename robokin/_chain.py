@@ -128,6 +128,7 @@ class Chain:
     __slots__ = (
         "_base",
         "_cache",
+        "_collisions",
         "_home",
         "_inertials",
         "_joint_names",
@@ -148,7 +149,6 @@ class Chain:
         "_variable_joints",
         "_velocity",
         "_visuals",
-        "_collisions",
         "_warnings",
     )
 
