@@ -62,6 +62,8 @@ def _freeze_fields(
         object.__setattr__(result, name, _frozen_array(getattr(result, name), bool).reshape(shape))
     for name in ("position_error", "orientation_error"):
         object.__setattr__(result, name, _frozen_array(getattr(result, name)).reshape(shape))
+    if result.in_collision is not None:
+        object.__setattr__(result, "in_collision", _frozen_array(result.in_collision, bool).reshape(shape))
 
 
 def pose_errors(T_base_tip: FloatArray, T_base_target: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -216,6 +218,8 @@ class IKSolutions:
         orientation_error: ``(k,)`` orientation errors [rad].
         solver: Name of the solver.
         refined: ``(k,)`` True where a solution was polished numerically.
+        in_collision: ``(k,)`` True where the solution collides (self or obstacles), or None when
+            no collision check was asked for.
     """
 
     q: FloatArray
@@ -226,6 +230,7 @@ class IKSolutions:
     orientation_error: FloatArray
     solver: str
     refined: Any = field(default=None)
+    in_collision: Any = field(default=None)
 
     def __post_init__(self) -> None:
         q = np.array(self.q, dtype=np.float64)
@@ -264,6 +269,7 @@ class IKSolutions:
             orientation_error=orientation_error,
             solver=solver,
             refined=refined,
+            in_collision=None,
         )
         return self
 
@@ -289,6 +295,8 @@ class IKSolutionsBatch:
         orientation_error: ``(N, K)`` orientation errors [rad].
         solver: Name of the solver.
         refined: ``(N, K)`` True where a solution was polished numerically.
+        in_collision: ``(N, K)`` True where the solution collides, or None when no collision
+            check was asked for.
     """
 
     q: FloatArray
@@ -300,6 +308,7 @@ class IKSolutionsBatch:
     orientation_error: FloatArray
     solver: str
     refined: Any = field(default=None)
+    in_collision: Any = field(default=None)
 
     def __post_init__(self) -> None:
         q = np.array(self.q, dtype=np.float64)
@@ -330,6 +339,7 @@ class IKSolutionsBatch:
             orientation_error=self.orientation_error[i, keep],
             solver=self.solver,
             refined=self.refined[i, keep],
+            in_collision=None if self.in_collision is None else self.in_collision[i, keep],
         )
 
 
