@@ -19,6 +19,10 @@ import numpy as np
 from .._chain import Chain, JointType
 from ..errors import SolverError, UnknownNameError
 from ..typing import FloatArray, Frame
+from ._joints import wrap_difference
+from ._pose import pose_errors
+from ._tolerances import ORIENTATION_TOLERANCE as ORIENTATION_TOLERANCE
+from ._tolerances import POSITION_TOLERANCE as POSITION_TOLERANCE
 
 __all__ = [
     "AnalyticSolver",
@@ -35,10 +39,6 @@ __all__ = [
     "register_solver",
     "solver_names",
 ]
-
-#: Default success tolerances: tip position [m] and orientation [rad].
-POSITION_TOLERANCE = 1e-6
-ORIENTATION_TOLERANCE = 1e-6
 
 
 def _frozen_array(value: Any, dtype: Any = np.float64) -> Any:
@@ -64,33 +64,6 @@ def _freeze_fields(
         object.__setattr__(result, name, _frozen_array(getattr(result, name)).reshape(shape))
     if result.in_collision is not None:
         object.__setattr__(result, "in_collision", _frozen_array(result.in_collision, bool).reshape(shape))
-
-
-def pose_errors(T_base_tip: FloatArray, T_base_target: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Position error [m] and orientation error [rad] between achieved and target poses.
-
-    Args:
-        T_base_tip: ``(..., 4, 4)`` achieved poses.
-        T_base_target: ``(..., 4, 4)`` target poses.
-
-    Returns:
-        ``(position_error, orientation_error)``, each of the batch shape: the distance between the
-        tip origins and the angle of the rotation Rᵀ R_target.
-    """
-    dp = np.linalg.norm(T_base_target[..., :3, 3] - T_base_tip[..., :3, 3], axis=-1)
-    r_err = np.swapaxes(T_base_tip[..., :3, :3], -1, -2) @ T_base_target[..., :3, :3]
-    # θ = atan2(sin θ, cos θ) from the antisymmetric part and the trace: accurate at every angle,
-    # and free of the division by sin θ that a full logarithm needs (which warns at θ = π).
-    anti = np.stack(
-        (
-            r_err[..., 2, 1] - r_err[..., 1, 2],
-            r_err[..., 0, 2] - r_err[..., 2, 0],
-            r_err[..., 1, 0] - r_err[..., 0, 1],
-        ),
-        axis=-1,
-    )
-    angle = np.arctan2(0.5 * np.linalg.norm(anti, axis=-1), 0.5 * (np.trace(r_err, axis1=-2, axis2=-1) - 1.0))
-    return dp, angle
 
 
 @dataclass(frozen=True, eq=False)
@@ -491,9 +464,8 @@ class AnalyticSolver(IKSolver):
                 solver=self.name,
                 message="the target is out of reach: no closed-form solution exists",
             )
-        diff = solutions.q - ref
         revolute = np.array([t is JointType.REVOLUTE for t in self.chain.joint_types])
-        diff[:, revolute] = (diff[:, revolute] + np.pi) % (2 * np.pi) - np.pi
+        diff = wrap_difference(solutions.q - ref, revolute)
         cost = np.linalg.norm(diff, axis=1) + np.where(solutions.within_limits, 0.0, np.inf)
         if not np.isfinite(cost).any():
             cost = np.linalg.norm(diff, axis=1)

@@ -25,7 +25,10 @@ from .._lie import _adjoint, _inverse, _log_transform
 from .._validate import choice, transform_batch, vector_batch
 from ..errors import InputError, ShapeError
 from ..typing import ArrayLike, FloatArray, Frame
-from ._base import IKResult, IKSolutions, IKSolver, IKStep, IKTrace, pose_errors, register_solver
+from ._base import IKResult, IKSolutions, IKSolver, IKStep, IKTrace, register_solver
+from ._joints import periodic_joints, same_solution
+from ._pose import pose_errors
+from ._tolerances import SAME_SOLUTION_NEWTON
 
 __all__ = ["NewtonRaphson", "newton_raphson"]
 
@@ -249,12 +252,13 @@ class NewtonRaphson(IKSolver):
         high = np.where(np.isfinite(chain.upper), chain.upper, np.where(revolute, np.pi, 1.0))
         starts = [np.zeros(n)] + [rng.uniform(low, high) for _ in range(self.all_seeds - 1)]
         found: list[IKResult] = []
-        periodic = chain._periodic()
+        periodic = periodic_joints(chain)
         for start in starts:
             result = _iterate(
                 chain, T_base_target, start, self.form, self.eps_omega, self.eps_v, self.max_iterations, False
             )
-            if result.success and not any(_same(result.q, r.q, periodic) for r in found):
+            seen = any(same_solution(result.q, r.q, periodic, SAME_SOLUTION_NEWTON) for r in found)
+            if result.success and not seen:
                 found.append(result)
         q = np.array([r.q for r in found]).reshape(len(found), n)
         within = np.all((q >= chain.lower) & (q <= chain.upper), axis=1)
@@ -267,9 +271,3 @@ class NewtonRaphson(IKSolver):
             orientation_error=np.array([r.orientation_error for r in found]),
             solver=self.name,
         )
-
-
-def _same(a: FloatArray, b: FloatArray, periodic: Any, tolerance: float = 1e-6) -> bool:
-    diff = a - b
-    diff = np.where(periodic, (diff + np.pi) % (2.0 * np.pi) - np.pi, diff)
-    return bool(np.abs(diff).max() <= tolerance)

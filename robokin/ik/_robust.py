@@ -40,32 +40,30 @@ import numpy as np
 from scipy.linalg.lapack import dgesdd
 
 from .._chain import Chain
-from .._lie import _log_rotation_single
 from .._validate import as_float_array, choice, require_finite
 from ..errors import InputError, ShapeError
 from ..typing import ArrayLike, FloatArray
 from ._base import (
-    ORIENTATION_TOLERANCE,
-    POSITION_TOLERANCE,
     IKBatchResult,
     IKResult,
     IKSolutions,
     IKSolver,
     register_solver,
 )
-from ._lm import (
+from ._joints import JointSpace
+from ._lm import damped_step, restart_generator
+from ._lm import solve_spd_batch as _solve_spd_batch  # noqa: F401  (its former home; tests use it)
+from ._pose import pose_errors_single, pose_gap_single, rotation_error_single
+from ._robust_batch import BatchRun
+from ._tolerances import (
     FAR_REFERENCE,
+    ORIENTATION_TOLERANCE,
+    POSITION_TOLERANCE,
     PROGRESS,
     REFINE_STEP,
-    TINY_SIN,
-    damped_step,
-    pose_errors_single,
-    pose_gap_single,
-    restart_generator,
+    SAME_SOLUTION,
+    SINGULAR_RATIO,
 )
-from ._lm import solve_spd_batch as _solve_spd_batch  # noqa: F401  (its former home; tests use it)
-from ._plan import TWO_PI, JointPlan
-from ._robust_batch import BatchRun
 from ._velocity import _potential_step
 
 __all__ = ["RobustSolver", "Secondary", "Task"]
@@ -78,10 +76,6 @@ Secondary = Literal["rest", "center"]
 
 _TASKS: tuple[Task, Task] = ("pose", "position")
 _SECONDARY: tuple[Secondary, Secondary] = ("rest", "center")
-# σ_min / σ_max of the task Jacobian below which a solution is reported as singular.
-_SINGULAR_RATIO = 1e-6
-# Joint-space distance below which two solutions of solve_all are the same [rad or m].
-_DISTINCT = 1e-4
 
 _OPTIONS = (
     "position_tolerance",
@@ -214,7 +208,7 @@ class RobustSolver(IKSolver):
         self.stall_iterations = _count(stall_iterations, "stall_iterations", 1)
         self.all_seeds = _count(all_seeds, "all_seeds", 1)
         scale = None if length_scale is None else _positive(length_scale, "length_scale")
-        self._plan = JointPlan(chain, self.enforce_limits, scale)
+        self._plan = JointSpace(chain, self.enforce_limits, scale)
         # Absolute for arms of a metre and more (1e-6 m stays far above double-precision rounding
         # up to ~1e6 m); relative below, so that a 0.1 mm arm is not allowed a 1 % error.
         self.position_tolerance = (
@@ -295,7 +289,7 @@ class RobustSolver(IKSolver):
         target = tuple(np.asarray(T_base_target, dtype=np.float64)[:3].ravel().tolist())
         if q0 is None:
             rng = restart_generator(self.seed)
-            return self._search(target, self._plan.sample(rng), rng, deadline)
+            return self._search(target, self._plan.sample(rng, targets=_position(target)), rng, deadline)
         seed = self._plan.admit(q0)
         return self._search(target, seed, None, deadline, reference=seed)
 
@@ -346,7 +340,7 @@ class RobustSolver(IKSolver):
             restarts += 1
             if rng is None:
                 rng = restart_generator(self.seed)
-            q = self._plan.sample(rng)
+            q = self._plan.sample(rng, targets=_position(target))
 
     def _attempt(
         self, q: FloatArray, target: tuple[float, ...], deadline: float | None
@@ -420,16 +414,7 @@ class RobustSolver(IKSolver):
         """
         # Rd Rᵀ: trace and antisymmetric part (= sin θ · ω).
         cos_t, ax, ay, az, vx, vy, vz = pose_gap_single(tip, target)
-        sin_t = 0.5 * math.sqrt(ax * ax + ay * ay + az * az)
-        theta = math.atan2(sin_t, cos_t)
-        if sin_t < TINY_SIN and cos_t < 0.0:
-            r_tip = np.array(tip[:3, :3])
-            r_target = np.array(target).reshape(3, 4)[:, :3].copy()
-            wx, wy, wz = _log_rotation_single(r_target @ r_tip.T)
-        else:
-            # ω θ = (θ / sin θ) · (sin θ · ω); θ / sin θ → 1 + θ²/6 at small angles.
-            scale = 0.5 + theta * theta / 12.0 if theta < 1e-3 else 0.5 * theta / sin_t
-            wx, wy, wz = scale * ax, scale * ay, scale * az
+        wx, wy, wz = rotation_error_single(tip, target, cos_t, ax, ay, az)
         s = self._inv_length
         e = np.array((wx, wy, wz, vx * s, vy * s, vz * s))
         if self._full:
@@ -547,7 +532,7 @@ class RobustSolver(IKSolver):
         reached = err_w <= self.orientation_tolerance and err_p <= self.position_tolerance
         within = plan.within_limits(q)
         sigma = dgesdd(self._task_jacobian(jac, tip), compute_uv=0)[1]
-        singular = bool(sigma[-1] <= _SINGULAR_RATIO * max(float(sigma[0]), 1e-300))
+        singular = bool(sigma[-1] <= SINGULAR_RATIO * max(float(sigma[0]), 1e-300))
         return IKResult(
             q=q,
             success=bool(converged and reached and within),
@@ -574,7 +559,8 @@ class RobustSolver(IKSolver):
         deadline = None if self.timeout is None else time.perf_counter() + self.timeout
         found: list[IKResult] = []
         for _ in range(self.all_seeds):
-            q_end, converged, used, _, tip, jac = self._attempt(plan.sample(rng), flat, deadline)
+            start = plan.sample(rng, targets=_position(flat))
+            q_end, converged, used, _, tip, jac = self._attempt(start, flat, deadline)
             if converged and self.secondary is not None:
                 q_end, _, tip, jac = self._refine(q_end, flat, tip, jac, deadline)
             if converged:
@@ -595,9 +581,7 @@ class RobustSolver(IKSolver):
         )
 
     def _same(self, a: FloatArray, b: FloatArray) -> bool:
-        diff = a - b
-        diff = np.where(self._plan.periodic, (diff + np.pi) % TWO_PI - np.pi, diff)
-        return bool(np.abs(diff).max() <= _DISTINCT)
+        return bool(self._plan.same(a, b, SAME_SOLUTION))
 
     # ------------------------------------------------------------------ batches
 
@@ -621,6 +605,11 @@ class RobustSolver(IKSolver):
 
 
 # ---------------------------------------------------------------------------- option checks
+
+
+def _position(target: tuple[float, ...]) -> tuple[float, float, float]:
+    """The target position [m] from its top three rows, flattened."""
+    return target[3], target[7], target[11]
 
 
 def _positive(value: object, name: str, *, allow_zero: bool = False) -> float:

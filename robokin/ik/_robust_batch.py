@@ -8,15 +8,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..typing import FloatArray
-from ._base import IKBatchResult, pose_errors
-from ._lm import (
-    FAR_REFERENCE,
-    PROGRESS,
-    REFINE_STEP,
-    damped_step_batch,
-    restart_generator,
-    rotation_error_batch,
-)
+from ._base import IKBatchResult
+from ._lm import damped_step_batch, restart_generator
+from ._pose import pose_errors, rotation_error_batch
+from ._tolerances import FAR_REFERENCE, PROGRESS, REFINE_STEP
 from ._velocity import _potential_step
 
 if TYPE_CHECKING:
@@ -50,7 +45,11 @@ class BatchRun:
         self.plan = plan
         self.rng = restart_generator(solver.seed)
         self.targets = targets
-        start = plan.sample(self.rng, count) if q0 is None else plan.admit(np.asarray(q0, dtype=np.float64))
+        self.positions = targets[:, :3, 3]
+        if q0 is None:
+            start = plan.sample(self.rng, count, self.positions)
+        else:
+            start = plan.admit(np.asarray(q0, dtype=np.float64))
         start = np.array(start, dtype=np.float64).reshape(count, plan.n)
         self.reference = None if q0 is None else start.copy()
         # Per target.
@@ -158,7 +157,7 @@ class BatchRun:
         reseed = rank < left
         again = rows[reseed]
         if again.size:
-            self.row_q[again] = self.plan.sample(self.rng, again.size)
+            self.row_q[again] = self.plan.sample(self.rng, again.size, self.positions[self.row_target[again]])
             self.row_best[again] = np.inf
             self.row_stall[again] = 0
             self.row_iterations[again] = 0
@@ -179,7 +178,8 @@ class BatchRun:
         extra = np.repeat(grow, spare[grow])
         if extra.size:
             self.row_target = np.concatenate((self.row_target, extra))
-            self.row_q = np.concatenate((self.row_q, self.plan.sample(self.rng, extra.size)))
+            fresh = self.plan.sample(self.rng, extra.size, self.positions[extra])
+            self.row_q = np.concatenate((self.row_q, fresh))
             self.row_best = np.concatenate((self.row_best, np.full(extra.size, np.inf)))
             self.row_stall = np.concatenate((self.row_stall, np.zeros(extra.size, dtype=np.int64)))
             self.row_iterations = np.concatenate((self.row_iterations, np.zeros(extra.size, dtype=np.int64)))
