@@ -8,7 +8,7 @@ import os
 import threading
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, TypeVar
+from typing import TYPE_CHECKING, Any, Literal, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -18,18 +18,19 @@ from ._kinematics import PoEModel
 from ._lie import _adjoint, _inverse
 from ._validate import as_float_array, choice, require_finite, transform_batch
 from .errors import InputError, InvalidScrewError, ShapeError, UnknownNameError
-from .typing import ArrayLike, FloatArray, Frame, FrameLike
+from .typing import ArrayLike, FloatArray, Frame, FrameLike, JacobianFrame, JacobianFrameLike
 
 if TYPE_CHECKING:
-    from .ik._base import IKBatchResult, IKResult, IKSolutions, IKSolver
+    from .ik._base import IKBatchResult, IKResult, IKSolutions, IKSolutionsBatch, IKSolver
     from .ik._dispatch import SolverMatch
 
-__all__ = ["Chain", "JointType", "Mimic"]
+__all__ = ["Chain", "Ellipsoid", "Ellipsoids", "JointType", "Mimic"]
 _V = TypeVar("_V")
 
 #: Accepted deviation of ‖ω‖ (revolute) or ‖v‖ (prismatic) from 1 in a screw row.
 UNIT_SCREW_TOLERANCE = 1e-6
 _FRAMES: tuple[Frame, Frame] = ("space", "body")
+_JACOBIAN_FRAMES: tuple[JacobianFrame, ...] = ("space", "body", "world")
 _BOTTOM_ROW = np.array([0.0, 0.0, 0.0, 1.0])
 _BOTTOM_ROW.setflags(write=False)
 # Mimic multipliers within this of an integer turn their follower by whole turns.
@@ -64,6 +65,59 @@ class Mimic:
     master: int
     multiplier: float = 1.0
     offset: float = 0.0
+
+
+Measure = Literal["yoshikawa", "condition", "min_singular_value"]
+"""Manipulability measure of :meth:`Chain.manipulability` (MR §5.4)."""
+Part = Literal["full", "linear", "angular"]
+"""Rows of the Jacobian a measure uses: all six, the three of v, or the three of ω."""
+EllipsoidKind = Literal["velocity", "force"]
+"""Manipulability (velocity) or force ellipsoid (MR §5.4)."""
+_MEASURES: tuple[Measure, ...] = ("yoshikawa", "condition", "min_singular_value")
+_PARTS: tuple[Part, ...] = ("full", "linear", "angular")
+_ELLIPSOID_KINDS: tuple[EllipsoidKind, ...] = ("velocity", "force")
+_ROWS = {"full": slice(0, 6), "angular": slice(0, 3), "linear": slice(3, 6)}
+
+
+@dataclass(frozen=True, eq=False)
+class Ellipsoid:
+    """An ellipsoid {c + A·diag(r)·u : ‖u‖ ≤ 1} of MR §5.4, batched like the configurations.
+
+    Attributes:
+        center: ``(..., 3)`` centre: the point whose velocity the linear part describes (the link
+            origin for ``frame="world"`` or ``"body"``, the base origin for ``"space"``), in the
+            coordinates of the Jacobian's frame (zero for ``"body"``) [m].
+        axes: ``(..., 3, 3)`` unit principal axes as columns, in the Jacobian frame's axes.
+        radii: ``(..., 3)`` semi-axis lengths, largest first, along the columns of ``axes``:
+            singular values σᵢ of the Jacobian part for a velocity ellipsoid [m/s or rad/s per
+            unit joint speed], 1/σᵢ for a force ellipsoid [N or N·m per unit joint torque]
+            (inf along a singular direction).
+    """
+
+    center: FloatArray
+    axes: FloatArray
+    radii: FloatArray
+
+    def __post_init__(self) -> None:
+        for name in ("center", "axes", "radii"):
+            object.__setattr__(self, name, _readonly(getattr(self, name)))
+
+
+@dataclass(frozen=True, eq=False)
+class Ellipsoids:
+    """The linear and angular ellipsoids of :meth:`Chain.ellipsoids`.
+
+    Attributes:
+        linear: Ellipsoid of the linear rows (v) of the Jacobian.
+        angular: Ellipsoid of the angular rows (ω).
+        kind: ``"velocity"`` (A = J Jᵀ, radii σᵢ) or ``"force"`` (B = (J Jᵀ)⁻¹, radii 1/σᵢ).
+        frame: The Jacobian frame used.
+    """
+
+    linear: Ellipsoid
+    angular: Ellipsoid
+    kind: EllipsoidKind
+    frame: JacobianFrame
 
 
 def _readonly(array: FloatArray) -> FloatArray:
@@ -140,6 +194,7 @@ class Chain:
         "_metadata",
         "_mimic_matrix",
         "_mimic_offset",
+        "_mimics",
         "_model",
         "_moving_names",
         "_screws_body",
@@ -218,6 +273,7 @@ class Chain:
                 f"{len(variables)} variables, not {n}"
             )
         self._variable_joints = tuple(variables)
+        self._mimics = tuple(mimics)
         if mimics:
             matrix = np.zeros((m, n))
             offset = np.zeros(m)
@@ -245,7 +301,10 @@ class Chain:
             local.setflags(write=False)
             frames[name] = (k, local)
         self._links = frames
-        self._link_names = tuple(frames)
+        # Kinematic order: the base, the other frames by the number of joints before them (in the
+        # order given among equals), the tip last.
+        middle = sorted((name for name in frames if name not in (base, tip)), key=lambda x: frames[x][0])
+        self._link_names = (base, *middle, tip) if tip != base else (base, *middle)
         self._link_index = {name: i for i, name in enumerate(self._link_names)}
         for link in [v.link for v in (*visuals, *collisions)] + [i.link for i in inertials]:
             if link not in self._link_index:
@@ -274,14 +333,19 @@ class Chain:
                     self._cache[key] = value
         return value
 
-    def _periodic(self) -> NDArray[np.bool_]:
-        """``(n,)`` True for the variables a 2π shift of which leaves every frame unchanged.
+    @property
+    def periodic(self) -> NDArray[np.bool_]:
+        """``(n,)`` True for the variables a 2π shift of which leaves every frame unchanged (read-only).
 
         That is a revolute variable whose joint has no screw pitch and whose mimic followers are
         zero-pitch revolute joints turning by whole multiples of it. Solvers may wrap these
         (and only these) by multiples of 2π.
         """
         return self._cached("periodic", self._find_periodic)
+
+    def _periodic(self) -> NDArray[np.bool_]:
+        """The same as :attr:`periodic` (kept for callers written before it was public)."""
+        return self.periodic
 
     def _find_periodic(self) -> NDArray[np.bool_]:
         model = self._model
@@ -370,6 +434,8 @@ class Chain:
         *,
         package_dirs: Mapping[str, str | os.PathLike[str]] | None = None,
         collision_from_visual: bool = False,
+        tool: ArrayLike | None = None,
+        tool_name: str = "tcp",
     ) -> Chain:
         """Build the chain from ``base`` to ``tip`` of a URDF (parsed with yourdfpy).
 
@@ -383,6 +449,9 @@ class Chain:
             package_dirs: Folder of each ROS package, for ``package://`` mesh references.
             collision_from_visual: Use a link's visual geometry as its collision geometry when
                 the link has no ``<collision>`` element (off by default: such a link has none).
+            tool: ``(4, 4)`` pose ``T_tip_tool`` of a tool frame in the tip link's frame; the
+                chain then ends at that frame, named ``tool_name`` (see :meth:`with_tool`).
+            tool_name: Name of the tool frame when ``tool`` is given.
 
         Returns:
             The chain; its :attr:`link_names` cover every link rigidly attached to the path.
@@ -394,9 +463,122 @@ class Chain:
         """
         from ._urdf import chain_from_urdf
 
-        return chain_from_urdf(
+        chain = chain_from_urdf(
             source, base, tip, package_dirs=package_dirs, collision_from_visual=collision_from_visual
         )
+        return chain if tool is None else chain.with_tool(tool, name=tool_name)
+
+    # ------------------------------------------------------------------ derived chains
+
+    def _parts(self) -> dict[str, Any]:
+        """The constructor arguments that rebuild this chain (home poses of the named frames)."""
+        axis_frames = self._model.axis_frames
+        links = {
+            name: (k, axis_frames[k] @ local)
+            for name, (k, local) in self._links.items()
+            if local is not None and name != self._base
+        }
+        return {
+            "screws_space": np.array(self._screws_space),
+            "home": np.array(self._home),
+            "joint_names": self._joint_names,
+            "joint_types": self._joint_types,
+            "lower": self._lower,
+            "upper": self._upper,
+            "velocity": self._velocity,
+            "mimics": self._mimics,
+            "moving_names": self._moving_names,
+            "links": links,
+            "base": self._base,
+            "tip": self._tip,
+            "visuals": self._visuals,
+            "inertials": self._inertials,
+            "warnings": self._warnings,
+            "metadata": dict(self._metadata),
+            "collisions": self._collisions,
+        }
+
+    def _new_frame_name(self, name: object, what: str) -> str:
+        if not isinstance(name, str) or not name:
+            raise InputError(f"the {what} frame's name must be a non-empty string; got {name!r}")
+        if name in self._link_index:
+            raise InputError(
+                f"the {what} frame's name {name!r} is already a frame of the chain; choose another "
+                f"(frames: {', '.join(self._link_names)})"
+            )
+        return name
+
+    def with_tool(self, T_tip_tool: ArrayLike, name: str = "tcp") -> Chain:
+        """A copy of the chain whose tip is a tool frame fixed to the current tip.
+
+        The new chain's :meth:`fk` (and :meth:`jacobian`, :meth:`ik`) refer to the tool frame
+        ``T_base_tool = T_base_tip · T_tip_tool``; the old tip stays a named frame. Joints, limits,
+        visuals, collisions, inertials, mimic joints, warnings and metadata are kept, and the
+        analytic solver family is unchanged (a fixed tool offset does not change the joint axes).
+        This is what a URDF with the tool added as a fixed joint below the tip would give.
+
+        Args:
+            T_tip_tool: ``(4, 4)`` pose of the tool frame in the current tip frame.
+            name: Name of the tool frame (the new :attr:`tip_link`); must be new to the chain.
+
+        Returns:
+            The new chain; ``metadata["T_tip_tool"]`` holds ``T_tip_tool`` (composed with any earlier tool).
+
+        Raises:
+            ShapeError, NonFiniteError, NotSE3Error: ``T_tip_tool`` is not a rigid transform.
+            InputError: ``name`` is empty or already a frame of the chain.
+        """
+        tool = _orthonormalised(_single_transform(T_tip_tool, "T_tip_tool"))
+        new = self._new_frame_name(name, "tool")
+        parts = self._parts()
+        m = self._model.dof
+        links = {**parts["links"], self._tip: (m, np.array(self._home))}  # (the old order kept)
+        earlier = self._metadata.get("T_tip_tool")
+        tool_total = tool if not isinstance(earlier, np.ndarray) else earlier @ tool
+        parts.update(
+            home=self._home @ tool,
+            links=links,
+            tip=new,
+            metadata={**parts["metadata"], "T_tip_tool": _readonly(tool_total)},
+        )
+        return Chain(**parts)
+
+    def with_base(self, T_world_base: ArrayLike, name: str = "world") -> Chain:
+        """A copy of the chain placed in a new base frame ``name``.
+
+        Every pose and space quantity of the new chain is expressed in the new frame:
+        ``fk_new(q) = T_world_base · fk(q)``, space screws ``S' = Ad(T_world_base) S`` (MR
+        Proposition 3.21), and targets of :meth:`ik` are ``T_world_target``. The old base stays
+        a named frame; everything else is kept as by :meth:`with_tool`.
+
+        Args:
+            T_world_base: ``(4, 4)`` pose of the current base in the new base frame.
+            name: Name of the new base frame (the new :attr:`base_link`); must be new to the chain.
+
+        Returns:
+            The new chain; ``metadata["T_world_base"]`` holds ``T_world_base`` (composed with any
+            earlier one).
+
+        Raises:
+            ShapeError, NonFiniteError, NotSE3Error: ``T_world_base`` is not a rigid transform.
+            InputError: ``name`` is empty or already a frame of the chain.
+        """
+        placement = _orthonormalised(_single_transform(T_world_base, "T_world_base"))
+        new = self._new_frame_name(name, "base")
+        parts = self._parts()
+        links = {self._base: (0, placement)}
+        for link, (k, pose) in parts["links"].items():
+            links[link] = (k, placement @ pose)
+        earlier = self._metadata.get("T_world_base")
+        base_total = placement if not isinstance(earlier, np.ndarray) else placement @ earlier
+        parts.update(
+            screws_space=(_adjoint(placement) @ self._screws_space.T).T,
+            home=placement @ self._home,
+            links=links,
+            base=new,
+            metadata={**parts["metadata"], "T_world_base": _readonly(base_total)},
+        )
+        return Chain(**parts)
 
     # ------------------------------------------------------------------ properties
 
@@ -601,35 +783,44 @@ class Chain:
             out[:, k] = _unpack(running[k], (qb.shape[0],))
         return out.reshape(*batch, m, 4, 4)
 
-    def jacobian(self, q: ArrayLike, frame: FrameLike = "space", link: str | None = None) -> FloatArray:
+    def jacobian(
+        self, q: ArrayLike, frame: JacobianFrameLike = "space", link: str | None = None
+    ) -> FloatArray:
         """Geometric Jacobian with rows (ω, v) (MR §5.1.1 space, §5.1.2 body).
 
-        ``J @ q_dot`` is the twist of the tip (or ``link``): with ``frame="space"`` expressed in
-        the base frame (v is the velocity of the point at the base origin), with ``frame="body"``
-        in the link's own frame (v is the velocity of the link origin, in link axes).
+        ``J @ q_dot`` is the twist of the tip (or ``link``):
+
+        * ``frame="space"``: in the base frame, v being the velocity of the point at the base
+          origin (MR's space Jacobian J_s);
+        * ``frame="body"``: in the link's own frame, v being the velocity of the link origin in
+          link axes (MR's body Jacobian J_b);
+        * ``frame="world"``: ω and the velocity of the link origin, both in base axes:
+          ``J_w = [[I, 0], [−[p], I]] J_s = diag(R, R) J_b`` with (R, p) the link pose. This is
+          roboticstoolbox's ``jacob0`` and pinocchio's ``LOCAL_WORLD_ALIGNED`` Jacobian, whose
+          rows are ordered (v, ω): ``J_rtb = np.vstack((J_w[3:], J_w[:3]))``.
 
         Args:
             q: ``(n,)`` or ``(..., n)`` joint values.
-            frame: ``"space"`` or ``"body"``.
+            frame: ``"space"``, ``"body"`` or ``"world"``.
             link: Frame whose twist is wanted (default: the tip).
 
         Returns:
             ``(6, n)`` or ``(..., 6, n)``.
 
         Raises:
-            OptionError: ``frame`` is not ``"space"`` or ``"body"``.
+            OptionError: ``frame`` is not ``"space"``, ``"body"`` or ``"world"``.
             ShapeError, NonFiniteError, UnknownNameError: As for :meth:`fk`.
         """
         return self._pose_and_jacobian(q, frame, link)[1]
 
     def fk_jacobian(
-        self, q: ArrayLike, frame: FrameLike = "space", link: str | None = None
+        self, q: ArrayLike, frame: JacobianFrameLike = "space", link: str | None = None
     ) -> tuple[FloatArray, FloatArray]:
         """Pose and Jacobian of the tip (or ``link``) in one pass, cheaper than two calls.
 
         Args:
             q: ``(n,)`` or ``(..., n)`` joint values.
-            frame: ``"space"`` or ``"body"`` (for the Jacobian).
+            frame: ``"space"``, ``"body"`` or ``"world"`` (for the Jacobian; see :meth:`jacobian`).
             link: Frame of interest (default: the tip).
 
         Returns:
@@ -639,7 +830,7 @@ class Chain:
         return self._pose_and_jacobian(q, frame, link)
 
     def _pose_and_jacobian(
-        self, q: ArrayLike, frame: FrameLike, link: str | None
+        self, q: ArrayLike, frame: JacobianFrameLike, link: str | None
     ) -> tuple[FloatArray, FloatArray]:
         form = _frame(frame)
         k, local = self._link(link)
@@ -651,6 +842,9 @@ class Chain:
             t = running if local is None else running.dot(local)
             if form == "body":
                 frames = np.matmul(_inverse(t), frames)
+            elif form == "world":
+                frames = frames.copy()
+                frames[:, :3, 3] -= t[:3, 3]  # the same axes seen from the link origin
             cols = model.space_columns(frames)
             if k < m:
                 cols = np.concatenate((cols, np.zeros((6, m - k))), axis=1)
@@ -664,6 +858,8 @@ class Chain:
             tb = np.matmul(local.T, tb)
         if form == "body":
             jac = _to_body(tb, jac)
+        elif form == "world":
+            jac = _to_world(tb, jac)
         out = np.ascontiguousarray(jac.transpose(2, 0, 1))
         if self._mimic_matrix is not None:
             out = out @ self._mimic_matrix
@@ -723,15 +919,171 @@ class Chain:
 
     def ik_all(
         self, T_base_target: ArrayLike, *, solver: str | IKSolver = "auto", **options: Any
-    ) -> IKSolutions:
-        """Every IK solution of one target (all branches, for an analytic solver).
+    ) -> IKSolutions | IKSolutionsBatch:
+        """Every IK solution of one target, or of a stack of targets (all branches).
+
+        Args:
+            T_base_target: ``(4, 4)`` target pose of the tip, or ``(N, 4, 4)`` targets.
+            solver: As for :meth:`ik`; a stack of targets needs an analytic solver (every
+                branch of every target in one vectorised call).
+            **options: Settings passed to the solver.
 
         Returns:
-            An :class:`~robokin.ik.IKSolutions` with ``(k, n)`` solutions, their labels and flags.
-        """
-        from .ik._dispatch import solve_all
+            For one target an :class:`~robokin.ik.IKSolutions` with ``(k, n)`` solutions, their
+            labels and flags; for ``(N, 4, 4)`` targets an :class:`~robokin.ik.IKSolutionsBatch`
+            with one slot per branch label (``valid`` says which slots hold a solution).
 
-        return solve_all(self, T_base_target, solver, options)
+        Raises:
+            ShapeError, NonFiniteError, NotSE3Error: Bad target.
+            UnknownNameError: Unknown solver name.
+            NotApplicable: A stack of targets with a solver that has no batched form of
+                ``ik_all`` (the numerical solvers: call :meth:`ik_all` per target instead).
+        """
+        from .ik._dispatch import resolve_solver, solve_all
+
+        if np.ndim(T_base_target) != 3:
+            return solve_all(self, T_base_target, solver, options)
+        targets = transform_batch(T_base_target, "T_base_target")
+        prepared = resolve_solver(self, solver, options)
+        solve_all_batch = getattr(prepared, "solve_all_batch", None)
+        if solve_all_batch is None:
+            from .ik._base import NotApplicable
+
+            raise NotApplicable(
+                prepared.name,
+                f"it gives every solution of one target at a time, and ik_all on {targets.shape[0]} "
+                f"stacked targets needs an analytic solver (this chain's: "
+                f"{self.analytic_solver or 'none'}); call ik_all per target",
+            )
+        result: IKSolutionsBatch = solve_all_batch(targets.copy())
+        return result
+
+    def mass_matrix(self, q: ArrayLike) -> FloatArray:
+        """Joint-space mass matrix M(θ) = Σᵢ Jᵢᵀ Gᵢ Jᵢ of the links' inertials (MR §8.3, eq. 8.59).
+
+        Args:
+            q: ``(n,)`` or ``(..., n)`` joint values [rad or m].
+
+        Returns:
+            ``(n, n)`` or ``(..., n, n)`` symmetric positive semi-definite matrices.
+
+        Raises:
+            InputError: The chain carries no inertial data (:attr:`inertials` is empty).
+            ShapeError, NonFiniteError: Bad ``q``.
+        """
+        from .ik._velocity import mass_matrix
+
+        return mass_matrix(self, q)
+
+    # ------------------------------------------------------------------ manipulability
+
+    def _singular_values(
+        self, q: ArrayLike, frame: JacobianFrameLike, part: object, link: str | None
+    ) -> tuple[FloatArray, int]:
+        rows = _ROWS[choice(part, "part", _PARTS)]
+        jac = self._pose_and_jacobian(q, frame, link)[1][..., rows, :]
+        sigma = np.asarray(np.linalg.svd(jac, compute_uv=False), dtype=np.float64)
+        return sigma, int(jac.shape[-2])
+
+    def manipulability(
+        self,
+        q: ArrayLike,
+        measure: Measure | str = "yoshikawa",
+        *,
+        frame: JacobianFrameLike = "world",
+        part: Part | str = "full",
+        link: str | None = None,
+    ) -> FloatArray:
+        """Manipulability of the tip (or ``link``) from the singular values σ of the Jacobian.
+
+        With r the number of rows used (``part``) and σ₁ ≥ … ≥ σᵣ (missing ones zero when the chain
+        has fewer than r joints):
+
+        * ``"yoshikawa"``: √det(J Jᵀ) = σ₁⋯σᵣ, proportional to the volume of the manipulability
+          ellipsoid (MR §5.4's μ₃); 0 at a singularity.
+        * ``"condition"``: σ₁/σᵣ ≥ 1 (MR's μ₁; its μ₂ is the square), inf at a singularity.
+        * ``"min_singular_value"``: σᵣ, the distance to the nearest singular Jacobian.
+
+        The linear and angular parts have their own units; ``"full"`` mixes them (meaningful for
+        comparing configurations of one arm, not across arms of different sizes). Body and world
+        frames give the same values (they differ by a rotation); the space frame's linear part
+        describes the point at the base origin, not the tip.
+
+        Args:
+            q: ``(n,)`` or ``(..., n)`` joint values.
+            measure: ``"yoshikawa"``, ``"condition"`` or ``"min_singular_value"``.
+            frame: Frame of the Jacobian, as for :meth:`jacobian` (default ``"world"``).
+            part: ``"full"`` (6 rows), ``"linear"`` (v rows) or ``"angular"`` (ω rows).
+            link: Frame of interest (default: the tip).
+
+        Returns:
+            ``()`` (a 0-d array; ``float()`` of it is the number) or ``(...)`` values.
+
+        Raises:
+            OptionError: Unknown ``measure``, ``frame`` or ``part``.
+            ShapeError, NonFiniteError, UnknownNameError: As for :meth:`fk`.
+        """
+        kind = choice(measure, "measure", _MEASURES)
+        sigma, r = self._singular_values(q, frame, part, link)
+        if sigma.shape[-1] < r:  # fewer joints than rows: the missing singular values are zero
+            sigma = np.concatenate((sigma, np.zeros((*sigma.shape[:-1], r - sigma.shape[-1]))), axis=-1)
+        smallest = sigma[..., -1]
+        if kind == "yoshikawa":
+            out = np.prod(sigma, axis=-1)
+        elif kind == "min_singular_value":
+            out = smallest.copy()
+        else:
+            largest = sigma[..., 0]
+            zero = smallest == 0.0
+            out = np.where(zero, np.inf, largest / np.where(zero, 1.0, smallest))
+        return np.asarray(out, dtype=np.float64)
+
+    def ellipsoids(
+        self,
+        q: ArrayLike,
+        kind: EllipsoidKind | str = "velocity",
+        *,
+        frame: JacobianFrameLike = "world",
+        link: str | None = None,
+    ) -> Ellipsoids:
+        """Manipulability (velocity) and force ellipsoids of the tip (or ``link``) (MR §5.4).
+
+        For each 3-row part J₃ (linear v rows, angular ω rows) of the Jacobian, with SVD
+        J₃ = U Σ Vᵀ: the velocity ellipsoid {J₃ q̇ : ‖q̇‖ ≤ 1} has axes U and radii σᵢ (the
+        eigenvalues of A = J₃J₃ᵀ are σᵢ²); the force ellipsoid {f : ‖J₃ᵀ f‖ ≤ 1} of the
+        wrenches that unit joint torques can balance has the same axes and radii 1/σᵢ.
+
+        Args:
+            q: ``(n,)`` or ``(..., n)`` joint values.
+            kind: ``"velocity"`` or ``"force"``.
+            frame: Frame of the Jacobian, as for :meth:`jacobian` (default ``"world"``: axes in
+                base axes, centred at the link origin, ready to draw in the base frame).
+            link: Frame of interest (default: the tip).
+
+        Returns:
+            The linear and angular :class:`Ellipsoid` s (radii largest first).
+
+        Raises:
+            OptionError: Unknown ``kind`` or ``frame``.
+            ShapeError, NonFiniteError, UnknownNameError: As for :meth:`fk`.
+        """
+        which = choice(kind, "kind", _ELLIPSOID_KINDS)
+        form = _frame(frame)
+        pose, jac = self._pose_and_jacobian(q, form, link)
+        center = np.array(pose[..., :3, 3]) if form == "world" else np.zeros((*pose.shape[:-2], 3))
+        parts = []
+        for rows in (_ROWS["linear"], _ROWS["angular"]):
+            u, sigma, _ = np.linalg.svd(jac[..., rows, :], full_matrices=True)
+            if sigma.shape[-1] < 3:
+                sigma = np.concatenate((sigma, np.zeros((*sigma.shape[:-1], 3 - sigma.shape[-1]))), axis=-1)
+            if which == "force":
+                zero = sigma == 0.0
+                radii = np.where(zero, np.inf, 1.0 / np.where(zero, 1.0, sigma))[..., ::-1]
+                u = u[..., ::-1]
+            else:
+                radii = sigma
+            parts.append(Ellipsoid(center=center, axes=u, radii=radii))
+        return Ellipsoids(linear=parts[0], angular=parts[1], kind=which, frame=form)
 
     @property
     def analytic_solver(self) -> str | None:
@@ -748,13 +1100,15 @@ class Chain:
         return analytic_matches(self)[0]
 
 
-def _frame(frame: FrameLike) -> Frame:
-    if frame.__class__ is str:  # the fast path for the two literals
+def _frame(frame: JacobianFrameLike) -> JacobianFrame:
+    if frame.__class__ is str:  # the fast path for the literals
         if frame == "space":
             return "space"
         if frame == "body":
             return "body"
-    return choice(frame, "frame", _FRAMES)
+        if frame == "world":
+            return "world"
+    return choice(frame, "frame", _JACOBIAN_FRAMES)
 
 
 def _unpack(t: FloatArray, batch: tuple[int, ...]) -> FloatArray:
@@ -783,6 +1137,24 @@ def _to_body(t: FloatArray, jac: FloatArray) -> FloatArray:
     out = np.empty_like(jac)
     out[:3] = np.einsum("ain,akn->ikn", r, w)
     out[3:] = np.einsum("ain,akn->ikn", r, u)
+    return out
+
+
+def _single_transform(value: ArrayLike, name: str) -> FloatArray:
+    t = transform_batch(value, name)
+    if t.shape != (4, 4):
+        raise ShapeError(name, t.shape, "(4, 4): one homogeneous transform")
+    return t
+
+
+def _to_world(t: FloatArray, jac: FloatArray) -> FloatArray:
+    """Space → world-aligned Jacobians, v_w = v_s + ω × p: ``(3, 4, N)`` poses, ``(6, m, N)``."""
+    p = t[:, 3, :]
+    w = jac[:3]
+    out = jac.copy()
+    out[3] += w[1] * p[2, None] - w[2] * p[1, None]
+    out[4] += w[2] * p[0, None] - w[0] * p[2, None]
+    out[5] += w[0] * p[1, None] - w[1] * p[0, None]
     return out
 
 

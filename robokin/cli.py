@@ -391,7 +391,7 @@ def _cmd_ik(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
         return _ik_file(chain, args, solver, q0, out, err)
     target = _target_from_args(args, err)
     if args.all:
-        solutions = chain.ik_all(target, solver=solver)
+        solutions = _ik_all(chain, target, solver)
         out.write(f"{len(solutions)} solution(s) from solver {solutions.solver!r}\n")
         if len(solutions) == 0:
             raise CommandError("the target is out of reach: no IK solution exists")
@@ -410,9 +410,17 @@ def _cmd_ik(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     return 0
 
 
+def _ik_all(chain: Chain, target: FloatArray, solver: str = "auto") -> IKSolutions:
+    """Every solution of one ``(4, 4)`` target."""
+    solutions = chain.ik_all(target, solver=solver)
+    if not isinstance(solutions, IKSolutions):
+        raise CommandError(f"expected one target, got an array of shape {np.shape(target)}")
+    return solutions
+
+
 def _within_reach(chain: Chain, target: FloatArray, solver: str) -> bool:
     """Whether an analytic solver finds any solution (in or out of the joint limits)."""
-    return len(chain.ik_all(target, solver=solver)) > 0
+    return len(_ik_all(chain, target, solver)) > 0
 
 
 def _read_targets(path: Path, degrees: bool, err: TextIO) -> FloatArray:
@@ -511,7 +519,7 @@ def _cmd_view(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     solutions = None
     if args.ik is not None:
         target = _target_from_numbers(args.ik, args.deg, "--ik", err)
-        solutions = chain.ik_all(target)
+        solutions = _ik_all(chain, target)
         if len(solutions) == 0:
             raise CommandError("the --ik target is out of reach: no IK solution to show")
         out.write(_solutions_table(chain, solutions, 6, args.deg) + "\n")
@@ -532,7 +540,7 @@ def _demo_target(chain: Chain) -> FloatArray:
     chosen = chain.fk(np.clip(np.zeros(chain.dof), low, high))
     for q in rng.uniform(low, high, (DEMO_CANDIDATES, chain.dof)):
         target = chain.fk(q)
-        solutions = chain.ik_all(target)
+        solutions = _ik_all(chain, target)
         if len(solutions) == 0:
             continue
         sigma = np.linalg.svd(chain.jacobian(solutions.q), compute_uv=False)
@@ -545,7 +553,7 @@ def _demo_target(chain: Chain) -> FloatArray:
 def _cmd_demo(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     chain = robots.load("puma560")
     target = _demo_target(chain)
-    solutions = chain.ik_all(target)
+    solutions = _ik_all(chain, target)
     out.write(
         f"robokin demo: the PUMA 560 ({chain.dof} joints; closed-form solver {chain.analytic_solver!r})\n"
         "target pose, reached by the tip at a random configuration within the joint limits:\n"

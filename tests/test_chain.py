@@ -271,8 +271,8 @@ def test_bad_evaluation_input_raises() -> None:
         chain.fk([0.0, np.nan, 0.0])
     with pytest.raises(rk.NonFiniteError):
         chain.jacobian(np.array([[0.0, 0.0, np.inf]]))
-    with pytest.raises(rk.OptionError, match="frame='world'"):
-        chain.jacobian([0, 0, 0], frame="world")
+    with pytest.raises(rk.OptionError, match="frame='inertial'"):
+        chain.jacobian([0, 0, 0], frame="inertial")
     with pytest.raises(rk.UnknownNameError, match="'tip'"):
         chain.fk([0, 0, 0], link="tpi")
     with pytest.raises(rk.InputError, match="real numbers"):
@@ -329,7 +329,8 @@ def test_named_links_follow_their_joints(seed: int) -> None:
         np.testing.assert_allclose(tbb[2], chain.fk(0.5 * q, link=name), atol=1e-12)
         np.testing.assert_allclose(jbb[2], chain.jacobian(0.5 * q, "body", link=name), atol=1e-11)
     frames = chain.link_frames(q)
-    assert chain.link_names == ("base", "tip", "fixed_to_base", "mid", "after_tip")
+    # kinematic order: base, frames by the number of joints before them, tip last
+    assert chain.link_names == ("base", "fixed_to_base", "mid", "after_tip", "tip")
     for i, name in enumerate(chain.link_names):
         np.testing.assert_allclose(frames[i], chain.fk(q, link=name), atol=1e-12)
     assert chain.link_parent_joint("mid") == 2
