@@ -1,0 +1,544 @@
+"""The collision checker: self-collision and obstacle queries for one chain, single or batched.
+
+Pairs are checked at the level of owners (links and obstacles); an owner may hold several
+shapes. A query runs in two phases:
+
+1. *Broad phase* (numpy, vectorised over configurations and shape pairs): every shape has a
+   bounding sphere, and a pair whose spheres are farther apart than ``padding`` cannot collide.
+   ``‖c_a − c_b‖ − r_a − r_b`` is also a lower bound of the pair's distance, which orders and
+   prunes the distance search.
+2. *Narrow phase* (coal): exact tests of the remaining pairs, nearest first, stopping at the
+   first collision where only a yes/no answer is wanted.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import coal  # type: ignore[import-untyped]
+import numpy as np
+
+from .._chain import Chain
+from .._geometry import Visual
+from .._validate import as_float_array, require_finite
+from ..errors import InputError, ShapeError, UnknownNameError
+from ..typing import ArrayLike, FloatArray
+from ._shapes import Obstacle, obstacle_pieces, visual_pieces
+from ._srdf import SRDF, DisabledPair, read_srdf
+
+__all__ = ["CollisionChecker", "Distance", "DistanceBatch"]
+
+SrdfLike = str | bytes | os.PathLike[str] | SRDF | Iterable[DisabledPair]
+
+
+def _frozen(value: Any) -> Any:
+    array = np.array(value, dtype=np.float64)
+    array.setflags(write=False)
+    return array
+
+
+@dataclass(frozen=True, eq=False)
+class Distance:
+    """The closest pair of one configuration, as returned by :meth:`CollisionChecker.min_distance`.
+
+    Attributes:
+        distance: Signed distance [m] between the closest checked pair: the clearance when > 0;
+            ≤ 0 when the pair is in contact or penetrates (then ``−distance`` is coal's
+            penetration depth of the first contact, exact for primitives and an estimate for
+            meshes). ``inf`` when no pair was measured (none checked, or all farther than the
+            ``upper_bound`` asked for).
+        pair: ``(name_a, name_b)`` of the closest pair (links or obstacles), or None.
+        point_a: ``(3,)`` closest point on ``pair[0]``, in the base frame [m] (NaN when no pair).
+        point_b: ``(3,)`` closest point on ``pair[1]``, in the base frame [m] (NaN when no pair).
+    """
+
+    distance: float
+    pair: tuple[str, str] | None
+    point_a: FloatArray
+    point_b: FloatArray
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "point_a", _frozen(self.point_a))
+        object.__setattr__(self, "point_b", _frozen(self.point_b))
+
+
+@dataclass(frozen=True, eq=False)
+class DistanceBatch:
+    """:meth:`CollisionChecker.min_distance` of N configurations.
+
+    Attributes:
+        distance: ``(N,)`` signed distances [m] (see :class:`Distance`).
+        pairs: N closest pairs ``(name_a, name_b)`` (None where no pair was measured).
+        point_a: ``(N, 3)`` closest points on ``pairs[i][0]``, base frame [m].
+        point_b: ``(N, 3)`` closest points on ``pairs[i][1]``, base frame [m].
+    """
+
+    distance: FloatArray
+    pairs: tuple[tuple[str, str] | None, ...]
+    point_a: FloatArray
+    point_b: FloatArray
+
+    def __post_init__(self) -> None:
+        for name in ("distance", "point_a", "point_b"):
+            object.__setattr__(self, name, _frozen(getattr(self, name)))
+
+    def __len__(self) -> int:
+        return int(self.distance.shape[0])
+
+    def __getitem__(self, i: int) -> Distance:
+        """The result of configuration ``i``."""
+        return Distance(float(self.distance[i]), self.pairs[i], self.point_a[i], self.point_b[i])
+
+
+_NO_POINT = np.full(3, np.nan)
+
+
+def _disabled_pairs(srdf: SrdfLike | None) -> tuple[DisabledPair, ...]:
+    if srdf is None:
+        return ()
+    if isinstance(srdf, SRDF):
+        return srdf.disabled
+    if isinstance(srdf, (str, bytes, os.PathLike)):
+        return read_srdf(srdf).disabled
+    pairs = tuple(srdf)
+    for pair in pairs:
+        if not isinstance(pair, DisabledPair):
+            raise InputError(
+                f"srdf must be a path, SRDF text, an SRDF or DisabledPair values; got a {type(pair).__name__}"
+            )
+    return pairs
+
+
+def _transform(t: FloatArray) -> Any:
+    return coal.Transform3s(np.ascontiguousarray(t[:3, :3]), np.ascontiguousarray(t[:3, 3]))
+
+
+class CollisionChecker:
+    """Self-collision and obstacle checks of a chain, backed by coal.
+
+    Args:
+        chain: The chain; its :attr:`~robokin.Chain.collisions` are the link geometry.
+        srdf: Pairs not to check: an SRDF file path or text (its ``<disable_collisions>``), a
+            :class:`~robokin.collision.SRDF`, or :class:`~robokin.collision.DisabledPair` values
+            (e.g. from :func:`~robokin.collision.never_colliding_pairs`). Names the chain does not
+            have are ignored (an SRDF describes the whole robot). Pairs may name obstacles.
+        obstacles: Fixed shapes in the base frame: :class:`~robokin.collision.Obstacle` values or
+            bare ``trimesh.Trimesh`` meshes (named ``obstacle0``, …).
+        padding: Safety margin [m] ≥ 0: shapes closer than this count as colliding.
+        geometry: Link geometry to use instead of ``chain.collisions`` (e.g. ``chain.visuals``).
+
+    Pairs of links on the same rigid body (joined by fixed joints) and of adjacent bodies (one
+    moving joint apart, counting through bodies without geometry, as MoveIt does) are never
+    checked; neither are pairs of two obstacles.
+
+    Queries take ``q`` of shape ``(n,)`` (one configuration) or ``(N, n)`` (a batch) and answer
+    per configuration. A checker is not thread-safe (coal caches solver state per pair): make
+    one per thread.
+
+    Raises:
+        InputError: Bad obstacles, padding or srdf, or no geometry at all.
+        UnknownNameError: Geometry attached to a link the chain does not have.
+    """
+
+    def __init__(
+        self,
+        chain: Chain,
+        srdf: SrdfLike | None = None,
+        obstacles: Sequence[Obstacle | Any] = (),
+        padding: float = 0.0,
+        *,
+        geometry: Sequence[Visual] | None = None,
+    ) -> None:
+        if not isinstance(chain, Chain):
+            raise InputError(f"chain must be a robokin.Chain; got {type(chain).__name__}")
+        if isinstance(padding, bool) or not isinstance(padding, (int, float, np.integer, np.floating)):
+            raise InputError(f"padding must be a number ≥ 0 [m]; got {padding!r}")
+        if not (math.isfinite(padding) and padding >= 0.0):
+            raise InputError(f"padding must be a finite number ≥ 0 [m]; got {padding!r}")
+        self._chain = chain
+        self._padding = float(padding)
+        link_index = {name: i for i, name in enumerate(chain.link_names)}
+        visuals = chain.collisions if geometry is None else tuple(geometry)
+        for visual in visuals:
+            if isinstance(visual, Visual) and visual.link not in link_index:
+                raise UnknownNameError("link", visual.link, chain.link_names)
+        pieces = visual_pieces(visuals, link_index)
+        self._obstacles, obstacle_list = obstacle_pieces(obstacles)
+        clash = {o.name for o in self._obstacles} & set(link_index)
+        if clash:
+            raise InputError(f"obstacle names {sorted(clash)} are link names of the chain; rename them")
+        pieces.extend(obstacle_list)
+        self._pieces = tuple(pieces)
+        self._build_pairs(_disabled_pairs(srdf))
+        self._prepare_arrays()
+
+    # ------------------------------------------------------------------ setup
+
+    def _build_pairs(self, disabled: tuple[DisabledPair, ...]) -> None:
+        chain = self._chain
+        links = list(dict.fromkeys(p.owner for p in self._pieces if p.frame >= 0))
+        obstacles = list(dict.fromkeys(p.owner for p in self._pieces if p.frame < 0))
+        body = {name: chain.link_parent_joint(name) for name in links}
+        rank = {k: i for i, k in enumerate(sorted(set(body.values())))}
+        skipped: dict[frozenset[str], DisabledPair] = {}
+        for i, a in enumerate(links):
+            for b in links[i + 1 :]:
+                if abs(rank[body[a]] - rank[body[b]]) <= 1:
+                    pair = DisabledPair(a, b, "Adjacent")
+                    skipped[pair.key] = pair
+        owners = set(links) | set(obstacles)
+        for pair in disabled:
+            if pair.link1 in owners and pair.link2 in owners:
+                skipped.setdefault(pair.key, pair)
+        self._disabled = tuple(skipped.values())
+        pairs: list[tuple[str, str]] = []
+        for i, a in enumerate(links):
+            for b in links[i + 1 :]:
+                if frozenset((a, b)) not in skipped:
+                    pairs.append((a, b))
+        for a in links:
+            for b in obstacles:
+                if frozenset((a, b)) not in skipped:
+                    pairs.append((a, b))
+        self._pairs = tuple(pairs)
+        self._links = tuple(links)
+
+    def _prepare_arrays(self) -> None:
+        pieces = self._pieces
+        by_owner: dict[str, list[int]] = {}
+        for g, piece in enumerate(pieces):
+            by_owner.setdefault(piece.owner, []).append(g)
+        pi, pj, owner_pair = [], [], []
+        for index, (a, b) in enumerate(self._pairs):
+            for ga in by_owner[a]:
+                for gb in by_owner[b]:
+                    pi.append(ga)
+                    pj.append(gb)
+                    owner_pair.append(index)
+        self._pi = np.array(pi, dtype=np.intp)
+        self._pj = np.array(pj, dtype=np.intp)
+        self._owner_pair = np.array(owner_pair, dtype=np.intp)
+        self._radius_sum = np.array(
+            [pieces[a].radius + pieces[b].radius for a, b in zip(pi, pj, strict=True)]
+        )
+        self._frame = np.array([p.frame for p in pieces], dtype=np.intp)
+        self._moving = np.flatnonzero(self._frame >= 0)
+        # A link's pose is R_k(q) · L_link: R_k the running PoE product after its k moving joints
+        # and L_link constant (the chain's own link model). Each piece's pose is R_k(q) times
+        # the constant L_link · T_link_piece; for one configuration only the R_k are computed.
+        chain = self._chain
+        local = np.empty((len(pieces), 4, 4))
+        level = np.zeros(len(pieces), dtype=np.intp)
+        for g, piece in enumerate(pieces):
+            if piece.frame >= 0:
+                k, link_local = chain._link(piece.owner)
+                level[g] = k
+                local[g] = piece.T_owner_piece if link_local is None else link_local @ piece.T_owner_piece
+            else:
+                local[g] = piece.T_owner_piece
+        self._local = local
+        self._level = level
+        self._top = int(level.max()) if len(pieces) else 0
+        self._link_of = np.array([max(p.frame, 0) for p in pieces], dtype=np.intp)
+        self._owner_local = np.array([p.T_owner_piece for p in pieces]).reshape(-1, 4, 4)
+        # Bounding-sphere centre of each piece in the piece's own frame (homogeneous).
+        self._piece_center = np.array(
+            [np.linalg.solve(p.T_owner_piece, np.append(p.center, 1.0)) for p in pieces]
+        ).reshape(-1, 4)
+        self._static_mask = self._frame < 0
+        self._static = {int(g): _transform(pieces[g].T_owner_piece) for g in np.flatnonzero(self._frame < 0)}
+        self._collide = [
+            coal.ComputeCollision(pieces[a].shape, pieces[b].shape) for a, b in zip(pi, pj, strict=True)
+        ]
+        self._distance = [
+            coal.ComputeDistance(pieces[a].shape, pieces[b].shape) for a, b in zip(pi, pj, strict=True)
+        ]
+        request = coal.CollisionRequest()
+        request.security_margin = self._padding
+        self._request = request
+        contact = coal.CollisionRequest(coal.CollisionRequestFlag.CONTACT, 1)
+        self._contact_request = contact
+        self._distance_request = coal.DistanceRequest()
+
+    # ------------------------------------------------------------------ properties
+
+    @property
+    def chain(self) -> Chain:
+        """The chain being checked."""
+        return self._chain
+
+    @property
+    def padding(self) -> float:
+        """Safety margin [m]: shapes closer than this count as colliding."""
+        return self._padding
+
+    @property
+    def obstacles(self) -> tuple[Obstacle, ...]:
+        """The obstacles, in the base frame."""
+        return self._obstacles
+
+    @property
+    def links(self) -> tuple[str, ...]:
+        """Links that have collision geometry, in chain order."""
+        return self._links
+
+    @property
+    def pairs(self) -> tuple[tuple[str, str], ...]:
+        """The pairs checked: link–link first, then link–obstacle."""
+        return self._pairs
+
+    @property
+    def disabled_pairs(self) -> tuple[DisabledPair, ...]:
+        """Pairs not checked (adjacent or rigidly joined links, then the SRDF's that apply)."""
+        return self._disabled
+
+    def __repr__(self) -> str:
+        return (
+            f"CollisionChecker({len(self._links)} links, {len(self._obstacles)} obstacles, "
+            f"{len(self._pairs)} pairs, padding={self._padding})"
+        )
+
+    # ------------------------------------------------------------------ internals
+
+    def _configs(self, q: ArrayLike) -> tuple[FloatArray, bool]:
+        arr = as_float_array(q, "q")
+        n = self._chain.dof
+        if arr.shape == (n,):
+            single = True
+            arr = arr.reshape(1, n)
+        elif arr.ndim == 2 and arr.shape[1] == n:
+            single = False
+        else:
+            raise ShapeError("q", arr.shape, f"({n},) or (N, {n}) joint values")
+        require_finite(arr, "q")
+        return arr, single
+
+    def _running(self, q: FloatArray) -> FloatArray:
+        """``(top + 1, 4, 4)`` running products R_0 … R_top of one configuration (MR eq. 4.14)."""
+        chain = self._chain
+        qi, _ = chain._internal(q)
+        model = chain._model
+        out = np.empty((self._top + 1, 4, 4))
+        out[0] = model.first_frame
+        if self._top:
+            factors = model.factors(qi)
+            out[1] = factors[0]
+            for k in range(2, self._top + 1):
+                np.dot(out[k - 1], factors[k - 1], out=out[k])
+        return out
+
+    def _placements(self, qb: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """World poses ``(N, G, 4, 4)`` of the link pieces (obstacles unset) and lower bounds ``(N, P)``."""
+        count, pieces = qb.shape[0], len(self._pieces)
+        poses = np.empty((count, pieces, 4, 4))
+        moving = self._moving
+        if moving.size:
+            if count == 1:
+                poses[0, moving] = self._running(qb[0])[self._level[moving]] @ self._local[moving]
+            else:
+                frames = self._chain.link_frames(qb)[:, self._link_of[moving]]
+                poses[:, moving] = frames @ self._owner_local[moving]
+        if moving.size < pieces:
+            poses[:, self._static_mask] = self._local[self._static_mask]
+        centers = np.einsum("ngij,gj->ngi", poses[..., :3, :], self._piece_center)
+        diff = centers[:, self._pi] - centers[:, self._pj]
+        gap = np.sqrt(np.einsum("npi,npi->np", diff, diff)) - self._radius_sum
+        return poses, gap
+
+    def _transforms(self, poses: FloatArray, cache: dict[int, Any], g: int) -> Any:
+        t = cache.get(g)
+        if t is None:
+            t = self._static[g] if self._frame[g] < 0 else _transform(poses[g])
+            cache[g] = t
+        return t
+
+    def _colliding(self, poses: FloatArray, gap: FloatArray, *, first: bool) -> list[int]:
+        """Indices of the colliding owner pairs of one configuration (only the first if ``first``)."""
+        found: list[int] = []
+        candidates = np.flatnonzero(gap <= self._padding)
+        if candidates.size == 0:
+            return found
+        candidates = candidates[np.argsort(gap[candidates], kind="stable")]
+        cache: dict[int, Any] = {}
+        seen: set[int] = set()
+        request = self._request
+        for p in candidates.tolist():
+            owner = int(self._owner_pair[p])
+            if owner in seen:
+                continue
+            result = coal.CollisionResult()
+            a, b = int(self._pi[p]), int(self._pj[p])
+            self._collide[p](
+                self._transforms(poses, cache, a), self._transforms(poses, cache, b), request, result
+            )
+            if result.isCollision():
+                found.append(owner)
+                seen.add(owner)
+                if first:
+                    break
+        return found
+
+    def _closest(
+        self, poses: FloatArray, gap: FloatArray, upper_bound: float
+    ) -> tuple[float, int, FloatArray, FloatArray]:
+        """Signed distance, piece pair and closest points of the closest pair of one configuration."""
+        cache: dict[int, Any] = {}
+        # Penetrating pairs first: a contact query gives the signed depth and points.
+        overlapping = np.flatnonzero(gap <= 0.0)
+        best = (math.inf, -1, _NO_POINT, _NO_POINT)
+        for p in overlapping.tolist():
+            a, b = int(self._pi[p]), int(self._pj[p])
+            result = coal.CollisionResult()
+            self._collide[p](
+                self._transforms(poses, cache, a),
+                self._transforms(poses, cache, b),
+                self._contact_request,
+                result,
+            )
+            if result.isCollision():
+                contact = result.getContact(0)
+                depth = min(float(contact.penetration_depth), 0.0)
+                if depth < best[0] or best[1] < 0:
+                    best = (depth, p, contact.getNearestPoint1(), contact.getNearestPoint2())
+        if best[1] >= 0:
+            return best
+        order = np.argsort(gap, kind="stable")
+        limit = upper_bound
+        for p in order.tolist():
+            if gap[p] >= min(best[0], limit):
+                break
+            a, b = int(self._pi[p]), int(self._pj[p])
+            result = coal.DistanceResult()
+            self._distance[p](
+                self._transforms(poses, cache, a),
+                self._transforms(poses, cache, b),
+                self._distance_request,
+                result,
+            )
+            d = float(result.min_distance)
+            if d < best[0] and d <= limit:
+                best = (d, p, result.getNearestPoint1(), result.getNearestPoint2())
+        return best
+
+    def _owner_names(self, piece_pair: int) -> tuple[str, str]:
+        return self._pairs[int(self._owner_pair[piece_pair])]
+
+    # ------------------------------------------------------------------ queries
+
+    def in_collision(self, q: ArrayLike) -> Any:
+        """Whether the chain collides with itself or an obstacle (closer than ``padding``).
+
+        Args:
+            q: ``(n,)`` or ``(N, n)`` joint values [rad or m].
+
+        Returns:
+            ``bool`` for one configuration, ``(N,)`` bool array for a batch.
+
+        Raises:
+            ShapeError, NonFiniteError: Bad ``q``.
+        """
+        qb, single = self._configs(q)
+        poses, gap = self._placements(qb)
+        out = np.zeros(qb.shape[0], dtype=bool)
+        maybe = np.flatnonzero((gap <= self._padding).any(axis=1)) if gap.shape[1] else ()
+        for i in maybe:
+            out[i] = bool(self._colliding(poses[i], gap[i], first=True))
+        return bool(out[0]) if single else out
+
+    def colliding_pairs(self, q: ArrayLike) -> Any:
+        """The colliding pairs, in the order of :attr:`pairs`.
+
+        Args:
+            q: ``(n,)`` or ``(N, n)`` joint values.
+
+        Returns:
+            A tuple of ``(name_a, name_b)`` pairs (empty exactly when :meth:`in_collision` is
+            False), or one such tuple per configuration for a batch.
+        """
+        qb, single = self._configs(q)
+        poses, gap = self._placements(qb)
+        out = []
+        for i in range(qb.shape[0]):
+            found = sorted(self._colliding(poses[i], gap[i], first=False))
+            out.append(tuple(self._pairs[k] for k in found))
+        return out[0] if single else tuple(out)
+
+    def min_distance(self, q: ArrayLike, *, upper_bound: float = math.inf) -> Any:
+        """The closest checked pair and its signed distance, with the closest points.
+
+        The distance ignores ``padding`` (it is geometric); :meth:`in_collision` is True exactly
+        when it is below ``padding`` (≤ 0 for ``padding = 0``), up to coal's tolerances.
+
+        Args:
+            q: ``(n,)`` or ``(N, n)`` joint values.
+            upper_bound: Pairs surely farther than this [m] are not measured (faster); when no
+                pair is closer, the result has ``distance = inf``.
+
+        Returns:
+            A :class:`Distance`, or a :class:`DistanceBatch` for ``(N, n)``.
+        """
+        qb, single = self._configs(q)
+        if not (isinstance(upper_bound, (int, float)) and upper_bound > 0):
+            raise InputError(f"upper_bound must be a positive number [m]; got {upper_bound!r}")
+        poses, gap = self._placements(qb)
+        count = qb.shape[0]
+        distance = np.full(count, np.inf)
+        points_a = np.full((count, 3), np.nan)
+        points_b = np.full((count, 3), np.nan)
+        pairs: list[tuple[str, str] | None] = [None] * count
+        for i in range(count):
+            d, p, pa, pb = self._closest(poses[i], gap[i], float(upper_bound))
+            if p >= 0:
+                distance[i], points_a[i], points_b[i] = d, pa, pb
+                pairs[i] = self._owner_names(p)
+        if single:
+            return Distance(float(distance[0]), pairs[0], points_a[0], points_b[0])
+        return DistanceBatch(distance, tuple(pairs), points_a, points_b)
+
+    def distance_gradient(
+        self, q: ArrayLike, *, upper_bound: float = math.inf
+    ) -> tuple[Distance, FloatArray]:
+        """The closest pair of one configuration and the gradient of its distance in q.
+
+        For the closest points p_a (on body a) and p_b (on body b) with d = ‖p_b − p_a‖ and
+        n = (p_b − p_a)/d, ∂d/∂q = nᵀ (J_b(p_b) − J_a(p_a)), J_x being the base-frame velocity
+        Jacobian of the point, fixed to its link (zero for obstacles). For penetrating pairs the
+        sign is flipped so that the gradient still points towards separation.
+
+        Args:
+            q: ``(n,)`` joint values.
+            upper_bound: As for :meth:`min_distance`.
+
+        Returns:
+            ``(Distance, (n,) gradient [m/rad or m/m])``; the gradient is zero when no pair was
+            measured or the points coincide.
+        """
+        qb, single = self._configs(q)
+        if not single:
+            raise ShapeError("q", qb.shape, f"({self._chain.dof},): one configuration")
+        result = self.min_distance(qb[0], upper_bound=upper_bound)
+        grad = np.zeros(self._chain.dof)
+        if result.pair is None:
+            return result, grad
+        gap = result.point_b - result.point_a
+        norm = float(np.linalg.norm(gap))
+        if norm < 1e-12:
+            return result, grad
+        normal = gap / norm
+        if result.distance < 0.0:
+            normal = -normal
+        for name, point, sign in (
+            (result.pair[0], result.point_a, -1.0),
+            (result.pair[1], result.point_b, 1.0),
+        ):
+            if name not in self._chain.link_names:
+                continue
+            jac = self._chain.jacobian(qb[0], "space", link=name)
+            # Velocity of the point fixed to the link: v + ω × p (space twist, MR §5.1.1).
+            velocity = jac[3:] + np.cross(jac[:3].T, point).T
+            grad += sign * normal @ velocity
+        return result, grad

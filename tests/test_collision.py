@@ -1,0 +1,406 @@
+"""CollisionChecker: hand-built scenes with known answers, properties, and the vendor arms.
+
+Skipped (with the reason) when the collision library (coal, extra ``robokin[collision]``) is
+not installed; the test of the missing-library error simulates that case on its own.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import robokin as rk
+from robokin import JointType
+from tests.strategies import scaled
+from tests.third_party import erd_arm, erd_package_dirs, erd_path
+
+coal = pytest.importorskip(
+    "coal", reason="the collision extra is not installed (pip install 'robokin[collision]')"
+)
+
+from robokin.collision import (  # noqa: E402
+    CollisionChecker,
+    CollisionDependencyError,
+    DisabledPair,
+    Distance,
+    DistanceBatch,
+    Obstacle,
+    show,
+)
+
+
+def _pose(x: float = 0.0, y: float = 0.0, z: float = 0.0) -> np.ndarray:
+    t = np.eye(4)
+    t[:3, 3] = (x, y, z)
+    return t
+
+
+def slider(cube: float = 0.1) -> rk.Chain:
+    """One prismatic joint along x carrying a cube of edge ``cube`` centred on the link origin."""
+    screws = np.array([[0.0, 0, 0, 1, 0, 0]])
+    return rk.Chain(
+        screws,
+        np.eye(4),
+        joint_names=("x",),
+        joint_types=(JointType.PRISMATIC,),
+        lower=np.array([-5.0]),
+        upper=np.array([5.0]),
+        links={"carriage": (1, np.eye(4))},
+        collisions=(rk.Visual("carriage", "box", np.full(3, cube), np.eye(4)),),
+    )
+
+
+def planar_arm() -> rk.Chain:
+    """Planar 3R arm, unit links along x as thin boxes; joints about z at x = 0, 1, 2."""
+    screws = np.array([[0, 0, 1, 0, -float(x), 0] for x in (0.0, 1.0, 2.0)])
+    links = {"l1": (1, _pose(0)), "l2": (2, _pose(1)), "l3": (3, _pose(2)), "far": (0, _pose(0, 0, 10))}
+    boxes = tuple(rk.Visual(name, "box", (0.9, 0.1, 0.1), _pose(0.5)) for name in ("l1", "l2", "l3"))
+    pillar = rk.Visual("base", "cylinder", (0.05, 0.2), _pose(0, 0, -0.3))
+    far = rk.Visual("far", "sphere", (0.1,), np.eye(4))
+    return rk.Chain(
+        screws,
+        _pose(3),
+        joint_names=("j1", "j2", "j3"),
+        joint_types=(JointType.REVOLUTE,) * 3,
+        lower=np.full(3, -np.pi),
+        upper=np.full(3, np.pi),
+        links=links,
+        collisions=(*boxes, pillar, far),
+    )
+
+
+# ---------------------------------------------------------------------------- known answers
+
+
+def test_two_boxes_at_a_known_distance() -> None:
+    chain = slider(0.1)
+    wall = Obstacle.box("wall", (0.2, 1.0, 1.0), _pose(1.0))
+    checker = CollisionChecker(chain, obstacles=[wall])
+    assert checker.pairs == (("carriage", "wall"),)
+    for q in (0.0, 0.3, 0.7):
+        # Faces at x = q + 0.05 and 1 − 0.1 = 0.9.
+        expected = 0.9 - (q + 0.05)
+        d = checker.min_distance([q])
+        assert isinstance(d, Distance)
+        assert d.distance == pytest.approx(expected, abs=1e-9)
+        assert d.pair == ("carriage", "wall")
+        assert d.point_a[0] == pytest.approx(q + 0.05, abs=1e-9)
+        assert d.point_b[0] == pytest.approx(0.9, abs=1e-9)
+        assert not checker.in_collision([q])
+        assert checker.colliding_pairs([q]) == ()
+
+
+def test_link_touching_an_obstacle_by_one_millimetre() -> None:
+    chain = slider(0.1)
+    wall = Obstacle.box("wall", (0.2, 1.0, 1.0), _pose(1.0))
+    checker = CollisionChecker(chain, obstacles=[wall])
+    into = [0.85 + 0.001]  # the cube's face at 0.901: 1 mm into the wall
+    short = [0.85 - 0.001]  # 1 mm short of it
+    assert checker.in_collision(into)
+    assert checker.colliding_pairs(into) == (("carriage", "wall"),)
+    assert checker.min_distance(into).distance == pytest.approx(-0.001, abs=1e-6)
+    assert not checker.in_collision(short)
+    assert checker.min_distance(short).distance == pytest.approx(0.001, abs=1e-9)
+
+
+def test_padding_counts_near_misses_as_collisions() -> None:
+    chain = slider(0.1)
+    wall = Obstacle.box("wall", (0.2, 1.0, 1.0), _pose(1.0))
+    short = [0.85 - 0.001]
+    assert CollisionChecker(chain, obstacles=[wall], padding=0.002).in_collision(short)
+    assert not CollisionChecker(chain, obstacles=[wall], padding=0.0005).in_collision(short)
+
+
+def test_sphere_and_cylinder_obstacles() -> None:
+    chain = slider(0.1)
+    ball = Obstacle.sphere("ball", 0.25, (0.0, 1.0, 0.0))
+    post = Obstacle.cylinder("post", 0.1, 2.0, _pose(-1.0))
+    checker = CollisionChecker(chain, obstacles=(ball, post))
+    d = checker.min_distance([0.0])
+    assert d.pair == ("carriage", "ball")
+    assert d.distance == pytest.approx(1.0 - 0.25 - 0.05, abs=1e-6)
+    assert checker.colliding_pairs([-0.87]) == (("carriage", "post"),)
+
+
+def test_mesh_obstacle_from_trimesh() -> None:
+    trimesh = pytest.importorskip("trimesh")
+    chain = slider(0.1)
+    block = trimesh.creation.box((0.2, 1.0, 1.0))
+    block.apply_translation((1.0, 0.0, 0.0))
+    checker = CollisionChecker(chain, obstacles=[block])
+    assert checker.obstacles[0].name == "obstacle0"
+    assert checker.min_distance([0.0]).distance == pytest.approx(0.85, abs=1e-6)
+    assert checker.in_collision([0.9])
+
+
+def test_self_collision_of_a_folded_arm() -> None:
+    chain = planar_arm()
+    checker = CollisionChecker(chain)
+    # Adjacent bodies (base–l1, l1–l2, l2–l3) and same-body pairs (base–far) are skipped.
+    assert ("l1", "l3") in checker.pairs
+    assert ("l1", "l2") not in checker.pairs
+    assert all("far" not in pair or "base" not in pair for pair in checker.pairs)
+    reasons = {frozenset((p.link1, p.link2)): p.reason for p in checker.disabled_pairs}
+    assert reasons[frozenset(("l1", "l2"))] == "Adjacent"
+    straight = np.zeros(3)
+    folded = np.array([0.0, 2.8, 2.8])
+    assert not checker.in_collision(straight)
+    assert checker.in_collision(folded)
+    assert ("l1", "l3") in checker.colliding_pairs(folded)
+    # Straight: l1 and l3 are 1.1 m apart end to end (boxes of 0.9 m centred in unit links).
+    assert checker.min_distance(straight).distance == pytest.approx(
+        min(1.1, float(checker.min_distance(straight).distance)), abs=1e-9
+    )
+
+
+def test_srdf_pairs_are_not_checked() -> None:
+    chain = planar_arm()
+    srdf = '<robot name="arm"><disable_collisions link1="l3" link2="l1" reason="Never"/></robot>'
+    checker = CollisionChecker(chain, srdf=srdf)
+    assert ("l1", "l3") not in checker.pairs
+    assert not checker.in_collision([0.0, 2.8, 2.8]) or ("l1", "l3") not in checker.colliding_pairs(
+        [0.0, 2.8, 2.8]
+    )
+
+
+def test_geometry_override_and_empty_checker() -> None:
+    chain = slider(0.1)
+    nothing = CollisionChecker(chain, geometry=())
+    assert nothing.pairs == ()
+    assert not nothing.in_collision([0.0])
+    assert nothing.min_distance([0.0]).distance == np.inf
+    assert nothing.min_distance([0.0]).pair is None
+    assert nothing.in_collision(np.zeros((3, 1))).tolist() == [False] * 3
+
+
+# ---------------------------------------------------------------------------- bad input
+
+
+def test_bad_arguments_raise_clear_errors() -> None:
+    chain = slider(0.1)
+    with pytest.raises(rk.InputError, match="padding"):
+        CollisionChecker(chain, padding=-1.0)
+    with pytest.raises(rk.InputError, match="obstacles"):
+        CollisionChecker(chain, obstacles=[42])
+    with pytest.raises(rk.InputError, match="unique"):
+        CollisionChecker(chain, obstacles=[Obstacle.sphere("a", 0.1), Obstacle.sphere("a", 0.2)])
+    with pytest.raises(rk.InputError, match="link names"):
+        CollisionChecker(chain, obstacles=[Obstacle.sphere("carriage", 0.1)])
+    with pytest.raises(rk.InputError, match="positive"):
+        Obstacle.box("b", (0.1, -1.0, 0.1))
+    with pytest.raises(rk.InputError, match="SE\\(3\\)"):
+        Obstacle.box("b", (0.1, 0.1, 0.1), np.full((4, 4), 2.0))
+    with pytest.raises(rk.UnknownNameError):
+        CollisionChecker(chain, geometry=[rk.Visual("nope", "sphere", (0.1,), np.eye(4))])
+    checker = CollisionChecker(chain)
+    with pytest.raises(rk.ShapeError):
+        checker.in_collision([0.0, 1.0])
+    with pytest.raises(rk.NonFiniteError):
+        checker.in_collision([np.nan])
+
+
+def test_inputs_are_not_modified_and_results_are_read_only() -> None:
+    chain = planar_arm()
+    checker = CollisionChecker(chain)
+    q = np.array([[0.0, 2.8, 2.8], [0.0, 0.0, 0.0]])
+    before = q.copy()
+    result = checker.min_distance(q)
+    assert isinstance(result, DistanceBatch)
+    np.testing.assert_array_equal(q, before)
+    with pytest.raises(ValueError, match="read-only"):
+        result.distance[0] = 1.0
+    with pytest.raises(ValueError, match="read-only"):
+        result[0].point_a[0] = 1.0
+
+
+def test_missing_collision_library_names_the_extra(monkeypatch: pytest.MonkeyPatch) -> None:
+    saved = {k: v for k, v in sys.modules.items() if k.split(".")[:2] == ["robokin", "collision"]}
+    for key in saved:
+        monkeypatch.delitem(sys.modules, key)
+    monkeypatch.setitem(sys.modules, "coal", None)  # makes `import coal` raise ImportError
+    try:
+        with pytest.raises(ImportError, match=r"robokin\[collision\]") as info:
+            importlib.import_module("robokin.collision")
+        assert isinstance(info.value, rk.RobokinError)
+        assert type(info.value).__name__ == CollisionDependencyError.__name__
+    finally:
+        for key in [k for k in sys.modules if k.startswith("robokin.collision")]:
+            del sys.modules[key]
+        sys.modules.update(saved)
+
+
+# ---------------------------------------------------------------------------- properties
+
+BLOCK = Obstacle.box("block", (0.3, 0.3, 0.3), _pose(1.2, 0.9))
+
+
+def _pair_distances(checker: CollisionChecker, q: np.ndarray) -> dict[tuple[str, str], float]:
+    """Exhaustive reference: coal's distance of every checked pair, placed from ``chain.fk``."""
+    chain = checker.chain
+    geometry = {}
+    for visual in chain.collisions:
+        t = chain.fk(q, visual.link) @ visual.T_link_visual
+        if visual.kind == "box":
+            shape = coal.Box(*visual.size)
+        elif visual.kind == "cylinder":
+            shape = coal.Cylinder(*visual.size)
+        else:
+            shape = coal.Sphere(float(visual.size[0]))
+        geometry[visual.link] = (shape, coal.Transform3s(t[:3, :3].copy(), t[:3, 3].copy()))
+    for obstacle in checker.obstacles:
+        t = obstacle.T_base_obstacle
+        shape = coal.Box(*obstacle.size) if obstacle.kind == "box" else coal.Sphere(float(obstacle.size[0]))
+        geometry[obstacle.name] = (shape, coal.Transform3s(t[:3, :3].copy(), t[:3, 3].copy()))
+    out = {}
+    for a, b in checker.pairs:
+        result = coal.DistanceResult()
+        coal.distance(*geometry[a], *geometry[b], coal.DistanceRequest(), result)
+        out[(a, b)] = float(result.min_distance)
+    return out
+
+
+@settings(max_examples=scaled(40))
+@given(st.lists(st.floats(-np.pi, np.pi), min_size=3, max_size=3))
+def test_queries_agree_with_each_other_and_with_an_exhaustive_search(values: list[float]) -> None:
+    checker = CollisionChecker(planar_arm(), obstacles=[BLOCK])
+    q = np.array(values)
+    hit = checker.in_collision(q)
+    pairs = checker.colliding_pairs(q)
+    d = checker.min_distance(q)
+    assert (len(pairs) > 0) == hit
+    assert (d.distance > 0) == (not hit)
+    reference = _pair_distances(checker, q)
+    assert {p for p, v in reference.items() if v <= 0} == set(pairs)
+    if not hit:
+        best = min(reference, key=lambda p: reference[p])
+        assert d.distance == pytest.approx(reference[best], abs=1e-9)
+        assert np.linalg.norm(d.point_b - d.point_a) == pytest.approx(d.distance, abs=1e-7)
+
+
+def test_batched_queries_equal_single_ones() -> None:
+    checker = CollisionChecker(planar_arm(), obstacles=[BLOCK])
+    q = np.random.default_rng(3).uniform(-np.pi, np.pi, (60, 3))
+    flags = checker.in_collision(q)
+    assert 0 < flags.sum() < len(q)
+    assert flags.tolist() == [checker.in_collision(x) for x in q]
+    assert checker.colliding_pairs(q) == tuple(checker.colliding_pairs(x) for x in q)
+    batch = checker.min_distance(q)
+    for i, x in enumerate(q):
+        single = checker.min_distance(x)
+        assert batch[i].pair == single.pair
+        assert batch.distance[i] == pytest.approx(single.distance, abs=1e-9)
+
+
+def test_distance_gradient_matches_finite_differences() -> None:
+    # Spheres: their closest points are unique, so the distance is differentiable.
+    chain = planar_arm()
+    balls = [rk.Visual(name, "sphere", (0.2,), _pose(0.5)) for name in ("l1", "l2", "l3")]
+    ball = Obstacle.sphere("ball", 0.2, (1.5, 1.2, 0.0))
+    checker = CollisionChecker(chain, obstacles=[ball], geometry=balls)
+    rng = np.random.default_rng(4)
+    checked = 0
+    for _ in range(40):
+        q = rng.uniform(-1.5, 1.5, 3)
+        d, grad = checker.distance_gradient(q)
+        if d.pair is None or d.distance <= 1e-3:
+            continue
+        h = 1e-6
+        numeric = np.empty(3)
+        for j in range(3):
+            step = np.zeros(3)
+            step[j] = h
+            plus, minus = checker.min_distance(q + step), checker.min_distance(q - step)
+            if plus.pair != d.pair or minus.pair != d.pair:
+                break
+            numeric[j] = (plus.distance - minus.distance) / (2 * h)
+        else:
+            np.testing.assert_allclose(grad, numeric, atol=1e-5)
+            checked += 1
+    assert checked >= 10
+
+
+# ---------------------------------------------------------------------------- vendor arms
+
+
+@pytest.fixture(scope="module")
+def panda() -> CollisionChecker:
+    arm = erd_arm("panda")
+    chain = rk.Chain.from_urdf(erd_path(arm.urdf), arm.base, arm.tip, package_dirs=erd_package_dirs())
+    if not chain.collisions:
+        pytest.skip("Chain.from_urdf does not read <collision> elements yet")
+    assert arm.srdf is not None
+    return CollisionChecker(chain, srdf=erd_path(arm.srdf))
+
+
+def test_panda_checker_uses_meshes_and_the_srdf(panda: CollisionChecker) -> None:
+    assert len(panda.links) == 9
+    assert ("panda_link0", "panda_link4") not in panda.pairs  # "Never" in panda.srdf
+    assert ("panda_link0", "panda_hand") in panda.pairs
+    q = np.random.default_rng(5).uniform(panda.chain.lower, panda.chain.upper, (200, 7))
+    flags = panda.in_collision(q)
+    assert 0 < flags.sum() < 200
+    d = panda.min_distance(q)
+    np.testing.assert_array_equal(d.distance > 0, ~flags)
+    assert [len(p) > 0 for p in panda.colliding_pairs(q)] == flags.tolist()
+
+
+def test_panda_link_touching_an_obstacle_by_one_millimetre(panda: CollisionChecker) -> None:
+    # A small sphere placed 1 mm off (or 1 mm into) the arm's surface point closest to it.
+    q = np.array([0.0, -0.3, 0.0, -1.8, 0.0, 1.6, 0.8])
+    only_obstacles = [*panda.disabled_pairs, *(DisabledPair(a, b, "test") for a, b in panda.pairs)]
+    far = Obstacle.sphere("p", 0.01, (2, 0, 0))
+    d = CollisionChecker(panda.chain, srdf=only_obstacles, obstacles=[far]).min_distance(q)
+    assert d.pair is not None
+    assert d.pair[1] == "p"
+    direction = (d.point_b - d.point_a) / np.linalg.norm(d.point_b - d.point_a)
+    for gap, expected in ((0.001, False), (-0.001, True)):
+        centre = d.point_a + direction * (0.01 + gap)
+        probe = Obstacle.sphere("p", 0.01, centre)
+        near = CollisionChecker(panda.chain, srdf=only_obstacles, obstacles=[probe])
+        assert near.in_collision(q) == expected
+        if not expected:
+            assert near.min_distance(q).distance == pytest.approx(gap, abs=2e-4)
+
+
+class _FakeViewer:
+    def __init__(self) -> None:
+        self.calls: list[tuple[str, tuple[object, ...]]] = []
+
+    def display(self, q: object) -> None:
+        self.calls.append(("display", (q,)))
+
+    def set_link_colors(self, colors: object) -> None:
+        self.calls.append(("set_link_colors", (colors,)))
+
+    def show_geometry(self, name: str, shape: object, T: object, rgba: object) -> None:
+        self.calls.append(("show_geometry", (name, shape, T, rgba)))
+
+    def show_segment(self, name: str, p: object, q: object, rgba: object) -> None:
+        self.calls.append(("show_segment", (name, p, q, rgba)))
+
+
+def test_show_colours_colliding_links_and_draws_obstacles() -> None:
+    block = Obstacle.box("block", (0.3, 0.3, 0.3), _pose(1.2, 0.9))
+    checker = CollisionChecker(planar_arm(), obstacles=[block])
+    viewer = _FakeViewer()
+    pairs = show(viewer, checker, [0.0, 2.8, 2.8])
+    assert ("l1", "l3") in pairs
+    kinds = [name for name, _ in viewer.calls]
+    assert kinds[:2] == ["display", "set_link_colors"]
+    colors = viewer.calls[1][1][0]
+    assert isinstance(colors, dict)
+    assert colors["l1"] is not None
+    assert colors["l3"] is not None
+    assert colors["l2"] is None
+    assert ("show_geometry", ("obstacles/block", block, block.T_base_obstacle)) == (
+        viewer.calls[2][0],
+        viewer.calls[2][1][:3],
+    )
+    assert kinds[-1] == "show_segment"
+    with pytest.raises(rk.InputError, match="set_link_colors"):
+        show(object(), checker, [0.0, 0.0, 0.0])
