@@ -22,10 +22,16 @@ from .typing import ArrayLike, FloatArray
 
 __all__ = [
     "adjoint",
+    "nearest_rotation",
+    "quaternion_to_rotation",
+    "rotation_to_quaternion",
+    "rotation_to_rpy",
+    "rpy_to_rotation",
     "se3_exp",
     "se3_hat",
     "se3_log",
     "se3_vee",
+    "snap_rotation",
     "so3_exp",
     "so3_hat",
     "so3_log",
@@ -40,6 +46,15 @@ _SMALL_ANGLE = 1e-3
 _SMALL_ANGLE_CUBIC = 1e-2
 # Inside this distance of π the rotation axis is recovered from (R + Rᵀ)/2.
 _NEAR_PI_BAND = 0.5
+#: Largest deviation max |RᵀR − I| that :func:`snap_rotation` projects onto SO(3) by default:
+#: typed-in matrices rounded to 3-4 digits (0.866 for cos 30°) stay well inside it.
+ROTATION_SNAP = 1e-3
+# Deviations below this are rounding of an exact rotation, left as they are by snap_rotation.
+_EXACT_ROTATION = 1e-9
+# Quaternions shorter than this have no direction to normalise.
+_ZERO_QUATERNION = 1e-9
+# Below this cos(pitch) the pitch is ±π/2 (gimbal lock): only roll ∓ yaw is defined.
+_GIMBAL_LOCK = 1e-12
 
 
 def _vectors(value: ArrayLike, length: int, name: str) -> FloatArray:
@@ -369,3 +384,190 @@ def _log_rotation_single(r: FloatArray) -> tuple[float, float, float]:
     else:
         scale = theta / sin_t
     return ax * scale, ay * scale, az * scale
+
+
+# ---------------------------------------------------------------------------- conversions
+#
+# Closed forms in numpy rather than scipy.spatial.transform.Rotation: importing scipy's module
+# would add to ``import robokin``, and for one rotation (the CLI's use) these are faster.
+
+
+def rpy_to_rotation(rpy: ArrayLike) -> FloatArray:
+    """Rotation of URDF roll-pitch-yaw angles: R = Rz(yaw) Ry(pitch) Rx(roll) (fixed axes x, y, z).
+
+    Args:
+        rpy: ``(..., 3)`` roll, pitch, yaw [rad].
+
+    Returns:
+        ``(..., 3, 3)`` rotation matrices.
+    """
+    angles = _vectors(rpy, 3, "rpy")
+    cr, cp, cy = (np.cos(angles[..., i]) for i in range(3))
+    sr, sp, sy = (np.sin(angles[..., i]) for i in range(3))
+    out = np.empty((*angles.shape[:-1], 3, 3))
+    out[..., 0, 0] = cy * cp
+    out[..., 0, 1] = cy * sp * sr - sy * cr
+    out[..., 0, 2] = cy * sp * cr + sy * sr
+    out[..., 1, 0] = sy * cp
+    out[..., 1, 1] = sy * sp * sr + cy * cr
+    out[..., 1, 2] = sy * sp * cr - cy * sr
+    out[..., 2, 0] = -sp
+    out[..., 2, 1] = cp * sr
+    out[..., 2, 2] = cp * cr
+    return out
+
+
+def rotation_to_rpy(rotation: ArrayLike) -> FloatArray:
+    """URDF roll, pitch, yaw of rotation matrices (inverse of :func:`rpy_to_rotation`).
+
+    Pitch is in [−π/2, π/2], roll and yaw in (−π, π]. At pitch = ±π/2 (gimbal lock) only
+    roll ∓ yaw is defined; yaw = 0 is returned.
+
+    Args:
+        rotation: ``(..., 3, 3)`` rotation matrices.
+
+    Returns:
+        ``(..., 3)`` roll, pitch, yaw [rad].
+
+    Raises:
+        NotSE3Error: ``rotation`` is not orthonormal with determinant +1.
+    """
+    r = rotation_batch(rotation, "rotation")
+    cos_pitch = np.hypot(r[..., 0, 0], r[..., 1, 0])
+    pitch = np.arctan2(-r[..., 2, 0], cos_pitch)
+    locked = cos_pitch < _GIMBAL_LOCK
+    sign = np.where(pitch > 0.0, 1.0, -1.0)
+    roll = np.where(
+        locked, np.arctan2(r[..., 0, 1] * sign, r[..., 1, 1]), np.arctan2(r[..., 2, 1], r[..., 2, 2])
+    )
+    yaw = np.where(locked, 0.0, np.arctan2(r[..., 1, 0], r[..., 0, 0]))
+    return np.stack((roll, pitch, yaw), axis=-1)
+
+
+def quaternion_to_rotation(quaternion: ArrayLike) -> FloatArray:
+    """Rotation matrices of quaternions (w, x, y, z), each normalised first.
+
+    Args:
+        quaternion: ``(..., 4)`` quaternions, scalar part first (the order of pinocchio's
+            ``Quaternion(w, x, y, z)`` constructor and of ROS messages' fields read as w, x, y, z;
+            scipy's ``Rotation.from_quat`` uses (x, y, z, w) by default).
+
+    Returns:
+        ``(..., 3, 3)`` rotation matrices.
+
+    Raises:
+        InputError: A quaternion has (nearly) zero length.
+    """
+    quat = _vectors(quaternion, 4, "quaternion")
+    norm = np.linalg.norm(quat, axis=-1)
+    if np.any(norm < _ZERO_QUATERNION):
+        bad = quat.reshape(-1, 4)[int(np.argmin(norm.reshape(-1)))]
+        raise InputError(
+            f"quaternion (w, x, y, z) = {tuple(float(v) for v in bad)} has zero length; "
+            "give a unit quaternion"
+        )
+    w, x, y, z = np.moveaxis(quat / norm[..., None], -1, 0)
+    out = np.empty((*quat.shape[:-1], 3, 3))
+    out[..., 0, 0] = 1 - 2 * (y * y + z * z)
+    out[..., 0, 1] = 2 * (x * y - w * z)
+    out[..., 0, 2] = 2 * (x * z + w * y)
+    out[..., 1, 0] = 2 * (x * y + w * z)
+    out[..., 1, 1] = 1 - 2 * (x * x + z * z)
+    out[..., 1, 2] = 2 * (y * z - w * x)
+    out[..., 2, 0] = 2 * (x * z - w * y)
+    out[..., 2, 1] = 2 * (y * z + w * x)
+    out[..., 2, 2] = 1 - 2 * (x * x + y * y)
+    return out
+
+
+def rotation_to_quaternion(rotation: ArrayLike) -> FloatArray:
+    """Unit quaternions (w, x, y, z) with w ≥ 0 of rotation matrices.
+
+    Each is read off the largest of w², x², y², z² (Shepperd's method), which keeps full
+    precision for every rotation, half-turns included.
+
+    Args:
+        rotation: ``(..., 3, 3)`` rotation matrices.
+
+    Returns:
+        ``(..., 4)`` unit quaternions, scalar part first.
+
+    Raises:
+        NotSE3Error: ``rotation`` is not orthonormal with determinant +1.
+    """
+    r = rotation_batch(rotation, "rotation")
+    flat = r.reshape(-1, 3, 3)
+    d0, d1, d2 = flat[:, 0, 0], flat[:, 1, 1], flat[:, 2, 2]
+    # 4w², 4x², 4y², 4z² (each ≥ 0 up to rounding); the largest is ≥ 1.
+    squares = np.stack((1 + d0 + d1 + d2, 1 + d0 - d1 - d2, 1 - d0 + d1 - d2, 1 - d0 - d1 + d2), axis=-1)
+    k = np.argmax(squares, axis=-1)
+    s = 2.0 * np.sqrt(squares[np.arange(flat.shape[0]), k])  # 4·(the largest component)
+    wx = flat[:, 2, 1] - flat[:, 1, 2]
+    wy = flat[:, 0, 2] - flat[:, 2, 0]
+    wz = flat[:, 1, 0] - flat[:, 0, 1]
+    xy = flat[:, 0, 1] + flat[:, 1, 0]
+    xz = flat[:, 0, 2] + flat[:, 2, 0]
+    yz = flat[:, 1, 2] + flat[:, 2, 1]
+    rows = np.stack(
+        (
+            np.stack((s * s / 4, wx, wy, wz), axis=-1),
+            np.stack((wx, s * s / 4, xy, xz), axis=-1),
+            np.stack((wy, xy, s * s / 4, yz), axis=-1),
+            np.stack((wz, xz, yz, s * s / 4), axis=-1),
+        )
+    )  # (4 choices, N, 4): 4·q_k·q for the choice k
+    quat = rows[k, np.arange(flat.shape[0])] / s[:, None]
+    quat /= np.linalg.norm(quat, axis=-1, keepdims=True)
+    quat = np.where(quat[:, :1] < 0.0, -quat, quat)
+    return quat.reshape(*r.shape[:-2], 4)
+
+
+def nearest_rotation(matrix: ArrayLike) -> FloatArray:
+    """The rotation nearest (in the Frobenius norm) to each 3×3 matrix: U Vᵀ of its SVD.
+
+    Args:
+        matrix: ``(..., 3, 3)`` matrices whose determinant is positive.
+
+    Returns:
+        ``(..., 3, 3)`` rotation matrices.
+
+    Raises:
+        InputError: A matrix has a determinant ≤ 0 (it is nearer a reflection than a rotation).
+    """
+    m = _matrices(matrix, 3, "matrix")
+    if np.any(np.linalg.det(m) <= 0.0):
+        raise InputError(
+            "matrix has a determinant ≤ 0: no rotation is near it (a reflection or a degenerate matrix)"
+        )
+    u, _, vt = np.linalg.svd(m)
+    return u @ vt
+
+
+def snap_rotation(matrix: ArrayLike, tolerance: float = ROTATION_SNAP) -> tuple[FloatArray, float]:
+    """Project a nearly orthonormal rotation block onto SO(3), such as a typed-in rounded matrix.
+
+    Args:
+        matrix: A ``(3, 3)`` rotation or ``(4, 4)`` transform.
+        tolerance: Largest deviation max |RᵀR − I| that is projected (default
+            :data:`ROTATION_SNAP`); beyond it, or with det R ≤ 0, the matrix is returned unchanged
+            so that the library's own checks report it.
+
+    Returns:
+        ``(snapped, deviation)``: a copy with the rotation block replaced by the nearest rotation
+        when 1e-9 < deviation ≤ ``tolerance`` (an unchanged copy otherwise), and the deviation
+        max |RᵀR − I| of the input.
+
+    Raises:
+        ShapeError: ``matrix`` is neither ``(3, 3)`` nor ``(4, 4)``.
+    """
+    m = as_float_array(matrix, "matrix")
+    if m.shape not in ((3, 3), (4, 4)):
+        raise ShapeError("matrix", m.shape, "(3, 3) rotation or (4, 4) transform")
+    require_finite(m, "matrix")
+    out = m.copy()
+    r = out[:3, :3]
+    deviation = float(np.abs(r.T @ r - np.eye(3)).max())
+    if _EXACT_ROTATION < deviation <= tolerance and np.linalg.det(r) > 0.0:
+        u, _, vt = np.linalg.svd(r)
+        out[:3, :3] = u @ vt
+    return out, deviation

@@ -15,6 +15,8 @@ _T = TypeVar("_T", bound=str)
 
 #: Largest deviation of RᵀR from I (entry-wise) and of det R from 1 accepted for a rotation.
 SE3_TOLERANCE = 1e-6
+# Rotation entries beyond this are reported by size alone (their squares could overflow).
+_HUGE_ENTRY = 1e150
 # numpy dtype kinds converted to float64: signed and unsigned integers, floats.
 _REAL_KINDS = "iuf"
 _KIND_NAMES = {
@@ -148,13 +150,50 @@ def check_rotation(rotation: FloatArray, name: str, tolerance: float) -> None:
         return
     largest = float(np.abs(rotation).max())
     if largest > 1.0 + tolerance:  # before forming RᵀR, whose entries could overflow
-        raise NotSE3Error(name, f"the rotation block has an entry of size {largest:.3g} > 1")
+        if largest > _HUGE_ENTRY:
+            raise NotSE3Error(
+                name,
+                f"the rotation block has an entry of size {largest:.3g}; rotation entries lie in [-1, 1]",
+            )
+        raise NotSE3Error(name, _column_lengths(rotation, tolerance))
     gram = np.swapaxes(rotation, -1, -2) @ rotation
     error = float(np.abs(gram - np.eye(3)).max())
     if error > tolerance:
-        raise NotSE3Error(name, f"the rotation block is not orthonormal (max |RᵀR - I| = {error:.3g})")
+        lengths = np.sqrt(np.abs(np.diagonal(gram, axis1=-2, axis2=-1)))
+        if float(np.abs(lengths - 1.0).max()) > tolerance:
+            raise NotSE3Error(name, _column_lengths(rotation, tolerance))
+        raise NotSE3Error(
+            name,
+            f"the rotation block's columns are not perpendicular (max |RᵀR - I| = {_gap(error)}, "
+            f"accepted up to {tolerance:g})",
+        )
     if float(np.min(np.linalg.det(rotation))) < 0.0:
         raise NotSE3Error(name, "the rotation block is a reflection (det R = -1)")
+
+
+def _gap(value: float) -> str:
+    """A small deviation printed with enough digits to be seen (``2.0e-04``, not ``0``)."""
+    return f"{value:.2g}" if value >= 1e-3 else f"{value:.1e}"
+
+
+def _column_lengths(rotation: FloatArray, tolerance: float) -> str:
+    """Why a rotation block whose columns are not unit vectors is refused, with their lengths."""
+    flat = rotation.reshape(-1, 3, 3)
+    lengths = np.linalg.norm(flat, axis=-2)  # (N, 3) column norms
+    worst = int(np.argmax(np.abs(lengths - 1.0).max(axis=-1)))
+    shown = ", ".join(f"{x:.10g}" for x in lengths[worst])
+    index = tuple(int(i) for i in np.unravel_index(worst, rotation.shape[:-2]))
+    where = f" (matrix {index})" if flat.shape[0] > 1 else ""
+    scale = lengths[worst]
+    hint = (
+        f"; it looks like a rotation scaled by {float(scale.mean()):.10g}"
+        if float(np.ptp(scale)) <= tolerance
+        else ""
+    )
+    return (
+        f"the rotation block's columns{where} have lengths {shown}, but a rotation's columns are "
+        f"unit vectors (accepted deviation {tolerance:g}){hint}"
+    )
 
 
 def choice(value: object, name: str, choices: Iterable[_T]) -> _T:

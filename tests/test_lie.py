@@ -249,3 +249,93 @@ def test_single_transform_check_agrees_with_batched(seed: int, damage: str) -> N
             outcomes.append(f"{type(exc).__name__}: {exc}")
     assert outcomes[0] == outcomes[1]
     assert (outcomes[0] == "ok") == (damage == "ok")
+
+
+# ---------------------------------------------------------------- rpy / quaternion conversions
+
+
+@given(st.integers(0, 2**31))
+def test_rpy_and_quaternions_match_scipy(seed: int) -> None:
+    from robokin._lie import (
+        quaternion_to_rotation,
+        rotation_to_quaternion,
+        rotation_to_rpy,
+        rpy_to_rotation,
+    )
+
+    rng = np.random.default_rng(seed)
+    rpy = rng.uniform(-np.pi, np.pi, (5, 3))
+    rpy[:, 1] /= 2.0  # pitch within (−π/2, π/2): the angles are then unique
+    # URDF rpy = extrinsic rotations about x, then y, then z (scipy's lower-case "xyz")
+    expected = Rotation.from_euler("xyz", rpy).as_matrix()
+    np.testing.assert_allclose(rpy_to_rotation(rpy), expected, atol=1e-14)
+    np.testing.assert_allclose(rotation_to_rpy(expected), rpy, atol=1e-10)
+    quat = rotation_to_quaternion(expected)
+    xyzw = Rotation.from_matrix(expected).as_quat()
+    wxyz = np.concatenate((xyzw[:, 3:], xyzw[:, :3]), axis=1)
+    wxyz *= np.where(wxyz[:, :1] < 0, -1.0, 1.0)
+    np.testing.assert_allclose(quat, wxyz, atol=1e-12)
+    assert np.all(quat[:, 0] >= 0.0)
+    np.testing.assert_allclose(quaternion_to_rotation(3.0 * quat), expected, atol=1e-14)
+    np.testing.assert_allclose(quaternion_to_rotation(-quat), expected, atol=1e-14)
+
+
+def test_conversions_at_half_turns_and_gimbal_lock() -> None:
+    from robokin._lie import quaternion_to_rotation, rotation_to_quaternion, rotation_to_rpy, rpy_to_rotation
+
+    for r in (np.diag([-1.0, -1.0, 1.0]), np.diag([1.0, -1.0, -1.0]), np.diag([-1.0, 1.0, -1.0])):
+        np.testing.assert_allclose(quaternion_to_rotation(rotation_to_quaternion(r)), r, atol=1e-15)
+    for pitch in (np.pi / 2, -np.pi / 2):
+        r = rpy_to_rotation([0.4, pitch, -0.3])
+        rpy = rotation_to_rpy(r)
+        assert rpy[2] == 0.0
+        assert rpy[1] == pytest.approx(pitch)
+        np.testing.assert_allclose(rpy_to_rotation(rpy), r, atol=1e-12)
+    with pytest.raises(rk.InputError, match="zero length"):
+        quaternion_to_rotation([0.0, 0.0, 0.0, 0.0])
+    with pytest.raises(rk.NotSE3Error):
+        rotation_to_rpy(np.diag([1.0, 1.0, -1.0]))
+
+
+def test_snap_rotation_projects_only_near_rotations() -> None:
+    from robokin._lie import ROTATION_SNAP, nearest_rotation, snap_rotation
+
+    rounded = np.array([[0.866, -0.5, 0.0], [0.5, 0.866, 0.0], [0.0, 0.0, 1.0]])
+    T = np.eye(4)
+    T[:3, :3] = rounded
+    T[:3, 3] = [1.0, 2.0, 3.0]
+    before = T.copy()
+    snapped, deviation = snap_rotation(T)
+    np.testing.assert_array_equal(T, before)  # the input is not modified
+    assert 1e-9 < deviation <= ROTATION_SNAP
+    r = snapped[:3, :3]
+    np.testing.assert_allclose(r.T @ r, np.eye(3), atol=1e-15)
+    np.testing.assert_allclose(r, nearest_rotation(rounded), atol=1e-15)
+    np.testing.assert_allclose(r, Rotation.from_euler("z", np.radians(30)).as_matrix(), atol=1e-4)
+    np.testing.assert_array_equal(snapped[:3, 3], T[:3, 3])
+    far, big = snap_rotation(2.0 * rounded)
+    assert big > ROTATION_SNAP
+    np.testing.assert_array_equal(far, 2.0 * rounded)
+    with pytest.raises(rk.InputError, match="determinant"):
+        nearest_rotation(np.diag([1.0, 1.0, -1.0]))
+    with pytest.raises(rk.ShapeError):
+        snap_rotation(np.eye(5))
+
+
+def test_rotation_messages_say_what_is_wrong() -> None:
+    scaled = np.eye(4)
+    scaled[:3, :3] *= 1.0001
+    with pytest.raises(rk.NotSE3Error, match=r"lengths 1\.0001, 1\.0001, 1\.0001.*scaled by 1\.0001"):
+        rk.se3_log(scaled)
+    one = np.eye(3)
+    one[0, 0] = 1.00001
+    with pytest.raises(rk.NotSE3Error, match=r"lengths 1\.00001, 1, 1"):
+        rk.so3_log(one)
+    sheared = np.eye(3)
+    sheared[0, 1] = 1e-4
+    with pytest.raises(rk.NotSE3Error, match=r"not perpendicular.*1\.0e-04"):
+        rk.so3_log(sheared)
+    with pytest.raises(rk.NotSE3Error, match=r"matrix \(1,\)"):
+        rk.so3_log(np.stack([np.eye(3), 0.99 * np.eye(3)]))
+    with pytest.raises(rk.NotSE3Error, match="entry of size 1e"):
+        rk.so3_log(np.diag([1e200, 1.0, 1.0]))
