@@ -17,9 +17,12 @@ On the Panda and the UR5 of ``example-robot-data`` (their ``<collision>`` meshes
    one collision and one distance query (with closest points) per pair, looping over every
    checked pair in Python, in both libraries; and their installed size with dependencies.
 
+4. **IK.** ``collision_free_ik`` on targets ``fk(q)`` of random collision-free configurations:
+   success rate, and every success checked again (collision-free, pose within 1e-6).
+
 Run in the environment that holds the peers (pinocchio, python-fcl)::
 
-    python benchmarks/bench_collision.py [--n 10000] [--quick]
+    python benchmarks/bench_collision.py [--n 10000] [--quick] [--only agreement|speed|narrow|ik]
 """
 
 from __future__ import annotations
@@ -336,15 +339,70 @@ def _installed(dist: str) -> str:
     return f"{total / 1e6:.0f} ({', '.join(sorted(seen))})"
 
 
+def ik_success(count: int) -> None:
+    """``collision_free_ik`` on targets ``fk(q)`` of random collision-free q within the limits."""
+    from robokin.collision import collision_free_ik
+    from robokin.ik import pose_errors
+
+    rows = []
+    for name in ARMS:
+        chain, checker, _ = _load(name)
+        rng = np.random.default_rng(3)
+        q = rng.uniform(chain.lower, chain.upper, (4 * count, chain.dof))
+        q = q[~checker.in_collision(q)][:count]
+        targets = chain.fk(q)
+        ok = colliding_success = pose_wrong = 0
+        start = time.perf_counter()
+        for target in targets:
+            result = collision_free_ik(chain, target, None, checker)
+            if not result.success:
+                continue
+            ok += 1
+            dp, dw = pose_errors(chain.fk(result.q), target)
+            colliding_success += bool(checker.in_collision(result.q))
+            pose_wrong += bool(dp > 1e-6 or dw > 1e-6)
+        elapsed = (time.perf_counter() - start) / len(targets)
+        solver = chain.analytic_solver or "robust"
+        rows.append(
+            (
+                name,
+                solver,
+                len(targets),
+                f"{ok / len(targets):.1%}",
+                colliding_success,
+                pose_wrong,
+                f"{elapsed * 1e3:.1f}",
+            )
+        )
+    print(
+        table(
+            "collision_free_ik on reachable collision-free targets (fk of random collision-free q)",
+            ("arm", "solver", "targets", "success", "colliding successes", "pose off", "ms per target"),
+            rows,
+        )
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=10_000, help="configurations for the agreement check")
     parser.add_argument("--quick", action="store_true", help="fewer configurations and repeats")
+    parser.add_argument(
+        "--only",
+        choices=("agreement", "speed", "narrow", "ik"),
+        action="append",
+        help="run only these sections (repeatable); agreement, speed and narrow need pinocchio / python-fcl",
+    )
     args = parser.parse_args()
-    n = 1000 if args.quick else args.n
-    agreement(n)
-    speed(100 if args.quick else 300, 5 if args.quick else 11)
-    narrow_phase(50 if args.quick else 200, 5 if args.quick else 9)
+    run = set(args.only or ("agreement", "speed", "narrow", "ik"))
+    if "agreement" in run:
+        agreement(1000 if args.quick else args.n)
+    if "speed" in run:
+        speed(100 if args.quick else 300, 5 if args.quick else 11)
+    if "narrow" in run:
+        narrow_phase(50 if args.quick else 200, 5 if args.quick else 9)
+    if "ik" in run:
+        ik_success(50 if args.quick else 300)
 
 
 if __name__ == "__main__":

@@ -368,39 +368,71 @@ def test_panda_link_touching_an_obstacle_by_one_millimetre(panda: CollisionCheck
 
 
 class _FakeViewer:
+    """Records the calls of robokin.collision.show (the drawing itself is robokin.viz's)."""
+
     def __init__(self) -> None:
-        self.calls: list[tuple[str, tuple[object, ...]]] = []
+        self.calls: list[tuple[str, tuple[object, ...], dict[str, object]]] = []
 
-    def display(self, q: object) -> None:
-        self.calls.append(("display", (q,)))
-
-    def set_link_colors(self, colors: object) -> None:
-        self.calls.append(("set_link_colors", (colors,)))
-
-    def show_geometry(self, name: str, shape: object, T: object, rgba: object) -> None:
-        self.calls.append(("show_geometry", (name, shape, T, rgba)))
-
-    def show_segment(self, name: str, p: object, q: object, rgba: object) -> None:
-        self.calls.append(("show_segment", (name, p, q, rgba)))
+    def __getattr__(self, name: str) -> object:
+        if name not in ("display", "reset_link_colors", "set_link_colors", "show_geometry", "show_segment"):
+            raise AttributeError(name)
+        return lambda *args, **kwargs: self.calls.append((name, args, kwargs))
 
 
 def test_show_colours_colliding_links_and_draws_obstacles() -> None:
+    trimesh = pytest.importorskip("trimesh")
     block = Obstacle.box("block", (0.3, 0.3, 0.3), _pose(1.2, 0.9))
-    checker = CollisionChecker(planar_arm(), obstacles=[block])
+    blob = Obstacle.from_mesh("blob", trimesh.creation.icosphere(radius=0.1), _pose(0, 3), scale=2.0)
+    checker = CollisionChecker(planar_arm(), obstacles=[block, blob])
     viewer = _FakeViewer()
     pairs = show(viewer, checker, [0.0, 2.8, 2.8])
     assert ("l1", "l3") in pairs
-    kinds = [name for name, _ in viewer.calls]
-    assert kinds[:2] == ["display", "set_link_colors"]
-    colors = viewer.calls[1][1][0]
+    kinds = [name for name, _, _ in viewer.calls]
+    assert kinds == [
+        "display",
+        "reset_link_colors",
+        "set_link_colors",
+        "show_geometry",
+        "show_geometry",
+        "show_segment",
+    ]
+    colors = viewer.calls[2][1][0]
     assert isinstance(colors, dict)
-    assert colors["l1"] is not None
-    assert colors["l3"] is not None
-    assert colors["l2"] is None
-    assert ("show_geometry", ("obstacles/block", block, block.T_base_obstacle)) == (
-        viewer.calls[2][0],
-        viewer.calls[2][1][:3],
-    )
-    assert kinds[-1] == "show_segment"
+    assert set(colors) == {name for pair in pairs for name in pair}
+    _, (drawn_name, shape, pose), _ = viewer.calls[3]
+    assert drawn_name == "obstacle-block"
+    assert isinstance(shape, rk.Visual)
+    assert shape.kind == "box"
+    np.testing.assert_array_equal(pose, block.T_base_obstacle)
+    mesh = viewer.calls[4][1][1]
+    assert mesh.bounds[1][0] == pytest.approx(
+        0.2, abs=1e-9
+    )  # scaled copy; the obstacle's own mesh is untouched
+    p, q = viewer.calls[5][1][1:3]
+    d = checker.min_distance([0.0, 2.8, 2.8])
+    np.testing.assert_array_equal(p, d.point_a)
+    np.testing.assert_array_equal(q, d.point_b)
+    # Free configuration: nothing is coloured.
+    viewer = _FakeViewer()
+    assert show(viewer, checker, [0.0, 0.0, 0.0], closest=False) == ()
+    assert [name for name, _, _ in viewer.calls] == [
+        "display",
+        "reset_link_colors",
+        "show_geometry",
+        "show_geometry",
+    ]
     with pytest.raises(rk.InputError, match="set_link_colors"):
         show(object(), checker, [0.0, 0.0, 0.0])
+
+
+@pytest.mark.viz
+def test_show_in_the_real_viewer() -> None:
+    pytest.importorskip("meshcat", reason="robokin.viz needs the viz extra")
+    from robokin.viz import Viewer
+
+    if not hasattr(Viewer, "show_segment"):
+        pytest.skip("this robokin.viz has no show_segment / set_link_colors yet")
+    checker = CollisionChecker(planar_arm(), obstacles=[BLOCK])
+    with Viewer(checker.chain, serve=False, geometry="collision") as viewer:
+        assert ("l1", "l3") in show(viewer, checker, [0.0, 2.8, 2.8])
+        assert show(viewer, checker, [0.0, 0.0, 0.0]) == ()

@@ -1,16 +1,20 @@
 """Showing a collision check in the browser viewer (``robokin.viz``).
 
-Uses the viewer's ``set_link_colors``, ``show_geometry`` and ``show_segment``; the viewer is
-passed in, so this module imports nothing of ``robokin.viz`` itself.
+Uses the viewer's ``reset_link_colors``/``set_link_colors``, ``show_geometry`` and
+``show_segment``; the viewer is passed in, so this module imports nothing of ``robokin.viz``.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
+from .._geometry import Visual
 from ..errors import InputError
 from ..typing import ArrayLike
 from ._checker import CollisionChecker
+from ._shapes import Obstacle
 
 __all__ = ["show"]
 
@@ -21,7 +25,17 @@ COLLIDING: RGBA = (0.9, 0.1, 0.1, 1.0)
 OBSTACLE: RGBA = (0.55, 0.55, 0.6, 0.6)
 #: Colour of the closest-point segment.
 SEGMENT: RGBA = (1.0, 0.8, 0.0, 1.0)
-_NEEDED = ("display", "set_link_colors", "show_geometry", "show_segment")
+_NEEDED = ("display", "reset_link_colors", "set_link_colors", "show_geometry", "show_segment")
+
+
+def _drawable(obstacle: Obstacle) -> Any:
+    """The obstacle as the viewer draws it: a scaled copy of its trimesh, or a ``robokin.Visual``."""
+    if obstacle.kind == "mesh" and hasattr(obstacle.mesh, "faces"):
+        mesh = obstacle.mesh.copy()
+        mesh.apply_transform(np.diag([*obstacle.size.tolist(), 1.0]))
+        return mesh
+    path = None if obstacle.mesh is None else str(obstacle.mesh)
+    return Visual(obstacle.name, obstacle.kind, obstacle.size, np.eye(4), mesh=path)
 
 
 def show(
@@ -41,7 +55,7 @@ def show(
         checker: The collision checker.
         q: ``(n,)`` joint values.
         closest: Also draw the segment between the closest points (``min_distance``).
-        colliding_color: RGBA of links in a colliding pair (the others keep their colours).
+        colliding_color: RGBA of links in a colliding pair (the others get their own colours back).
         obstacle_color: RGBA of the obstacles.
         segment_color: RGBA of the closest-point segment.
 
@@ -55,17 +69,21 @@ def show(
     if missing:
         raise InputError(
             f"the viewer has no {', '.join(missing)}; robokin.collision.show needs a robokin.viz.Viewer "
-            "with set_link_colors, show_geometry and show_segment"
+            "with reset_link_colors, set_link_colors, show_geometry and show_segment"
         )
     pairs: tuple[tuple[str, str], ...] = checker.colliding_pairs(q)
     viewer.display(q)
     links = set(checker.chain.link_names)
     red = {name for pair in pairs for name in pair if name in links}
-    viewer.set_link_colors({name: (colliding_color if name in red else None) for name in checker.links})
+    viewer.reset_link_colors()
+    if red:
+        viewer.set_link_colors({name: colliding_color for name in checker.links if name in red})
     for obstacle in checker.obstacles:
-        viewer.show_geometry(f"obstacles/{obstacle.name}", obstacle, obstacle.T_base_obstacle, obstacle_color)
+        viewer.show_geometry(
+            f"obstacle-{obstacle.name}", _drawable(obstacle), obstacle.T_base_obstacle, rgba=obstacle_color
+        )
     if closest:
         nearest = checker.min_distance(q)
         if nearest.pair is not None:
-            viewer.show_segment("collision/closest", nearest.point_a, nearest.point_b, segment_color)
+            viewer.show_segment("closest", nearest.point_a, nearest.point_b, rgba=segment_color)
     return pairs
