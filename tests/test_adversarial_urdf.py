@@ -247,7 +247,8 @@ def test_odd_names_survive_escaping_and_unicode():
 
 
 def test_unresolvable_meshes_are_warnings_only():
-    chain = load("unresolvable_meshes.urdf")
+    with pytest.warns(robokin.MeshWarning, match="4 mesh findings"):
+        chain = load("unresolvable_meshes.urdf")
     np.testing.assert_allclose(chain.fk(Q), arm_fk(Q), atol=1e-14)
     assert [v.mesh for v in chain.visuals] == [None] * 4
     text = "\n".join(chain.warnings)
@@ -571,10 +572,13 @@ def test_fuzzed_urdfs_raise_only_robokin_errors(text, seed, data):
     kwargs = {}
     if links and data.draw(st.booleans()):  # sometimes a base or tip, which may be far from the root
         kwargs[data.draw(st.sampled_from(["base", "tip"]))] = data.draw(st.sampled_from(links))
-    with warnings.catch_warnings():
+    with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("error")  # a numpy overflow warning is a bug too
+        warnings.simplefilter("always", robokin.URDFWarning)  # findings: recorded, checked below
         try:
             chain = Chain.from_urdf(text, **kwargs)
         except RobokinError:
             return
         check_loaded(chain, seed)
+    assert all(issubclass(w.category, robokin.URDFWarning) for w in caught)
+    assert bool(caught) == bool(chain.warnings)

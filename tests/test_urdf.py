@@ -425,7 +425,9 @@ def test_limits_velocities_and_unlimited_joints():
         )
         + joint("r2", "revolute", "d", "e", extra='<limit lower="-1" upper="1.5" effort="1"/>', limit=False)
     )
-    chain = Chain.from_urdf(text)
+    with pytest.warns(robokin.URDFWarning, match=r"joint 'r' is revolute but has no <limit>") as caught:
+        chain = Chain.from_urdf(text)
+    assert [w.filename for w in caught] == [__file__]  # attributed to the caller, not to robokin
     np.testing.assert_array_equal(chain.lower, [-np.inf, -np.inf, -0.1, -1.0])
     np.testing.assert_array_equal(chain.upper, [np.inf, np.inf, 0.4, 1.5])
     np.testing.assert_array_equal(chain.velocity_limits, [np.inf, 3.0, 0.5, np.inf])
@@ -682,6 +684,108 @@ def test_visuals_and_inertials_of_the_chain_links():
     assert chain.warnings == ()
 
 
+def collision_urdf(folder: Path | None = None) -> str:
+    """Links with collision-only, visual-only, both and neither geometry; a side link off the path."""
+    mesh = (
+        ""
+        if folder is None
+        else f'<collision><geometry><mesh filename="{folder / "c.stl"}"/></geometry></collision>'
+    )
+    body = (
+        '<link name="l0"><collision><origin xyz="0 0 0.05" rpy="0 0 0.5"/><geometry><box size="0.2 0.3 0.1"/>'
+        "</geometry></collision></link>"
+        '<link name="l1"><visual><geometry><cylinder radius="0.05" length="0.3"/></geometry></visual>'
+        '<collision name="c1"><geometry><cylinder radius="0.06" length="0.32"/></geometry></collision>'
+        '<collision><origin xyz="0 0 0.2"/><geometry><sphere radius="0.07"/></geometry></collision></link>'
+        '<link name="l2"><visual><origin xyz="0.1 0 0"/><geometry><box size="0.1 0.1 0.1"/></geometry>'
+        f"</visual>{mesh}</link>"
+        '<link name="l3"><visual><geometry><sphere radius="0.01"/></geometry></visual></link>'
+        '<link name="empty"/>'
+        '<link name="side"><collision><geometry><sphere radius="1"/></geometry></collision></link>'
+        + joint("j1", "revolute", "l0", "l1")
+        + joint("j2", "revolute", "l1", "l2", xyz="0 0 0.3")
+        + joint("j3", "revolute", "l2", "l3", xyz="0 0 0.3")
+        + joint("fe", "fixed", "l3", "empty")
+        + joint("js", "revolute", "l1", "side")
+    )
+    return urdf(body)
+
+
+def test_collision_elements_are_read_like_visuals():
+    chain = Chain.from_urdf(collision_urdf(), tip="empty")
+    assert [(c.link, c.kind) for c in chain.collisions] == [
+        ("l0", "box"),
+        ("l1", "cylinder"),
+        ("l1", "sphere"),
+    ]
+    box, cylinder, sphere = chain.collisions
+    np.testing.assert_array_equal(box.size, [0.2, 0.3, 0.1])
+    np.testing.assert_allclose(box.T_link_visual, transform((0, 0, 0.05), (0, 0, 0.5)), atol=1e-15)
+    np.testing.assert_array_equal(cylinder.size, [0.06, 0.32])
+    np.testing.assert_array_equal(sphere.size, [0.07])
+    np.testing.assert_allclose(sphere.T_link_visual, transform((0, 0, 0.2), (0, 0, 0)))
+    assert all(c.rgba is None and c.material is None and c.mesh is None for c in chain.collisions)
+    assert not box.T_link_visual.flags.writeable
+    # The visuals are unchanged by the collision elements beside them.
+    assert [(v.link, v.kind) for v in chain.visuals] == [("l1", "cylinder"), ("l2", "box"), ("l3", "sphere")]
+    assert chain.warnings == ()
+
+
+def test_collision_geometry_agrees_with_yourdfpy():
+    text = collision_urdf()
+    chain = Chain.from_urdf(text, tip="empty")
+    model = yourdfpy.URDF.load(io.BytesIO(text.encode()), build_scene_graph=False, load_meshes=False)
+    expected = [
+        (link.name, np.eye(4) if c.origin is None else c.origin)
+        for link in model.robot.links
+        if link.name in chain.link_names
+        for c in link.collisions
+    ]
+    assert [c.link for c in chain.collisions] == [name for name, _ in expected]
+    for c, (_, origin) in zip(chain.collisions, expected, strict=True):
+        np.testing.assert_allclose(c.T_link_visual, origin, atol=1e-15)
+
+
+def test_collision_from_visual_fills_only_links_without_collision():
+    chain = Chain.from_urdf(collision_urdf(), tip="empty", collision_from_visual=True)
+    got = [(c.link, c.kind) for c in chain.collisions]
+    assert got == [("l0", "box"), ("l1", "cylinder"), ("l1", "sphere"), ("l2", "box"), ("l3", "sphere")]
+    # A link's own <collision> wins over its visuals; a link with neither has none.
+    np.testing.assert_array_equal(chain.collisions[1].size, [0.06, 0.32])
+    assert not any(c.link == "empty" for c in chain.collisions)
+    l2 = chain.collisions[3]
+    np.testing.assert_allclose(l2.T_link_visual, transform((0.1, 0, 0), (0, 0, 0)))
+    with pytest.raises(robokin.InputError, match="collision_from_visual must be True or False"):
+        Chain.from_urdf(collision_urdf(), tip="empty", collision_from_visual=1)
+
+
+def test_collision_meshes_resolve_and_missing_ones_warn(tmp_path):
+    (tmp_path / "c.stl").write_text("solid c\nendsolid c\n")
+    path = tmp_path / "arm.urdf"
+    path.write_text(collision_urdf(tmp_path))
+    chain = Chain.from_urdf(path, tip="empty")
+    (mesh,) = [c for c in chain.collisions if c.kind == "mesh"]
+    assert (mesh.link, mesh.mesh, mesh.mesh_uri) == ("l2", str(tmp_path / "c.stl"), str(tmp_path / "c.stl"))
+    np.testing.assert_array_equal(mesh.size, [1, 1, 1])
+    (tmp_path / "c.stl").unlink()
+    with pytest.warns(robokin.MeshWarning, match=r"link 'l2': collision mesh .*c\.stl' not found") as caught:
+        chain = Chain.from_urdf(path, tip="empty")
+    assert caught[0].filename == __file__
+    assert [c.mesh for c in chain.collisions if c.kind == "mesh"] == [None]
+    assert "not checked for collisions" in chain.warnings[0]
+
+
+def test_bad_collision_elements_are_dropped_with_a_warning():
+    body = (
+        '<link name="a"><collision><geometry><box size="1 1"/></geometry></collision>'
+        '<collision><geometry><sphere radius="0.1"/></geometry></collision></link><link name="b"/>'
+        + joint("j", "revolute", "a", "b")
+    )
+    with pytest.warns(robokin.URDFWarning, match=r"<collision> on line \d+ ignored: <box size='1 1' has 2"):
+        chain = Chain.from_urdf(urdf(body))
+    assert [c.kind for c in chain.collisions] == ["sphere"]
+
+
 def test_bad_visuals_and_inertials_are_warnings_only():
     body = (
         '<link name="l0"><visual><origin xyz="0 0"/><geometry><box size="1 1 1"/></geometry></visual>'
@@ -696,7 +800,11 @@ def test_bad_visuals_and_inertials_are_warnings_only():
         '<visual><geometry><sphere radius="0.1"/></geometry></visual></link>'
         + joint("j", "revolute", "l0", "l1")
     )
-    chain = Chain.from_urdf(urdf(body))
+    with pytest.warns(robokin.URDFWarning, match="7 findings") as caught:
+        chain = Chain.from_urdf(urdf(body))
+    assert len(caught) == 1  # one warning per category, every finding on chain.warnings
+    assert len(chain.warnings) == 7
+    assert chain.collisions == ()
     assert chain.dof == 1
     assert [v.link for v in chain.visuals] == ["l1"]
     assert chain.inertials == ()
@@ -759,14 +867,16 @@ def test_unresolvable_meshes_are_warnings_only(workspace):
     refs = ["package://tools_pkg/meshes/gripper.dae", "meshes/missing.stl", "http://example.invalid/m.stl"]
     path = package / "urdf" / "arm.urdf"
     path.write_text(mesh_urdf(refs))
-    chain = Chain.from_urdf(path)
+    with pytest.warns(robokin.MeshWarning, match="3 mesh findings"):
+        chain = Chain.from_urdf(path)
     assert chain.dof == 1
     assert [v.mesh for v in chain.visuals] == [None, None, None]
     assert len(chain.warnings) == 3
     assert "package_dirs={'tools_pkg': ...}" in chain.warnings[0]
     assert "'meshes/missing.stl' not found" in chain.warnings[1]
     assert "not supported" in chain.warnings[2]
-    from_string = Chain.from_urdf(mesh_urdf(["meshes/base.stl"]))
+    with pytest.warns(robokin.MeshWarning, match="load the URDF from its file"):
+        from_string = Chain.from_urdf(mesh_urdf(["meshes/base.stl"]))
     assert from_string.visuals[0].mesh is None
     assert "load the URDF from its file" in from_string.warnings[0]
 
@@ -815,3 +925,28 @@ def test_package_dirs_must_be_a_mapping_of_paths():
         Chain.from_urdf(SIMPLE, package_dirs=["a"])  # type: ignore[arg-type]
     with pytest.raises(robokin.InputError, match="folder paths"):
         Chain.from_urdf(SIMPLE, package_dirs={"a": 3})  # type: ignore[dict-item]
+
+
+# ----------------------------------------------------------------------------- vendor markup
+
+
+def test_undeclared_namespace_prefixes_load_with_a_warning():
+    body = (
+        '<link name="a" drake:flag="1"><drake:proximity_properties><drake:mu value="1"/>'
+        '</drake:proximity_properties></link><link name="b"/>'
+        + joint("j", "revolute", "a", "b", extra='<drake:acceleration lower="-1" upper="1"/>')
+    )
+    with pytest.warns(robokin.URDFWarning, match=r"<drake:proximity_properties> \(1× on line 3\)") as caught:
+        chain = Chain.from_urdf(urdf(body))
+    (message,) = chain.warnings
+    assert "<drake:acceleration>" in message
+    assert "attribute drake:flag" in message
+    assert "drake:mu" not in message  # inside an ignored element: not listed on its own
+    assert len(caught) == 1
+    np.testing.assert_array_equal(chain.lower, [-2.0])
+
+
+def test_undeclared_prefixes_do_not_excuse_malformed_xml():
+    body = '<link name="a"><drake:x></link><link name="b"/>' + joint("j", "revolute", "a", "b")
+    with pytest.raises(URDFError, match="malformed XML"):
+        Chain.from_urdf(urdf(body))

@@ -38,9 +38,10 @@ from .._geometry import Inertial, Visual
 from .._lie import _inverse
 from ..errors import InputError, UnsupportedJointError, URDFError
 from ..typing import FloatArray
+from ._findings import Findings
 from ._source import parse_checked, read_source
 from ._tree import Tree, close_matches
-from ._visual import MeshResolver, inertial_of, visuals_of
+from ._visual import MeshResolver, collisions_of, inertial_of, visuals_of
 
 __all__ = ["MAX_MOVING_JOINTS", "MAX_OFFSET", "chain_from_urdf"]
 
@@ -71,7 +72,8 @@ def chain_from_urdf(
     if not isinstance(collision_from_visual, bool):
         raise InputError(f"collision_from_visual must be True or False; got {collision_from_visual!r}")
     src = read_source(source)
-    xml, warnings = parse_checked(src)
+    findings = Findings(src.name)
+    xml = parse_checked(src, findings)
     try:
         # Junk numbers (inf in a visual origin) make yourdfpy's arithmetic warn; every value it
         # computes is checked below, and unusable ones are refused or reported as warnings.
@@ -90,34 +92,41 @@ def chain_from_urdf(
     if tip is not None:
         tree.require_link(tip)
     tip_link = tree.default_tip(base_link) if tip is None else tip
-    builder = _Builder(tree, warnings)
+    builder = _Builder(tree, findings)
     builder.walk(tree.path(base_link, tip_link))
     builder.attach()
     materials = {m.name: m for m in model.robot.materials if m.name}
     meshes = MeshResolver(src.folder, package_dirs)
     visuals: list[Visual] = []
+    collisions: list[Visual] = []
     inertials: list[Inertial] = []
     for name in builder.links:
         link = tree.links[name]
-        visuals.extend(visuals_of(link, materials, meshes, warnings))
-        inertial = inertial_of(link, warnings)
+        drawn = visuals_of(link, materials, meshes, findings)
+        visuals.extend(drawn)
+        solid = collisions_of(link, meshes, findings)
+        collisions.extend(drawn if collision_from_visual and not solid else solid)
+        inertial = inertial_of(link, findings)
         if inertial is not None:
             inertials.append(inertial)
-    return builder.chain(
+    chain = builder.chain(
         base_link,
         tip_link,
         visuals,
+        collisions,
         inertials,
         {"source": src.name, "robot_name": model.robot.name},
     )
+    findings.issue()
+    return chain
 
 
 class _Builder:
     """Accumulates the moving joints and link frames of one path."""
 
-    def __init__(self, tree: Tree, warnings: list[str]) -> None:
+    def __init__(self, tree: Tree, findings: Findings) -> None:
         self.tree = tree
-        self.warnings = warnings
+        self.findings = findings
         self.source = tree.source
         self.screws: list[FloatArray] = []
         self.moving: list[Any] = []
@@ -279,12 +288,12 @@ class _Builder:
                 raise self.fail(f"joint {joint.name!r} has velocity limit {velocity}", joint)
             if velocity == 0.0:
                 velocity = math.inf
-                self.warnings.append(f"joint {joint.name!r}: velocity limit 0 read as unknown (inf)")
+                self.findings.add(f"joint {joint.name!r}: velocity limit 0 read as unknown (inf)")
         if joint.type == "continuous":
             return lower, upper, velocity
         if limit is None or limit.lower is None or limit.upper is None:
             missing = "no <limit>" if limit is None else "a <limit> without lower or upper"
-            self.warnings.append(
+            self.findings.add(
                 f"joint {joint.name!r} is {joint.type} but has {missing}; the missing bounds are "
                 "taken as unlimited (±inf)"
             )
@@ -308,6 +317,7 @@ class _Builder:
         base: str,
         tip: str,
         visuals: list[Visual],
+        collisions: list[Visual],
         inertials: list[Inertial],
         metadata: dict[str, object],
     ) -> Chain:
@@ -336,7 +346,8 @@ class _Builder:
             base=base,
             tip=tip,
             visuals=visuals,
+            collisions=collisions,
             inertials=inertials,
-            warnings=self.warnings,
+            warnings=self.findings.messages,
             metadata=metadata,
         )

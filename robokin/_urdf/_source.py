@@ -25,6 +25,7 @@ from pathlib import Path
 from lxml import etree
 
 from ..errors import InputError, URDFError, XacroError
+from ._findings import Findings
 
 __all__ = ["JOINT_TYPES", "Source", "parse_checked", "read_source"]
 
@@ -36,6 +37,8 @@ _XACRO_MARKERS = (b"<xacro:", b"${", b"$(")
 _XACRO_URI = re.compile(rb"""xmlns(?::[\w.-]+)?\s*=\s*["']([^"']*ros\.org/wiki/xacro[^"']*)["']""")
 _DTD_MARKERS = (b"<!DOCTYPE", b"<!ENTITY")
 _COMMENT = re.compile(rb"<!--.*?-->", re.DOTALL)
+#: A prefixed element or attribute name (``<drake:x``, `` gz:y =``), or a namespace declaration.
+_PREFIXED = re.compile(rb"""<[^\s/>!?:]+:|\s[^\s=<>:"']+:[^\s=<>"']+\s*=|xmlns\s*=""")
 _SHAPES = ("box", "cylinder", "sphere", "mesh")
 #: A decimal number as XML Schema's ``double`` writes it (ASCII digits; no ``1_000`` or ``０``,
 #: which Python's ``float`` would accept). NaN and infinities pass here and are refused later,
@@ -160,12 +163,12 @@ def _utf8(data: bytes, name: str) -> bytes:
     return _encode(text.removeprefix("\ufeff"), name)
 
 
-def parse_checked(source: Source) -> tuple[bytes, list[str]]:
-    """Check a URDF's text and structure; return it ready for yourdfpy, plus warnings.
+def parse_checked(source: Source, findings: Findings) -> bytes:
+    """Check a URDF's text and structure; return it ready for yourdfpy.
 
-    The returned XML has comments, processing instructions, ``<collision>`` elements (robokin
-    does not use them) and unusable visual or inertial elements removed; each removed visual or
-    inertial is reported in the warnings.
+    The returned XML has comments, processing instructions, vendor-extension markup (elements
+    and attributes with a namespace prefix, declared or not) and unusable visual, collision or
+    inertial elements removed; each removal is recorded in ``findings``.
 
     Raises:
         XacroError: The file uses xacro markup.
@@ -181,17 +184,14 @@ def parse_checked(source: Source) -> tuple[bytes, list[str]]:
         remove_comments=True,
         remove_pis=True,
     )
-    try:
-        root = etree.fromstring(source.data, parser)
-    except etree.XMLSyntaxError as exc:
-        raise URDFError(_syntax_message(exc), source=source.name) from None
+    root = _parse(source, parser)
     _check_namespaces(root, source)
     if not isinstance(root.tag, str) or root.tag != "robot":
         raise URDFError(f"the root element is <{root.tag}>, not <robot>", source=source.name)
     if not root.get("name"):
         raise URDFError("<robot> has no name attribute", source=source.name)
-    warnings: list[str] = []
-    checker = _Checker(source.name, warnings)
+    _strip_extensions(root, source.data, findings)
+    checker = _Checker(source.name, findings)
     for link in root.iterchildren("link"):
         checker.link(link)
     for joint in root.iterchildren("joint"):
@@ -199,9 +199,98 @@ def parse_checked(source: Source) -> tuple[bytes, list[str]]:
     for material in root.iterchildren("material"):
         problem = _material_problem(material)
         if problem:
-            warnings.append(f"material {material.get('name')!r} ignored: {problem}")
+            findings.add(f"material {material.get('name')!r} ignored: {problem}")
             root.remove(material)
-    return etree.tostring(root), warnings
+    return etree.tostring(root)
+
+
+def _parse(source: Source, parser: etree.XMLParser) -> etree._Element:
+    """Parse strictly, except that undeclared namespace prefixes are accepted.
+
+    Vendor files carry extension markup such as ``<drake:joint_damping>`` or
+    ``drake:acceleration="…"`` without declaring the prefix. That breaks only the Namespaces in
+    XML rules, not XML well-formedness, and yourdfpy's fallback parser and urdfdom read such
+    files. When the strict parse fails, the file is parsed again by libxml2's recovering parser,
+    whose result is used only if every error it logged is an undeclared prefix: any other
+    error (a real malformation) is raised as the strict parser reported it.
+    """
+    try:
+        return etree.fromstring(source.data, parser)
+    except etree.XMLSyntaxError as exc:
+        strict = exc
+    lenient = etree.XMLParser(
+        encoding="utf-8",
+        resolve_entities=False,
+        no_network=True,
+        load_dtd=False,
+        remove_comments=True,
+        remove_pis=True,
+        recover=True,
+    )
+    try:
+        root = etree.fromstring(source.data, lenient)
+    except etree.XMLSyntaxError:
+        root = None
+    errors = list(lenient.error_log)
+    if root is None or not errors or any(e.type_name != "NS_ERR_UNDEFINED_NAMESPACE" for e in errors):
+        raise URDFError(_syntax_message(strict), source=source.name) from None
+    return root
+
+
+def _qualified(name: str, element: etree._Element) -> str:
+    """``prefix:local`` for a namespaced tag or attribute name of ``element``.
+
+    lxml spells a declared namespace as ``{uri}local``; an undeclared prefix stays in the name.
+    """
+    if name.startswith("{"):
+        uri, _, local = name[1:].partition("}")
+        prefix = next((p for p, u in element.nsmap.items() if u == uri and p), None)
+        return f"{prefix}:{local}" if prefix else name
+    return name
+
+
+def _strip_extensions(root: etree._Element, source_text: bytes, findings: Findings) -> None:
+    """Remove elements and attributes with a namespace prefix, recording what was removed.
+
+    URDF itself has no namespace, so such markup is a vendor extension (Drake, Gazebo, …) that
+    every URDF parser ignores; it is removed so that it cannot be mistaken for URDF below.
+    """
+    if not _PREFIXED.search(source_text):
+        return  # the common case, decided by one scan of the text
+    # XPath finds them in C.
+    marked = "namespace-uri() != '' or contains(name(), ':')"
+    found = root.xpath(f"//*[{marked}]")
+    named = root.xpath(f"//@*[{marked}]")
+    if not found and not named:
+        return
+    doomed = {id(e) for e in found}
+
+    def inside(element: etree._Element) -> bool:
+        return id(element) in doomed or any(id(a) in doomed for a in element.iterancestors())
+
+    elements: dict[str, list[int]] = {}
+    attributes: dict[str, list[int]] = {}
+    for value in named:
+        owner = value.getparent()
+        if inside(owner):
+            continue
+        key = value.attrname
+        attributes.setdefault(_qualified(key, owner), []).append(owner.sourceline or 0)
+        del owner.attrib[key]
+    for element in found:
+        if any(id(a) in doomed for a in element.iterancestors()):
+            continue  # removed with the enclosing element
+        elements.setdefault(_qualified(element.tag, element), []).append(element.sourceline or 0)
+        element.getparent().remove(element)
+    if elements or attributes:
+        parts = [f"<{n}> ({_where(lines)})" for n, lines in elements.items()]
+        parts += [f"attribute {n} ({_where(lines)})" for n, lines in attributes.items()]
+        findings.add("vendor-extension markup ignored (robokin reads plain URDF only): " + ", ".join(parts))
+
+
+def _where(lines: list[int]) -> str:
+    shown = ", ".join(str(n) for n in lines[:3]) + (", …" if len(lines) > 3 else "")
+    return f"{len(lines)}× on line{'s' if len(lines) > 1 else ''} {shown}"
 
 
 def _syntax_message(exc: etree.XMLSyntaxError) -> str:
@@ -346,9 +435,9 @@ _SINGLE = ("parent", "child", "origin", "axis", "limit", "mimic")
 class _Checker:
     """Format checks of ``<link>`` and ``<joint>`` elements, editing the tree in place."""
 
-    def __init__(self, source: str, warnings: list[str]) -> None:
+    def __init__(self, source: str, findings: Findings) -> None:
         self.source = source
-        self.warnings = warnings
+        self.findings = findings
 
     def fail(self, element: etree._Element, what: str, name: str | None) -> URDFError:
         label = f"{element.tag} {name!r}" if name else f"a <{element.tag}>"
@@ -358,9 +447,8 @@ class _Checker:
         name = link.get("name")
         if not name:
             raise self.fail(link, "has no name attribute", None)
-        for collision in link.findall("collision"):
-            link.remove(collision)
         self._drop(link, "visual", name, _visual_problem)
+        self._drop(link, "collision", name, _visual_problem)
         self._drop(link, "inertial", name, _inertial_problem)
 
     def _drop(
@@ -373,9 +461,7 @@ class _Checker:
         for element in link.findall(tag):
             problem = problem_of(element)
             if problem:
-                self.warnings.append(
-                    f"link {name!r}: <{tag}> on line {element.sourceline} ignored: {problem}"
-                )
+                self.findings.add(f"link {name!r}: <{tag}> on line {element.sourceline} ignored: {problem}")
                 link.remove(element)
 
     def joint(self, joint: etree._Element) -> None:

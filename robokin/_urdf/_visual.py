@@ -1,7 +1,8 @@
-"""Visual geometry, mass properties and mesh-file resolution for the links of a loaded chain.
+"""Visual and collision geometry, mass properties and mesh-file resolution for a chain's links.
 
-Nothing here can make a load fail: a mesh that cannot be found, an unusable visual or an
-invalid inertia becomes a warning on the chain, because none of them affects kinematics.
+Nothing here can make a load fail: a mesh that cannot be found, an unusable visual or collision
+element or an invalid inertia becomes a finding (a warning), because none of them affects
+kinematics.
 """
 
 from __future__ import annotations
@@ -9,7 +10,7 @@ from __future__ import annotations
 import os
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 from urllib.parse import unquote
 
 import numpy as np
@@ -17,8 +18,9 @@ import numpy as np
 from .._geometry import Inertial, Visual, VisualKind
 from ..errors import InputError
 from ..typing import FloatArray
+from ._findings import Findings
 
-__all__ = ["MeshResolver", "inertial_of", "visuals_of"]
+__all__ = ["MeshResolver", "collisions_of", "inertial_of", "visuals_of"]
 
 _PACKAGE = "package://"
 _FILE = "file://"
@@ -102,48 +104,79 @@ def _rgba(
     return (r, g, b, a), material.name
 
 
+def _geometry(
+    link: Any,
+    element: Any,
+    meshes: MeshResolver,
+    findings: Findings,
+    role: Literal["visual", "collision"],
+    rgba: tuple[float, float, float, float] | None = None,
+    material: str | None = None,
+) -> Visual | None:
+    """One ``<visual>`` or ``<collision>`` of a yourdfpy ``Link`` as a :class:`Visual`."""
+    geometry = element.geometry
+    mesh = uri = None
+    kind: VisualKind
+    if geometry.box is not None:
+        kind, size = "box", geometry.box.size
+    elif geometry.cylinder is not None:
+        kind, size = "cylinder", [geometry.cylinder.radius, geometry.cylinder.length]
+    elif geometry.sphere is not None:
+        kind, size = "sphere", [geometry.sphere.radius]
+    else:
+        kind, uri = "mesh", geometry.mesh.filename
+        scale = geometry.mesh.scale
+        size = np.ones(3) if scale is None else np.broadcast_to(np.asarray(scale, dtype=np.float64), (3,))
+        mesh, problem = meshes.resolve(uri)
+        if mesh is None:
+            if role == "visual":
+                findings.mesh(f"link {link.name!r}: {problem}; it is not drawn")
+            else:
+                findings.mesh(f"link {link.name!r}: collision {problem}; it is not checked for collisions")
+    try:
+        return Visual(
+            link=link.name,
+            kind=kind,
+            size=np.asarray(size, dtype=np.float64),
+            T_link_visual=_pose(element.origin),
+            mesh=mesh,
+            mesh_uri=uri,
+            rgba=rgba,
+            material=material,
+        )
+    except InputError as exc:
+        findings.add(f"link {link.name!r}: a {kind} {role} is ignored: {exc}")
+        return None
+
+
 def visuals_of(
-    link: Any, materials: Mapping[str, Any], meshes: MeshResolver, warnings: list[str]
+    link: Any, materials: Mapping[str, Any], meshes: MeshResolver, findings: Findings
 ) -> list[Visual]:
-    """The visuals of a yourdfpy ``Link``; problems are appended to ``warnings``."""
+    """The visuals of a yourdfpy ``Link``; problems are recorded in ``findings``."""
     out = []
     for visual in link.visuals:
-        geometry = visual.geometry
         rgba, material = _rgba(visual.material, materials)
-        mesh = uri = None
-        kind: VisualKind
-        if geometry.box is not None:
-            kind, size = "box", geometry.box.size
-        elif geometry.cylinder is not None:
-            kind, size = "cylinder", [geometry.cylinder.radius, geometry.cylinder.length]
-        elif geometry.sphere is not None:
-            kind, size = "sphere", [geometry.sphere.radius]
-        else:
-            kind, uri = "mesh", geometry.mesh.filename
-            scale = geometry.mesh.scale
-            size = np.ones(3) if scale is None else np.broadcast_to(np.asarray(scale, dtype=np.float64), (3,))
-            mesh, problem = meshes.resolve(uri)
-            if mesh is None:
-                warnings.append(f"link {link.name!r}: {problem}; it is not drawn")
-        try:
-            out.append(
-                Visual(
-                    link=link.name,
-                    kind=kind,
-                    size=np.asarray(size, dtype=np.float64),
-                    T_link_visual=_pose(visual.origin),
-                    mesh=mesh,
-                    mesh_uri=uri,
-                    rgba=rgba,
-                    material=material,
-                )
-            )
-        except InputError as exc:
-            warnings.append(f"link {link.name!r}: a {kind} visual is ignored: {exc}")
+        shape = _geometry(link, visual, meshes, findings, "visual", rgba, material)
+        if shape is not None:
+            out.append(shape)
     return out
 
 
-def inertial_of(link: Any, warnings: list[str]) -> Inertial | None:
+def collisions_of(link: Any, meshes: MeshResolver, findings: Findings) -> list[Visual]:
+    """The collision geometry of a yourdfpy ``Link`` (no colour); problems go to ``findings``.
+
+    Meshes are resolved like those of visuals; one that cannot be found is kept with
+    ``mesh=None`` (the link then has no usable geometry of that element) and recorded.
+    """
+    out = []
+    for collision in link.collisions:
+        shape = _geometry(link, collision, meshes, findings, "collision")
+        if shape is not None:
+            out.append(shape)
+    return out
+
+
+def inertial_of(link: Any, findings: Findings) -> Inertial | None:
     """The mass properties of a yourdfpy ``Link``, None when it has none or zero mass."""
     inertial = link.inertial
     if inertial is None or inertial.mass is None or inertial.mass == 0.0:
@@ -154,5 +187,5 @@ def inertial_of(link: Any, warnings: list[str]) -> Inertial | None:
             link=link.name, mass=float(inertial.mass), T_link_com=_pose(inertial.origin), inertia=inertia
         )
     except InputError as exc:
-        warnings.append(f"link {link.name!r}: <inertial> ignored: {exc}")
+        findings.add(f"link {link.name!r}: <inertial> ignored: {exc}")
         return None
