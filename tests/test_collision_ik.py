@@ -118,7 +118,7 @@ def test_numerical_ik_never_reports_a_colliding_answer(panda: CollisionChecker) 
     targets = chain.fk(_free_configs(panda, 12, 3))
     successes = 0
     for target in targets:
-        result = collision_free_ik(chain, target, None, panda, max_restarts=10)
+        result = collision_free_ik(chain, target, None, panda, collision_restarts=10)
         if result.success:
             successes += 1
             assert not panda.in_collision(result.q)
@@ -156,7 +156,7 @@ def test_every_answer_colliding_gives_failure_with_the_attempt() -> None:
     wall = Obstacle.box("wall", (0.2, 1.0, 1.0), _pose(1.0))
     checker = CollisionChecker(chain, obstacles=[wall])
     target = chain.fk([1.0])  # the carriage inside the wall
-    result = collision_free_ik(chain, target, [0.0], checker, max_restarts=3)
+    result = collision_free_ik(chain, target, [0.0], checker, collision_restarts=3)
     assert not result.success
     assert "collides" in result.message
     assert checker.in_collision(result.q)
@@ -168,8 +168,8 @@ def test_collision_ik_bad_arguments(ur5: CollisionChecker) -> None:
         collision_free_ik(other, np.eye(4), None, ur5)
     with pytest.raises(rk.InputError, match="needs collision"):
         collision_free_ik(ur5.chain, np.eye(4), None, None)
-    with pytest.raises(rk.InputError, match="max_restarts"):
-        collision_free_ik(ur5.chain, np.eye(4), None, ur5, max_restarts=-1)
+    with pytest.raises(rk.InputError, match="collision_restarts"):
+        collision_free_ik(ur5.chain, np.eye(4), None, ur5, collision_restarts=-1)
     with pytest.raises(rk.InputError, match="CollisionChecker"):
         ik_all(ur5.chain, np.eye(4), "checker")  # type: ignore[arg-type]
 

@@ -194,8 +194,8 @@ def collision_free_ik(
     collision: CollisionChecker | None = None,
     *,
     solver: str | IKSolver = "auto",
-    max_restarts: int = MAX_RESTARTS,
-    seed: int = 0,
+    collision_restarts: int = MAX_RESTARTS,
+    collision_seed: int = 0,
     nullspace_steps: int = NULLSPACE_STEPS,
     nullspace_step: float = NULLSPACE_STEP,
     **options: Any,
@@ -214,8 +214,10 @@ def collision_free_ik(
         collision: Checker built for ``chain`` (required).
         solver: As for :meth:`robokin.Chain.ik`. With an analytic solver every branch is checked
             and the collision-free one nearest ``q0`` is returned (no restarts needed).
-        max_restarts: Random seeds (uniform within the limits) tried after the first answer.
-        seed: Seed of those restarts (equal calls give equal answers).
+        collision_restarts: Random seeds (uniform within the limits) tried after the first
+            answer. (Named apart from the solvers' own ``max_restarts``/``seed``, which pass
+            through ``options``.)
+        collision_seed: Seed of those restarts (equal calls give equal answers).
         nullspace_steps: Null-space steps tried on each colliding answer of a redundant arm.
         nullspace_step: Length of one null-space step [rad or m].
         **options: Solver settings, as for :meth:`robokin.Chain.ik`.
@@ -229,7 +231,12 @@ def collision_free_ik(
     if collision is None:
         raise InputError("collision_free_ik needs collision=CollisionChecker(chain, ...)")
     _same_chain(chain, collision)
-    for name, value in (("max_restarts", max_restarts), ("nullspace_steps", nullspace_steps), ("seed", seed)):
+    budgets = (
+        ("collision_restarts", collision_restarts),
+        ("nullspace_steps", nullspace_steps),
+        ("collision_seed", collision_seed),
+    )
+    for name, value in budgets:
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
             raise InputError(f"{name} must be an integer ≥ 0; got {value!r}")
     if not (
@@ -249,9 +256,9 @@ def collision_free_ik(
         )
         if pushed is not None:
             return pushed
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(collision_seed)
     iterations = first.iterations
-    for restart in range(1, max_restarts + 1):
+    for restart in range(1, collision_restarts + 1):
         result = chain.ik(T_base_target, _sampler(chain, rng), solver=solver, **options)
         iterations += result.iterations
         if not result.success:
@@ -272,11 +279,13 @@ def collision_free_ik(
                 return dataclasses.replace(pushed, restarts=restart)
     best = colliding or first
     why = (
-        f"every solution found collides ({max_restarts} restarts)"
+        f"every solution found collides ({collision_restarts} restarts)"
         if colliding is not None
-        else f"the target was not reached ({max_restarts} restarts)"
+        else f"the target was not reached ({collision_restarts} restarts)"
     )
-    return dataclasses.replace(best, success=False, restarts=max_restarts, iterations=iterations, message=why)
+    return dataclasses.replace(
+        best, success=False, restarts=collision_restarts, iterations=iterations, message=why
+    )
 
 
 def _analytic(
