@@ -105,6 +105,7 @@ def _cases(tmp: Path) -> dict[str, tuple[tuple[str, ...], bool]]:
     return {
         "help": (("--help",), False),
         "robots": (("robots",), False),
+        "robots_solvers": (("robots", "--solvers"), False),
         "info_ur5": (("info", "ur5", "--digits", "9"), False),
         "info_urdf": (("info", str(TOOL_URDF), "--tip", "tool_tip"), False),
         "fk_puma": (("fk", "puma560", *q, "--digits", "10"), False),
@@ -212,6 +213,7 @@ def test_every_command_has_help(command: str, capsys: pytest.CaptureFixture[str]
             "--matrix",
             "--targets",
             "--all",
+            "--position",
             "--solver",
             "--q0",
             "--deg",
@@ -221,15 +223,88 @@ def test_every_command_has_help(command: str, capsys: pytest.CaptureFixture[str]
 
 def test_robots_lists_the_bundled_models(runs: dict[str, Run]) -> None:
     lines = _ok(runs["robots"]).stdout.splitlines()
+    detailed = _ok(runs["robots_solvers"]).stdout.splitlines()
     assert [line.split()[0] for line in lines] == list(robokin.robots.names())
-    for line in lines:
-        name, dof, joints, analytic = line.split()
+    for line, long in zip(lines, detailed, strict=True):
+        name, dof, joints = line.split()
         chain = robokin.robots.load(name)
         assert dof == f"dof={chain.dof}"
         assert joints == "joints=" + "".join(
             "R" if t is robokin.JointType.REVOLUTE else "P" for t in chain.joint_types
         )
-        assert analytic == f"analytic={chain.analytic_solver or '-'}"
+        assert long.split() == [name, dof, joints, f"analytic={chain.analytic_solver or '-'}"]
+
+
+def test_robots_imports_no_urdf_reader_solver_or_viewer() -> None:
+    # `robokin robots` reads the files with the standard library: a quick start (issue 16.6)
+    code = (
+        "import sys, io; from robokin.cli import main; main(['robots']); "
+        "print(sorted(m for m in sys.modules if m.split('.')[0] in "
+        "('yourdfpy', 'trimesh', 'scipy', 'lxml', 'networkx') or m.startswith(('robokin.ik', 'robokin.viz', "
+        "'robokin._urdf'))))"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=_environment(), timeout=TIMEOUT
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip().splitlines()[-1] == "[]"
+
+
+def test_import_robokin_is_light() -> None:
+    code = (
+        "import sys, robokin; print(sorted(m for m in sys.modules if m.split('.')[0] in "
+        "('yourdfpy', 'trimesh', 'scipy', 'lxml', 'networkx', 'meshcat') "
+        "or m.startswith(('robokin.viz', 'robokin.cli'))))"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=_environment(), timeout=TIMEOUT
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "[]"
+
+
+def test_registry_names_one_module_per_command() -> None:
+    import importlib
+
+    from robokin.cli import COMMANDS
+
+    names = [c.name for c in COMMANDS]
+    assert len(set(names)) == len(names)
+    for command in COMMANDS:
+        module = importlib.import_module(command.module)
+        assert callable(module.configure)
+        assert callable(module.run)
+
+
+def test_ik_position_only(capsys: pytest.CaptureFixture[str]) -> None:
+    run = _ok(_main(["ik", "panda", "--position", "0.3", "0.2", "0.5", "--digits", "10"], capsys))
+    chain = robokin.robots.load("panda")
+    _, q, _ = _solution_rows(run.stdout, chain)
+    np.testing.assert_allclose(chain.fk(q[0])[:3, 3], [0.3, 0.2, 0.5], atol=1e-6)
+    bad = _main(["ik", "panda", "--position", "0.3", "0.2", "0.5", "--rpy", "0", "0", "0"], capsys)
+    assert bad.returncode == 2
+    assert "--position" in bad.stderr
+
+
+def test_unreachable_target_is_one_line_naming_the_flags(capsys: pytest.CaptureFixture[str]) -> None:
+    run = _main(["ik", "panda", "--xyz", "5", "0", "0"], capsys)
+    assert run.returncode == 2
+    assert run.stdout == ""
+    lines = run.stderr.strip().splitlines()
+    assert len(lines) == 1
+    assert lines[0].count("iterations") == 1
+    assert "best attempt misses by" in lines[0]
+    assert "--q0" in lines[0]
+    run = _main(["fk", "puma560", *["0"] * 6, "--tip", "tool"], capsys)
+    assert "--tip 'tool'" in run.stderr
+    assert "tip=" not in run.stderr
+    run = _main(["fk", "puma560", *["0"] * 6, "--link", "tol0"], capsys)
+    assert "--link 'tol0'" in run.stderr
+    run = _main(
+        ["ik", "puma560", "--matrix", *(str(x) for x in (1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 2))],
+        capsys,
+    )
+    assert "--matrix is not a homogeneous transform" in run.stderr
 
 
 def test_info_prints_screws_home_and_solver_report(runs: dict[str, Run]) -> None:
