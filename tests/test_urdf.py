@@ -22,6 +22,7 @@ from scipy.spatial.transform import Rotation
 import robokin
 from robokin import Chain, UnknownNameError, UnsupportedJointError, URDFError, XacroError
 from robokin._urdf import MAX_MOVING_JOINTS
+from robokin._urdf._structure import urdf_structure
 from tests.reference import fd_jacobians
 
 FIXTURES = Path(__file__).parent / "fixtures"
@@ -950,3 +951,100 @@ def test_undeclared_prefixes_do_not_excuse_malformed_xml():
     body = '<link name="a"><drake:x></link><link name="b"/>' + joint("j", "revolute", "a", "b")
     with pytest.raises(URDFError, match="malformed XML"):
         Chain.from_urdf(urdf(body))
+
+
+# ----------------------------------------------------------------------------- structure listing
+
+
+def test_structure_matches_yourdfpy():
+    structure = urdf_structure(GRIPPER)
+    model = reference(GRIPPER)
+    assert structure.robot_name == "gripper_arm"
+    assert structure.link_names == tuple(link.name for link in model.robot.links)
+    assert structure.joint_names == tuple(joint.name for joint in model.robot.joints)
+    assert structure.roots == ("base_link",)
+    for joint in model.robot.joints:
+        info = structure.joint(joint.name)
+        assert (info.type, info.parent, info.child) == (joint.type, joint.parent, joint.child)
+        np.testing.assert_allclose(info.T_parent_joint, joint.origin, atol=1e-15)
+        assert not info.T_parent_joint.flags.writeable
+        if joint.type == "fixed":
+            assert info.axis is None
+        else:
+            np.testing.assert_allclose(info.axis, joint.axis)
+        if joint.limit is not None:
+            assert (info.lower, info.upper, info.velocity) == (
+                joint.limit.lower,
+                joint.limit.upper,
+                joint.limit.velocity,
+            )
+    for link in model.robot.links:
+        info = structure.link(link.name)
+        parents = [j.name for j in model.robot.joints if j.child == link.name]
+        assert info.parent_joint == (parents[0] if parents else None)
+        assert info.child_joints == tuple(j.name for j in model.robot.joints if j.parent == link.name)
+        assert info.visuals == len(link.visuals)
+    assert set(structure.leaves) == {"camera_link", "tcp", "left_finger", "right_finger"}
+    right = structure.joint("right_finger_joint")
+    assert right.mimic is not None
+    assert right.mimic.joint == "left_finger_joint"
+    assert structure.link("link1").mass == 2.0
+
+
+def test_structure_prints_an_indented_tree():
+    text = str(urdf_structure(GRIPPER))
+    lines = text.splitlines()
+    assert lines[0].startswith("robot 'gripper_arm'")
+    assert lines[1].startswith("base_link")
+    # Every joint appears once, indented one step deeper than its parent joint's line.
+    structure = urdf_structure(GRIPPER)
+    depth = {}
+    for line in lines[2:]:
+        name = line.split("── ", 1)[1].split(" [", 1)[0]
+        depth[name] = line.index("── ")
+    assert set(depth) == set(structure.joint_names)
+    for joint in structure.joints:
+        up = structure.link(joint.parent).parent_joint
+        assert depth[joint.name] == (1 if up is None else depth[up] + 4)
+    assert "joint1 [revolute, axis (0, 0, 1), [-2.5, 2.5] rad, 1.5 rad/s] → link1" in text
+    assert "mimics 'left_finger_joint'" in text
+
+
+def test_structure_lists_what_a_chain_refuses():
+    text = urdf(
+        links("world", "a", "b", "c")
+        + joint("float", "floating", "world", "a")
+        + joint("p", "planar", "a", "b")
+        + joint("f", "fixed", "a", "c")
+    )
+    structure = urdf_structure(text)
+    assert [j.type for j in structure.joints] == ["floating", "planar", "fixed"]
+    assert [j.name for j in structure.path("world", "b")] == ["float", "p"]
+    with pytest.raises(URDFError, match="not below base"):
+        structure.path("b", "c")
+    with pytest.raises(UnknownNameError, match="Did you mean 'world'"):
+        structure.link("wrold")
+    with pytest.raises(UnknownNameError, match="unknown joint"):
+        structure.joint("nope")
+
+
+def test_structure_reports_missing_meshes_and_refuses_broken_trees(workspace):
+    package, other = workspace
+    path = package / "urdf" / "arm.urdf"
+    path.write_text(mesh_urdf(["package://tools_pkg/meshes/gripper.dae", "meshes/nope.stl"]))
+    assert urdf_structure(path).link("a").missing_meshes == (
+        "package://tools_pkg/meshes/gripper.dae",
+        "meshes/nope.stl",
+    )
+    found = urdf_structure(path, package_dirs={"tools_pkg": other})
+    assert found.link("a").missing_meshes == ("meshes/nope.stl",)
+    with pytest.raises(URDFError, match="child of two joints"):
+        urdf_structure(
+            urdf(links("a", "b") + joint("j1", "fixed", "a", "b") + joint("j2", "fixed", "a", "b"))
+        )
+
+
+def test_link_off_the_chain_is_recorded_for_messages():
+    chain = Chain.from_urdf(GRIPPER, tip="tcp")
+    assert "right_finger" in chain.metadata["urdf_links"]
+    assert "right_finger" not in chain.link_names

@@ -39,11 +39,11 @@ from .._lie import _inverse
 from ..errors import InputError, UnsupportedJointError, URDFError
 from ..typing import FloatArray
 from ._findings import Findings
-from ._source import parse_checked, read_source
+from ._source import Source, parse_checked, read_source
 from ._tree import Tree, close_matches
 from ._visual import MeshResolver, collisions_of, inertial_of, visuals_of
 
-__all__ = ["MAX_MOVING_JOINTS", "MAX_OFFSET", "chain_from_urdf"]
+__all__ = ["MAX_MOVING_JOINTS", "MAX_OFFSET", "chain_from_urdf", "read_model"]
 
 #: Largest number of moving joints accepted between base and tip. No arm comes near it; a path
 #: this long is a generated or broken file, refused clearly instead of loaded slowly.
@@ -71,22 +71,7 @@ def chain_from_urdf(
     """Build the chain from ``base`` to ``tip`` of a URDF; see :meth:`robokin.Chain.from_urdf`."""
     if not isinstance(collision_from_visual, bool):
         raise InputError(f"collision_from_visual must be True or False; got {collision_from_visual!r}")
-    src = read_source(source)
-    findings = Findings(src.name)
-    xml = parse_checked(src, findings)
-    try:
-        # Junk numbers (inf in a visual origin) make yourdfpy's arithmetic warn; every value it
-        # computes is checked below, and unusable ones are refused or reported as warnings.
-        with np.errstate(all="ignore"):
-            model = yourdfpy.URDF.load(
-                io.BytesIO(xml),
-                build_scene_graph=False,
-                build_collision_scene_graph=False,
-                load_meshes=False,
-                load_collision_meshes=False,
-            )
-    except (ValueError, TypeError, KeyError, AttributeError, IndexError) as exc:
-        raise URDFError(f"yourdfpy could not read the URDF: {exc}", source=src.name) from exc
+    src, findings, model = read_model(source)
     tree = Tree.build(model.robot, src.name)
     base_link = tree.root() if base is None else tree.require_link(base)
     if tip is not None:
@@ -115,10 +100,36 @@ def chain_from_urdf(
         visuals,
         collisions,
         inertials,
-        {"source": src.name, "robot_name": model.robot.name},
+        # Every link of the file, so that asking for one off the chain can say where it is.
+        {"source": src.name, "robot_name": model.robot.name, "urdf_links": tuple(tree.links)},
     )
     findings.issue()
     return chain
+
+
+def read_model(source: str | bytes | os.PathLike[str]) -> tuple[Source, Findings, Any]:
+    """Read, check and parse a URDF; return its source, the findings so far, yourdfpy's model.
+
+    Raises:
+        URDFError: The file is missing, malformed or xacro, or yourdfpy cannot read it.
+    """
+    src = read_source(source)
+    findings = Findings(src.name)
+    xml = parse_checked(src, findings)
+    try:
+        # Junk numbers (inf in a visual origin) make yourdfpy's arithmetic warn; every value it
+        # computes is checked where it is used, and unusable ones are refused or reported.
+        with np.errstate(all="ignore"):
+            model = yourdfpy.URDF.load(
+                io.BytesIO(xml),
+                build_scene_graph=False,
+                build_collision_scene_graph=False,
+                load_meshes=False,
+                load_collision_meshes=False,
+            )
+    except (ValueError, TypeError, KeyError, AttributeError, IndexError) as exc:
+        raise URDFError(f"yourdfpy could not read the URDF: {exc}", source=src.name) from exc
+    return src, findings, model
 
 
 class _Builder:
