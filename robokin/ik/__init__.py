@@ -11,9 +11,11 @@ from ._base import (
     IKStep,
     IKTrace,
     NotApplicable,
+    UnknownOptionError,
     get_solver,
     pose_errors,
     register_solver,
+    registry_version,
     solver_names,
 )
 from ._dispatch import DEFAULT_NUMERICAL_SOLVER, SolverMatch
@@ -38,6 +40,7 @@ __all__ = [
     "PathResult",
     "RobustSolver",
     "SolverMatch",
+    "UnknownOptionError",
     "get_solver",
     "joint_velocities",
     "loop_closure_error",
@@ -45,6 +48,7 @@ __all__ = [
     "newton_raphson",
     "pose_errors",
     "register_solver",
+    "registry_version",
     "solve_path",
     "solver_names",
 ]

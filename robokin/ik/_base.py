@@ -10,14 +10,14 @@ the tip position error [m] and the rotation angle between achieved and target or
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 
 from .._chain import Chain, JointType
-from ..errors import SolverError, UnknownNameError
+from ..errors import InputError, SolverError, UnknownNameError
 from ..typing import FloatArray, Frame
 from ._joints import wrap_difference
 from ._pose import pose_errors
@@ -34,9 +34,11 @@ __all__ = [
     "IKStep",
     "IKTrace",
     "NotApplicable",
+    "UnknownOptionError",
     "get_solver",
     "pose_errors",
     "register_solver",
+    "registry_version",
     "solver_names",
 ]
 
@@ -361,6 +363,43 @@ class NotApplicable(SolverError):
         super().__init__(f"solver {solver!r} does not apply: {reason}")
 
 
+class UnknownOptionError(UnknownNameError, InputError):
+    """A keyword option that the solver does not accept (the one error type for every solver).
+
+    Both an :class:`~robokin.UnknownNameError` (a name that does not exist, with close matches
+    in the message: ``max_iter`` → "Did you mean 'max_iterations'?") and an
+    :class:`~robokin.InputError` (bad input to ``Chain.ik``).
+
+    Attributes:
+        solver: The solver's name (or ``"auto"``).
+        kind: ``"option"``.
+        name: The option given.
+        available: The options the solver accepts.
+    """
+
+    def __init__(self, solver: str, name: str, available: Iterable[str]) -> None:
+        super().__init__("option", name, available)
+        self.solver = solver
+        message = str(self.args[0])
+        plain = f"unknown option {name!r}."
+        message = message.replace(plain, f"unknown option {name!r} for solver {solver!r}.", 1)
+        self.args = (message.replace("Available option names:", "Options accepted:", 1),)
+
+
+def check_option_names(solver: str, options: Mapping[str, Any], accepted: Iterable[str]) -> None:
+    """Raise :class:`UnknownOptionError` for the first option not in ``accepted``.
+
+    Args:
+        solver: The solver's name (or ``"auto"``), for the message.
+        options: The keyword options given.
+        accepted: The option names accepted.
+    """
+    allowed = tuple(accepted)
+    for name in options:
+        if name not in allowed:
+            raise UnknownOptionError(solver, name, sorted(allowed))
+
+
 _S = TypeVar("_S", bound="IKSolver")
 
 
@@ -376,6 +415,16 @@ class IKSolver(ABC):
 
     def __init__(self, chain: Chain) -> None:
         self.chain = chain
+
+    @classmethod
+    def accepted_options(cls) -> frozenset[str] | None:
+        """The keyword options :meth:`for_chain` accepts, or None when the solver does not say.
+
+        ``Chain.ik`` checks option names against it before preparing the solver (raising
+        :class:`UnknownOptionError` with close matches), and ``solver="auto"`` uses it to hand
+        each option to the solvers it applies to.
+        """
+        return None
 
     @classmethod
     @abstractmethod
@@ -490,10 +539,21 @@ class AnalyticSolver(IKSolver):
 
 
 _REGISTRY: dict[str, type[IKSolver]] = {}
+# Bumped by every registration: memoised solver choices are keyed by it, so that a solver
+# registered after a chain's first ``ik`` call takes effect on that chain.
+_VERSION = [0]
+
+
+def registry_version() -> int:
+    """A counter that changes whenever a solver is registered (keys memoised solver choices)."""
+    return _VERSION[0]
 
 
 def register_solver(cls: type[_S]) -> type[_S]:
     """Add a solver class to the registry under ``cls.name`` (usable as a decorator).
+
+    Takes effect on every chain, including chains that were solved before (their memoised
+    solver choice is keyed by :func:`registry_version`).
 
     Raises:
         SolverError: The class has no ``name`` or the name is taken by another class.
@@ -504,7 +564,9 @@ def register_solver(cls: type[_S]) -> type[_S]:
     existing = _REGISTRY.get(name)
     if existing is not None and existing is not cls:
         raise SolverError(f"a solver named {name!r} is already registered ({existing.__name__})")
-    _REGISTRY[name] = cls
+    if existing is None:
+        _REGISTRY[name] = cls
+        _VERSION[0] += 1
     return cls
 
 

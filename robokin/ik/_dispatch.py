@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import functools
 import math
+import threading
+import warnings
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -10,9 +14,19 @@ import numpy as np
 
 from .._chain import Chain
 from .._validate import as_float_array, require_finite, transform_batch, transform_single
-from ..errors import OptionError, ShapeError, SolverError
+from ..errors import InputError, OptionError, ShapeError, SolverError, SolverWarning
 from ..typing import ArrayLike, FloatArray
-from ._base import IKBatchResult, IKResult, IKSolutions, IKSolver, NotApplicable, get_solver, solver_names
+from ._base import (
+    IKBatchResult,
+    IKResult,
+    IKSolutions,
+    IKSolver,
+    NotApplicable,
+    check_option_names,
+    get_solver,
+    registry_version,
+    solver_names,
+)
 
 __all__ = ["DEFAULT_NUMERICAL_SOLVER", "SolverMatch", "analytic_matches", "resolve_solver"]
 
@@ -36,7 +50,7 @@ class SolverMatch:
 
 
 def analytic_matches(chain: Chain) -> tuple[tuple[SolverMatch, ...], IKSolver | None]:
-    """Try every registered analytic solver on ``chain`` (cached on the chain).
+    """Try every registered analytic solver on ``chain`` (memoised per registry version).
 
     Returns:
         The report for every analytic solver, and the first one that matched (or None).
@@ -56,12 +70,37 @@ def analytic_matches(chain: Chain) -> tuple[tuple[SolverMatch, ...], IKSolver | 
                 chosen = solver
         return tuple(report), chosen
 
-    result: tuple[tuple[SolverMatch, ...], IKSolver | None] = chain._cached("analytic", compute)
+    result: tuple[tuple[SolverMatch, ...], IKSolver | None] = chain._cached(
+        ("analytic", registry_version()), compute
+    )
     return result
 
 
+def accepted_options(cls: type[IKSolver]) -> frozenset[str] | None:
+    """The options a solver class accepts (None when it does not say)."""
+    accepted = cls.accepted_options()
+    if accepted is None and cls.analytic:
+        from .analytic import ClosedFormSolver
+        from .analytic._options import OPTION_DEFAULTS
+
+        if issubclass(cls, ClosedFormSolver):
+            accepted = frozenset(OPTION_DEFAULTS)
+    return accepted
+
+
 def resolve_solver(chain: Chain, solver: str | IKSolver, options: dict[str, Any]) -> IKSolver:
-    """The prepared solver for ``solver`` ("auto", a registry name, or a prepared instance)."""
+    """The prepared solver for ``solver`` ("auto", a registry name, or a prepared instance).
+
+    Prepared solvers are memoised on the chain, keyed by the solver, the options' values and the
+    registry version, so that repeated calls with the same options reuse one preparation and a
+    newly registered solver takes effect.
+
+    Raises:
+        UnknownOptionError: An option that the solver (under ``"auto"``: neither the analytic
+            solver nor the numerical fallback) accepts.
+        SolverError: Options given together with a prepared instance, or an instance prepared
+            for another chain.
+    """
     if isinstance(solver, IKSolver):
         if solver.chain is not chain:
             raise SolverError("the solver instance was prepared for a different chain")
@@ -70,18 +109,119 @@ def resolve_solver(chain: Chain, solver: str | IKSolver, options: dict[str, Any]
         return solver
     if not isinstance(solver, str):
         raise OptionError("solver", solver, ("auto", *solver_names()))
+    version = registry_version()
+    if not options:
+        if solver == "auto":
+            return chain._cached(("auto", version), lambda: _auto(chain, {}))
+        cls = get_solver(solver)
+        return chain._cached(("solver", solver, version), lambda: cls.for_chain(chain))
+    key = _options_key(options)
     if solver == "auto":
-        _, chosen = analytic_matches(chain)
-        if chosen is not None and not options:
-            return chosen
-        name = DEFAULT_NUMERICAL_SOLVER if chosen is None else chosen.name
+        factory = functools.partial(_auto, chain, options)
     else:
-        name = solver
-    cls = get_solver(name)
-    if options:
-        return cls.for_chain(chain, **options)
-    prepared: IKSolver = chain._cached(("solver", name), lambda: cls.for_chain(chain))
-    return prepared
+        cls = get_solver(solver)
+        accepted = accepted_options(cls)
+        if accepted is not None:
+            check_option_names(solver, options, accepted)
+        factory = functools.partial(cls.for_chain, chain, **options)
+    if key is None:
+        return factory()
+    return _prepared(chain, (solver, key, version), factory)
+
+
+def _auto(chain: Chain, options: dict[str, Any]) -> IKSolver:
+    """The solver ``"auto"`` uses for ``options``.
+
+    The matching analytic solver when it can honour them (given the options it accepts), else the
+    numerical default (given the options it accepts).
+
+    Options that only the numerical solver has (iteration caps, restarts, seeds) do not stop the
+    analytic solver from being used; options that change the problem it solves do (``mask``,
+    ``secondary``, ``q_rest``, ``enforce_limits=False``, a ``task`` its closed form has not), and
+    then a :class:`~robokin.SolverWarning` says that the much slower numerical path is taken.
+    """
+    _, chosen = analytic_matches(chain)
+    numerical = get_solver(DEFAULT_NUMERICAL_SOLVER)
+    numerical_names = accepted_options(numerical) or frozenset()
+    analytic_names = frozenset() if chosen is None else accepted_options(type(chosen)) or frozenset()
+    check_option_names("auto", options, numerical_names | analytic_names)
+    if chosen is not None:
+        reasons = _numerical_only(type(chosen), options)
+        if not reasons:
+            if not options:
+                return chosen
+            picked = {k: v for k, v in options.items() if k in analytic_names}
+            try:
+                return type(chosen).for_chain(chain, **picked) if picked else chosen
+            except NotApplicable as exc:
+                reasons = [exc.reason]
+        warnings.warn(
+            f"solver='auto' falls back from the closed-form solver {chosen.name!r} to the much slower "
+            f"numerical solver {DEFAULT_NUMERICAL_SOLVER!r}: {'; '.join(reasons)}",
+            SolverWarning,
+            stacklevel=5,
+        )
+    return numerical.for_chain(chain, **{k: v for k, v in options.items() if k in numerical_names})
+
+
+def _numerical_only(cls: type[IKSolver], options: dict[str, Any]) -> list[str]:
+    """Why the analytic solver ``cls`` cannot honour ``options`` (empty when it can)."""
+    reasons = []
+    task = options.get("task", "pose")
+    tasks: tuple[str, ...] = getattr(cls, "tasks", ("pose",))
+    if task != "pose" and task not in tasks:
+        reasons.append(f"its closed form has no task={task!r}")
+    for name in ("mask", "secondary", "q_rest"):
+        if options.get(name) is not None:
+            reasons.append(f"{name} is an option of the numerical solver only")
+    if options.get("enforce_limits", True) is False:
+        reasons.append("enforce_limits=False is an option of the numerical solver only")
+    return reasons
+
+
+# At most this many option-keyed prepared solvers are kept per chain (the oldest is dropped).
+_MAX_PREPARED = 32
+_PREPARED_LOCK = threading.Lock()
+
+
+def _prepared(chain: Chain, key: tuple[Any, ...], factory: Callable[[], IKSolver]) -> IKSolver:
+    """The prepared solver memoised on ``chain`` under ``key`` (made by ``factory`` once)."""
+    store: dict[tuple[Any, ...], IKSolver] = chain._cached("prepared solvers", dict)
+    found = store.get(key)
+    if found is not None:
+        return found
+    made = factory()
+    with _PREPARED_LOCK:
+        found = store.setdefault(key, made)
+        while len(store) > _MAX_PREPARED:
+            del store[next(iter(store))]
+    return found
+
+
+def _options_key(options: dict[str, Any]) -> tuple[Any, ...] | None:
+    """A hashable key of the options' names and values, or None when a value cannot be keyed."""
+    items = []
+    for name in sorted(options):
+        value = _frozen(options[name])
+        if value is None and options[name] is not None:
+            return None
+        items.append((name, value))
+    return tuple(items)
+
+
+def _frozen(value: Any) -> Any:
+    """``value`` as a hashable, type-tagged key (arrays and sequences by content), or None."""
+    if value is None or isinstance(value, (bool, int, float, str, np.bool_, np.integer, np.floating)):
+        return (type(value).__name__, value)
+    if isinstance(value, (list, tuple, np.ndarray)):
+        try:
+            array = np.asarray(value)
+        except (TypeError, ValueError):
+            return None
+        if array.dtype.kind not in "biuf":
+            return None
+        return (array.dtype.str, array.shape, array.tobytes())
+    return None
 
 
 def _q0(chain: Chain, q0: ArrayLike | None, batch: tuple[int, ...]) -> FloatArray | None:
@@ -101,6 +241,40 @@ def _q0(chain: Chain, q0: ArrayLike | None, batch: tuple[int, ...]) -> FloatArra
     return np.array(arr, dtype=np.float64)
 
 
+def _position_task(options: dict[str, Any]) -> dict[str, Any]:
+    """``options`` for a 3-vector target: ``task="position"`` (an explicit other task is an error)."""
+    task = options.get("task", "position")
+    if task != "position":
+        raise InputError(f"a position target (3-vector) asks for task='position'; got task={task!r}")
+    if options.get("mask") is not None:
+        raise InputError("a position target (3-vector) cannot be combined with a mask; give a (4, 4) target")
+    return {**options, "task": "position"}
+
+
+def _position_poses(points: FloatArray) -> FloatArray:
+    """``(..., 4, 4)`` poses with identity rotation at ``(..., 3)`` positions."""
+    out = np.broadcast_to(np.eye(4), (*points.shape[:-1], 4, 4)).copy()
+    out[..., :3, 3] = points
+    return out
+
+
+def _single_target(value: ArrayLike, options: dict[str, Any]) -> tuple[FloatArray, dict[str, Any]]:
+    """One target: a ``(4, 4)`` pose, or a ``(3,)`` position (then ``task="position"``)."""
+    if not (isinstance(value, np.ndarray) and value.shape == (4, 4)):
+        array = as_float_array(value, "T_base_target")
+        if array.shape == (3,):
+            require_finite(array, "T_base_target")
+            return _position_poses(array), _position_task(options)
+    target = transform_single(value, "T_base_target")
+    if target.shape != (4, 4):
+        raise ShapeError(
+            "T_base_target",
+            target.shape,
+            "(4, 4) pose or (3,) position; use Chain.ik_batch for (..., 4, 4) or (..., 3) targets",
+        )
+    return target.copy(), options
+
+
 def solve_one(
     chain: Chain,
     T_base_target: ArrayLike,
@@ -108,12 +282,10 @@ def solve_one(
     solver: str | IKSolver,
     options: dict[str, Any],
 ) -> IKResult:
-    """Validate the inputs and run the chosen solver on one target."""
-    target = transform_single(T_base_target, "T_base_target")
-    if target.shape != (4, 4):
-        raise ShapeError("T_base_target", target.shape, "(4, 4); use Chain.ik_batch for (..., 4, 4) targets")
+    """Validate the inputs and run the chosen solver on one target (pose or position)."""
+    target, options = _single_target(T_base_target, options)
     guess = _q0(chain, q0, ())
-    return resolve_solver(chain, solver, options).solve(target.copy(), guess)
+    return resolve_solver(chain, solver, options).solve(target, guess)
 
 
 def solve_batch(
@@ -123,8 +295,14 @@ def solve_batch(
     solver: str | IKSolver,
     options: dict[str, Any],
 ) -> IKBatchResult:
-    """Validate the inputs and run the chosen solver on a batch of targets."""
-    target = transform_batch(T_base_target, "T_base_target")
+    """Validate the inputs and run the chosen solver on a batch of targets (poses or positions)."""
+    raw = as_float_array(T_base_target, "T_base_target")
+    if raw.ndim >= 1 and raw.shape[-1] == 3 and raw.shape[-2:] != (4, 4) and raw.shape[-2:] != (3, 3):
+        require_finite(raw, "T_base_target")
+        target = _position_poses(raw)
+        options = _position_task(options)
+    else:
+        target = transform_batch(raw, "T_base_target")
     batch = target.shape[:-2]
     guess = _q0(chain, q0, batch)
     flat = target.reshape(-1, 4, 4).copy()
@@ -153,8 +331,6 @@ def solve_batch(
 def solve_all(
     chain: Chain, T_base_target: ArrayLike, solver: str | IKSolver, options: dict[str, Any]
 ) -> IKSolutions:
-    """Validate the target and return every solution the chosen solver finds."""
-    target = transform_single(T_base_target, "T_base_target")
-    if target.shape != (4, 4):
-        raise ShapeError("T_base_target", target.shape, "(4, 4)")
-    return resolve_solver(chain, solver, options).solve_all(target.copy())
+    """Validate the target (pose or position) and return every solution the chosen solver finds."""
+    target, options = _single_target(T_base_target, options)
+    return resolve_solver(chain, solver, options).solve_all(target)

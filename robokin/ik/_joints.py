@@ -48,11 +48,8 @@ def periodic_joints(chain: Chain) -> np.ndarray:
     Revolute joints without screw pitch whose mimic followers turn by whole multiples of them.
     Solvers wrap, and compare modulo 2π, only these.
     """
-    periodic = getattr(chain, "periodic", None)
-    if periodic is None or callable(periodic):
-        out: np.ndarray = chain._periodic()
-        return out
-    return np.asarray(periodic, dtype=bool)
+    out: np.ndarray = chain.periodic
+    return out
 
 
 def wrap_difference(diff: FloatArray, mask: Any) -> FloatArray:

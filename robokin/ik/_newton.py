@@ -25,7 +25,7 @@ from .._lie import _adjoint, _inverse, _log_transform
 from .._validate import choice, transform_batch, vector_batch
 from ..errors import InputError, ShapeError
 from ..typing import ArrayLike, FloatArray, Frame
-from ._base import IKResult, IKSolutions, IKSolver, IKStep, IKTrace, register_solver
+from ._base import IKResult, IKSolutions, IKSolver, IKStep, IKTrace, check_option_names, register_solver
 from ._joints import periodic_joints, same_solution
 from ._pose import pose_errors
 from ._tolerances import SAME_SOLUTION_NEWTON
@@ -38,6 +38,7 @@ EPS_V = 1e-4
 #: The iteration cap of the book's reference code.
 MAX_ITERATIONS = 20
 _FORMS: tuple[Frame, Frame] = ("body", "space")
+_OPTIONS = ("form", "eps_omega", "eps_v", "max_iterations", "trace", "all_seeds", "seed")
 
 
 def newton_raphson(
@@ -207,19 +208,19 @@ class NewtonRaphson(IKSolver):
         self.seed = int(seed)
 
     @classmethod
+    def accepted_options(cls) -> frozenset[str]:
+        """The keyword options of the class (see its docstring)."""
+        return frozenset(_OPTIONS)
+
+    @classmethod
     def for_chain(cls, chain: Chain, **options: Any) -> NewtonRaphson:
         """Prepare the solver; see the class docstring for the options.
 
         Raises:
-            InputError: An unknown option or a bad value.
+            UnknownOptionError: An unknown option (an :class:`~robokin.InputError`).
+            InputError: A bad value.
         """
-        allowed = ("form", "eps_omega", "eps_v", "max_iterations", "trace", "all_seeds", "seed")
-        unknown = sorted(set(options) - set(allowed))
-        if unknown:
-            raise InputError(
-                f"unknown option(s) {', '.join(map(repr, unknown))} for solver 'newton'; "
-                f"accepted: {', '.join(allowed)}"
-            )
+        check_option_names(cls.name, options, _OPTIONS)
         return cls(chain, **options)
 
     def solve(self, T_base_target: FloatArray, q0: FloatArray | None = None) -> IKResult:

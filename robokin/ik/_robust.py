@@ -48,6 +48,7 @@ from ._base import (
     IKResult,
     IKSolutions,
     IKSolver,
+    check_option_names,
     register_solver,
 )
 from ._joints import JointSpace
@@ -229,18 +230,19 @@ class RobustSolver(IKSolver):
     # ------------------------------------------------------------------ construction
 
     @classmethod
+    def accepted_options(cls) -> frozenset[str]:
+        """The keyword options of the class (see its docstring)."""
+        return frozenset(_OPTIONS)
+
+    @classmethod
     def for_chain(cls, chain: Chain, **options: Any) -> RobustSolver:
         """Prepare the solver for ``chain``; the options are those of the class.
 
         Raises:
-            InputError: An unknown option or a bad value.
+            UnknownOptionError: An unknown option (an :class:`~robokin.InputError`).
+            InputError: A bad value.
         """
-        unknown = sorted(set(options) - set(_OPTIONS))
-        if unknown:
-            raise InputError(
-                f"unknown option(s) {', '.join(map(repr, unknown))} for solver 'robust'; "
-                f"accepted: {', '.join(_OPTIONS)}"
-            )
+        check_option_names(cls.name, options, _OPTIONS)
         return cls(chain, **options)
 
     def _for_tracking(self, max_joint_step: float) -> RobustSolver:
