@@ -250,7 +250,8 @@ class CollisionChecker:
             [np.linalg.solve(p.T_owner_piece, np.append(p.center, 1.0)) for p in pieces]
         ).reshape(-1, 4)
         self._static_mask = self._frame < 0
-        self._static = {int(g): _transform(pieces[g].T_owner_piece) for g in np.flatnonzero(self._frame < 0)}
+        self._static = frozenset(int(g) for g in np.flatnonzero(self._frame < 0))
+        self._tf = [_transform(p.T_owner_piece) for p in pieces]
         self._collide = [
             coal.ComputeCollision(pieces[a].shape, pieces[b].shape) for a, b in zip(pi, pj, strict=True)
         ]
@@ -349,11 +350,18 @@ class CollisionChecker:
         gap = np.sqrt(np.einsum("npi,npi->np", diff, diff)) - self._radius_sum
         return poses, gap
 
-    def _transforms(self, poses: FloatArray, cache: dict[int, Any], g: int) -> Any:
-        t = cache.get(g)
-        if t is None:
-            t = self._static[g] if self._frame[g] < 0 else _transform(poses[g])
-            cache[g] = t
+    def _transforms(self, poses: FloatArray, fresh: set[int], g: int) -> Any:
+        """Piece ``g``'s coal transform, updated from ``poses`` once per configuration.
+
+        Each piece owns one ``Transform3s`` that is overwritten in place (cheaper than building
+        one per query); ``fresh`` holds the pieces already updated for this configuration.
+        """
+        t = self._tf[g]
+        if g not in fresh:
+            pose = poses[g]
+            t.setRotation(pose[:3, :3])
+            t.setTranslation(pose[:3, 3])
+            fresh.add(g)
         return t
 
     def _colliding(self, poses: FloatArray, gap: FloatArray, *, first: bool) -> list[int]:
@@ -363,7 +371,7 @@ class CollisionChecker:
         if candidates.size == 0:
             return found
         candidates = candidates[np.argsort(gap[candidates], kind="stable")]
-        cache: dict[int, Any] = {}
+        cache: set[int] = set(self._static)
         seen: set[int] = set()
         request = self._request
         for p in candidates.tolist():
@@ -386,7 +394,7 @@ class CollisionChecker:
         self, poses: FloatArray, gap: FloatArray, upper_bound: float
     ) -> tuple[float, int, FloatArray, FloatArray]:
         """Signed distance, piece pair and closest points of the closest pair of one configuration."""
-        cache: dict[int, Any] = {}
+        cache: set[int] = set(self._static)
         # Penetrating pairs first: a contact query gives the signed depth and points.
         overlapping = np.flatnonzero(gap <= 0.0)
         best = (math.inf, -1, _NO_POINT, _NO_POINT)
