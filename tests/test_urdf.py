@@ -536,7 +536,11 @@ def test_source_kinds_agree(tmp_path):
     poses = [Chain.from_urdf(s).fk(q) for s in (SIMPLE, path, str(path))]
     np.testing.assert_allclose(poses[0], poses[1], atol=0)
     np.testing.assert_allclose(poses[0], poses[2], atol=0)
-    assert Chain.from_urdf(path).metadata == {"source": str(path), "robot_name": "test"}
+    assert Chain.from_urdf(path).metadata == {
+        "source": str(path),
+        "robot_name": "test",
+        "urdf_links": ("l0", "l1", "l2"),
+    }
     assert Chain.from_urdf(SIMPLE).metadata["source"] == "<string>"
     with pytest.raises(robokin.InputError, match="int"):
         Chain.from_urdf(42)  # type: ignore[arg-type]
