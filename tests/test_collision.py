@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import importlib
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -436,3 +437,35 @@ def test_show_in_the_real_viewer() -> None:
     with Viewer(checker.chain, serve=False, geometry="collision") as viewer:
         assert ("l1", "l3") in show(viewer, checker, [0.0, 2.8, 2.8])
         assert show(viewer, checker, [0.0, 0.0, 0.0]) == ()
+
+
+MIMIC_URDF = Path(__file__).parent / "fixtures" / "collision" / "mimic_arm.urdf"
+
+
+def test_placements_follow_fk_on_a_loaded_chain_with_mimic_and_fixed_joints() -> None:
+    chain = rk.Chain.from_urdf(MIMIC_URDF)
+    if not chain.collisions:
+        pytest.skip("Chain.from_urdf does not read <collision> elements yet")
+    assert chain.dof == 2
+    checker = CollisionChecker(chain)
+    assert ("base", "c") in checker.pairs
+    q = np.random.default_rng(6).uniform(-3, 3, (150, 2))
+    batch = checker.min_distance(q)
+    flags = checker.in_collision(q)
+    assert 0 < flags.sum() < len(q)
+    for i, x in enumerate(q):
+        reference = _pair_distances(checker, x)
+        assert {p for p, v in reference.items() if v <= 0} == set(checker.colliding_pairs(x))
+        if not flags[i]:
+            assert batch.distance[i] == pytest.approx(min(reference.values()), abs=1e-9)
+            assert checker.min_distance(x).distance == pytest.approx(batch.distance[i], abs=1e-9)
+
+
+def test_geometry_that_cannot_be_used_is_left_out_with_a_warning() -> None:
+    from robokin.collision import CollisionWarning
+
+    chain = slider(0.1)
+    lost = rk.Visual("carriage", "mesh", (1.0, 1.0, 1.0), np.eye(4), mesh=None, mesh_uri="package://x/y.stl")
+    with pytest.warns(CollisionWarning, match="not found"):
+        checker = CollisionChecker(chain, geometry=[lost], obstacles=[Obstacle.sphere("s", 0.1)])
+    assert checker.pairs == ()
