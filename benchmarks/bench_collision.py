@@ -203,6 +203,7 @@ def _speed_row(name: str, number: int, repeat: int) -> tuple[str, ...]:
         f"{per['ours'] / per['pin']:.2f}",
         f"{per['batch'] * 1e6:.1f}",
         f"{per['batch'] / per['ours']:.2f}",
+        f"{per['batch'] / per['pin']:.2f}",
         f"{t['od'] / 10 * 1e6:.0f}",
         f"{t['pd'] / 10 * 1e6:.0f}",
     )
@@ -221,6 +222,7 @@ def speed(number: int, repeat: int) -> None:
                 "robokin/pin",
                 "robokin batched",
                 "batched/single",
+                "batched/pin",
                 "min_distance",
                 "pin computeDistances",
             ),
