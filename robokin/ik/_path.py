@@ -24,8 +24,9 @@ import numpy as np
 
 from .._chain import Chain
 from .._lie import _log_rotation_single, so3_exp
-from .._validate import transform_batch, vector_batch
+from .._validate import as_float_array, require_finite, transform_batch, vector_batch
 from ..errors import InputError, ShapeError
+from ..paths import PosePath, TimeScaling
 from ..typing import ArrayLike, FloatArray
 from ._base import IKResult, pose_errors
 from ._robust import RobustSolver
@@ -36,6 +37,8 @@ __all__ = ["LoopClosure", "PathResult", "loop_closure_error", "solve_path"]
 MAX_JOINT_STEP = 0.25
 #: Default number of times a segment may be halved (up to 2⁶ = 64 substeps per waypoint).
 MAX_SUBDIVISIONS = 6
+# Relative margin of retiming below the velocity limits (covers rounding of the stretched times).
+_RETIME_HEADROOM = 1e-12
 
 
 def _frozen(value: Any, dtype: Any = np.float64) -> Any:
@@ -61,6 +64,12 @@ class PathResult:
         failed_waypoints: Indices of the waypoints that were not reached.
         max_joint_step: The continuity bound that was used [rad or m].
         solver: Name of the solver.
+        times: ``(K,)`` instant of each waypoint [s] when times were given (after retiming:
+            the given times multiplied by ``time_scale``), else None.
+        time_scale: Factor c ≥ 1 by which retiming stretched the given times (1.0 when not
+            retimed or not needed): the path then takes c times as long.
+        joint_velocity: ``(K − 1, n)`` joint velocity on each segment between consecutive rows,
+            (q[k+1] − q[k]) / (t[k+1] − t[k]) [rad/s or m/s], when times were given, else None.
     """
 
     q: FloatArray
@@ -72,8 +81,14 @@ class PathResult:
     failed_waypoints: tuple[int, ...]
     max_joint_step: float
     solver: str
+    times: FloatArray | None = None
+    time_scale: float = 1.0
+    joint_velocity: FloatArray | None = None
 
     def __post_init__(self) -> None:
+        for name in ("times", "joint_velocity"):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, _frozen(getattr(self, name)))
         object.__setattr__(self, "q", _frozen(self.q))
         object.__setattr__(self, "success", _frozen(self.success, bool))
         object.__setattr__(self, "position_error", _frozen(self.position_error))
@@ -114,11 +129,13 @@ class LoopClosure:
 
 def solve_path(
     chain: Chain,
-    T_path: ArrayLike,
+    T_path: ArrayLike | PosePath,
     q0: ArrayLike,
     *,
     max_joint_step: float = MAX_JOINT_STEP,
     max_subdivisions: int = MAX_SUBDIVISIONS,
+    times: ArrayLike | TimeScaling | None = None,
+    retime: bool = False,
     **options: Any,
 ) -> PathResult:
     """Solve a sequence of target poses continuously, warm-starting each from the previous one.
@@ -130,13 +147,24 @@ def solve_path(
     leaves (−π, π]. A closed loop need not close in joint space for redundant arms (MR §6.4):
     check with :func:`loop_closure_error`.
 
+    Timing: with ``times`` (or a :class:`~robokin.paths.PosePath` sampled from a time scaling)
+    the result carries each waypoint's instant and the joint velocity of every segment, the
+    joint path being read as linear between waypoints. ``retime=True`` then stretches all times
+    by the smallest factor c ≥ 1 for which no segment exceeds the chain's velocity limits
+    (``chain.velocity_limits``; unknown limits are inf): |Δq_j| / (c Δt) ≤ v_j on every segment,
+    so the retimed path never exceeds them; c is reported as ``time_scale``.
+
     Args:
         chain: The chain.
-        T_path: ``(K, 4, 4)`` target poses of the tip in the base frame, in order.
+        T_path: ``(K, 4, 4)`` target poses of the tip in the base frame, in order, or a
+            :class:`~robokin.paths.PosePath` (its ``times`` are used when ``times`` is None).
         q0: ``(n,)`` starting configuration (clamped into the limits when they are enforced).
         max_joint_step: Largest change of any joint between consecutive solutions (and
             substeps) [rad or m], > 0; also caps the solver's step per iteration.
         max_subdivisions: How many times a segment may be halved, ≥ 0.
+        times: ``(K,)`` increasing instants of the waypoints [s], or a
+            :class:`~robokin.paths.TimeScaling` with K samples.
+        retime: Stretch the times so that the joint velocity limits hold (needs times).
         **options: Options of :class:`~robokin.ik.RobustSolver` (tolerances, ``mask``,
             ``secondary``, ``max_iterations``, …); ``max_restarts`` applies to the first
             waypoint's fallback only.
@@ -146,11 +174,17 @@ def solve_path(
 
     Raises:
         ShapeError, NonFiniteError, NotSE3Error: Bad ``T_path`` or ``q0``.
-        InputError: Bad ``max_joint_step``, ``max_subdivisions`` or solver options.
+        InputError: Bad ``max_joint_step``, ``max_subdivisions``, ``times`` (not K increasing
+            finite values, or missing with ``retime=True``) or solver options.
     """
+    if isinstance(T_path, PosePath):
+        if times is None:
+            times = T_path.times
+        T_path = T_path.poses
     targets = transform_batch(T_path, "T_path")
     if targets.ndim != 3 or targets.shape[0] == 0:
         raise ShapeError("T_path", targets.shape, "(K, 4, 4) with K ≥ 1 waypoints")
+    clock = _times(times, targets.shape[0], retime)
     start = vector_batch(q0, chain.dof, "q0", what="joint values")
     if start.shape != (chain.dof,):
         raise ShapeError("q0", start.shape, f"({chain.dof},) joint values")
@@ -182,6 +216,18 @@ def solve_path(
         if reached:
             q_prev, T_prev = np.array(result.q), targets[k]
     position_error, orientation_error = pose_errors(chain.fk(q_out), targets)
+    scale, velocity = 1.0, None
+    if clock is not None:
+        given = clock
+        if retime:
+            scale = _time_scale(q_out, given, chain.velocity_limits)
+            clock = given * scale
+            # Rounding of the stretched times may leave a segment a hair too fast: stretch again.
+            extra = _time_scale(q_out, clock, chain.velocity_limits)
+            if extra > 1.0:
+                scale *= extra
+                clock = given * scale
+        velocity = np.diff(q_out, axis=0) / np.diff(clock)[:, None]
     return PathResult(
         q=q_out,
         success=ok,
@@ -192,7 +238,43 @@ def solve_path(
         failed_waypoints=tuple(np.flatnonzero(~ok).tolist()),
         max_joint_step=float(max_joint_step),
         solver=solver.name,
+        times=clock,
+        time_scale=scale,
+        joint_velocity=velocity,
     )
+
+
+def _times(times: ArrayLike | TimeScaling | None, count: int, retime: bool) -> FloatArray | None:
+    """The waypoints' instants ``(K,)``, validated, or None."""
+    if not isinstance(retime, bool):
+        raise InputError(f"retime must be True or False; got {retime!r}")
+    if times is None:
+        if retime:
+            raise InputError(
+                "retime=True needs the waypoints' times: pass times=... or a PosePath sampled from a "
+                "time scaling (robokin.paths.cubic, quintic, trapezoidal)"
+            )
+        return None
+    values = np.array(times.times if isinstance(times, TimeScaling) else as_float_array(times, "times"))
+    if values.shape != (count,):
+        raise ShapeError("times", values.shape, f"({count},): one instant per waypoint")
+    require_finite(values, "times")
+    if count > 1 and not np.all(np.diff(values) > 0.0):
+        raise InputError("times must be strictly increasing")
+    return values
+
+
+def _time_scale(q: FloatArray, times: FloatArray, limits: FloatArray) -> float:
+    """Smallest c ≥ 1 with |Δq_j| ≤ c Δt v_j on every segment (1.0 for fewer than two rows)."""
+    if q.shape[0] < 2:
+        return 1.0
+    speed = np.abs(np.diff(q, axis=0)) / np.diff(times)[:, None]
+    finite = np.isfinite(limits) & (limits > 0.0)
+    if not finite.any():
+        return 1.0
+    ratio = float((speed[:, finite] / limits[finite]).max())
+    # A little headroom so that c·Δt, once rounded, still keeps every speed within its limit.
+    return max(1.0, ratio * (1.0 + _RETIME_HEADROOM)) if ratio > 1.0 else 1.0
 
 
 class _Tracker:
@@ -265,7 +347,7 @@ def loop_closure_error(
     if values.ndim != 2 or values.shape[0] < 2:
         raise ShapeError("q_path", values.shape, f"(K, {chain.dof}) with K ≥ 2 rows")
     gap = values[-1] - values[0]
-    gap = np.where(chain._periodic(), np.pi - (np.pi - gap) % (2.0 * np.pi), gap)  # into (−π, π]
+    gap = np.where(chain.periodic, np.pi - (np.pi - gap) % (2.0 * np.pi), gap)  # into (−π, π]
     poses = chain.fk(np.stack((values[0], values[-1])))
     position_gap, orientation_gap = pose_errors(poses[1], poses[0])
     largest = float(np.abs(gap).max())
