@@ -13,7 +13,13 @@ import numpy as np
 import robokin as rk
 from benchmarks._common import UR5_HOME, UR5_SPACE, WAM_BODY, WAM_HOME, median_seconds, table
 
-TARGETS = {"fk": (7.0, 0.4), "jacobian space": (10.0, 1.0), "jacobian body": (10.0, 1.0)}
+TARGETS = {
+    "fk": (7.0, 0.4),
+    "jacobian space": (10.0, 1.0),
+    "jacobian body": (10.0, 1.0),
+    "jacobian world": (10.0, 1.0),
+    "manipulability": (40.0, 4.0),
+}
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -37,6 +43,14 @@ def main(argv: list[str] | None = None) -> None:
             "jacobian body": (
                 lambda q=q, c=chain: c.jacobian(q, "body"),
                 lambda qb=qb, c=chain: c.jacobian(qb, "body"),
+            ),
+            "jacobian world": (
+                lambda q=q, c=chain: c.jacobian(q, "world"),
+                lambda qb=qb, c=chain: c.jacobian(qb, "world"),
+            ),
+            "manipulability": (
+                lambda q=q, c=chain: c.manipulability(q),
+                lambda qb=qb, c=chain: c.manipulability(qb),
             ),
         }
         for op, (single, batched) in calls.items():
