@@ -1,0 +1,216 @@
+"""The work of one chunk of voxels: build its targets, solve them, keep what the map records.
+
+This module is what a Dask worker runs; everything in a :class:`MapJob` is picklable, and the
+answer for a chunk depends only on the job and the chunk's voxel numbers, never on which
+process computes it or on what ran before.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .._chain import Chain
+from ..errors import InputError, ShapeError
+from ..ik._base import IKSolver, get_solver
+from ..ik._dispatch import resolve_solver
+from ..typing import FloatArray
+from ._grid import VoxelGrid
+
+__all__ = ["ChunkResult", "CollisionTest", "MapJob", "manipulability", "solve_chunk"]
+
+#: Voxels per solver call. The random restarts of a numerical solver are seeded per tile of
+#: this many voxels (numbered from voxel 0), so a map does not depend on the chunk size.
+TILE = 16
+# Slack [m] on the reach ball beyond which voxels are skipped as surely unreachable.
+_REACH_SLACK = 1e-6
+
+
+@runtime_checkable
+class CollisionTest(Protocol):
+    """Anything with a batched collision test (e.g. ``robokin.collision.CollisionChecker``)."""
+
+    def in_collision(self, q: FloatArray) -> Any:
+        """``(N,)`` True where configuration ``q[i]`` of the ``(N, n)`` batch collides."""
+
+
+@dataclass(frozen=True, eq=False)
+class MapJob:
+    """Everything a worker needs, besides the chain, to compute any chunk of a map.
+
+    Attributes:
+        grid: The voxel grid.
+        rotations: ``(M, 3, 3)`` orientations ``R_base_tip`` tried in every voxel.
+        solver: Registry name of the solver.
+        analytic: Whether it is a closed-form solver (all branches per target).
+        options: Solver options (a numerical solver also gets a per-tile ``seed``).
+        seed: The map's seed.
+        keep_solutions: Whether chunks return the chosen joint values.
+        collision: A collision test applied to the solutions, or None.
+        centre: ``(3,)`` centre of the reach ball [m].
+        radius: Radius of the reach ball [m] (inf: no pruning).
+    """
+
+    grid: VoxelGrid
+    rotations: FloatArray
+    solver: str
+    analytic: bool
+    options: dict[str, Any] = field(default_factory=dict)
+    seed: int = 0
+    keep_solutions: bool = False
+    collision: Any = None
+    centre: FloatArray = field(default_factory=lambda: np.zeros(3))
+    radius: float = float("inf")
+
+
+@dataclass(frozen=True, eq=False)
+class ChunkResult:
+    """What one chunk of voxels ``start … stop − 1`` contributes to the map.
+
+    Attributes:
+        start: First voxel number.
+        stop: One past the last voxel number.
+        reached: ``(c, M)`` True where orientation m was solved in the voxel.
+        manipulability: ``(c, M)`` best manipulability among the solutions (0 where none).
+        solutions: ``(c, M, n)`` the most manipulable solution (NaN where none), or None.
+        solves: Number of targets given to the solver.
+    """
+
+    start: int
+    stop: int
+    reached: NDArray[np.bool_]
+    manipulability: NDArray[np.float32]
+    solutions: FloatArray | None
+    solves: int
+
+
+def manipulability(chain: Chain, q: FloatArray) -> FloatArray:
+    """Yoshikawa's manipulability of configurations: the product of the Jacobian's singular values.
+
+    That is √det(J Jᵀ) for n ≥ 6 joints and √det(JᵀJ) for fewer, with J the body Jacobian
+    (rows ω [rad/s] and v [m/s]; the same value as for the Jacobian of the tip point in base
+    axes, and independent of where the base frame is).
+
+    Args:
+        chain: The chain.
+        q: ``(N, n)`` joint values.
+
+    Returns:
+        ``(N,)`` manipulability values ≥ 0.
+    """
+    if q.shape[0] == 0:
+        return np.zeros(0)
+    jac = chain.jacobian(q, frame="body")
+    sigma = np.linalg.svd(jac, compute_uv=False)
+    return np.asarray(np.prod(sigma, axis=-1))
+
+
+def tile_seed(seed: int, tile: int) -> int:
+    """The seed of a numerical solver's restarts in tile number ``tile`` of a map seeded ``seed``."""
+    return int(np.random.SeedSequence([seed, tile]).generate_state(1, dtype=np.uint32)[0])
+
+
+def _targets(job: MapJob, centers: FloatArray) -> FloatArray:
+    m = job.rotations.shape[0]
+    out = np.zeros((centers.shape[0], m, 4, 4))
+    out[:, :, :3, :3] = job.rotations[None]
+    out[:, :, :3, 3] = centers[:, None, :]
+    out[:, :, 3, 3] = 1.0
+    return out.reshape(-1, 4, 4)
+
+
+def _collides(job: MapJob, q: FloatArray) -> NDArray[np.bool_]:
+    if q.shape[0] == 0:
+        return np.zeros(0, dtype=bool)
+    hits = np.asarray(job.collision.in_collision(q))
+    if hits.shape != (q.shape[0],):
+        raise ShapeError("collision.in_collision(q)", hits.shape, f"({q.shape[0]},) booleans")
+    return hits.astype(bool)
+
+
+def _prepared(chain: Chain, job: MapJob, tile: int) -> IKSolver:
+    if job.analytic:
+        return resolve_solver(chain, job.solver, dict(job.options))
+    options = {**job.options, "seed": tile_seed(job.seed, tile)}
+    return get_solver(job.solver).for_chain(chain, **options)
+
+
+def _solve_tile(
+    chain: Chain, job: MapJob, targets: FloatArray, tile: int
+) -> tuple[NDArray[np.bool_], FloatArray, FloatArray]:
+    """Reached flags, best manipulability and chosen solution of ``(N, 4, 4)`` targets."""
+    n = chain.dof
+    count = targets.shape[0]
+    solver = _prepared(chain, job, tile)
+    if job.analytic:
+        batch = solver.solve_all_batch(targets)  # type: ignore[attr-defined]
+        ok = np.array(batch.valid & batch.within_limits)
+        q_all = np.asarray(batch.q)
+        rows, slots = np.nonzero(ok)
+        if job.collision is not None and rows.size:
+            hit = _collides(job, q_all[rows, slots])
+            ok[rows[hit], slots[hit]] = False
+            rows, slots = rows[~hit], slots[~hit]
+        score = np.full(ok.shape, -1.0)
+        score[rows, slots] = manipulability(chain, q_all[rows, slots])
+        best = np.argmax(score, axis=1)
+        pick = np.arange(count)
+        found: NDArray[np.bool_] = np.asarray(ok.any(axis=1), dtype=bool)
+        w = np.asarray(np.where(found, score[pick, best], 0.0), dtype=np.float64)
+        q = np.asarray(np.where(found[:, None], q_all[pick, best], np.nan), dtype=np.float64)
+        return found, w, q
+    result = solver.solve_batch(targets, None)
+    reached: NDArray[np.bool_] = np.array(result.success, dtype=bool).reshape(count)
+    q = np.array(result.q, dtype=np.float64).reshape(count, n)
+    if job.collision is not None and reached.any():
+        idx = np.flatnonzero(reached)
+        reached[idx[_collides(job, q[idx])]] = False
+    w = np.zeros(count)
+    w[reached] = manipulability(chain, q[reached])
+    q[~reached] = np.nan
+    return reached, w, q
+
+
+def solve_chunk(chain: Chain, job: MapJob, start: int, stop: int) -> ChunkResult:
+    """Compute voxels ``start … stop − 1`` of a map, tile by tile.
+
+    Voxels outside the reach ball are not solved (nothing there can be reached).
+
+    Args:
+        chain: The chain.
+        job: The map's settings.
+        start: First voxel number, a multiple of :data:`TILE` (except for the last chunk's end).
+        stop: One past the last voxel number.
+
+    Returns:
+        The chunk's share of the map.
+
+    Raises:
+        InputError: ``start`` is not at a tile boundary.
+    """
+    if start % TILE:
+        raise InputError(f"chunks must start at a multiple of {TILE} voxels; got {start}")
+    m = job.rotations.shape[0]
+    c = stop - start
+    reached = np.zeros((c, m), dtype=bool)
+    manip = np.zeros((c, m), dtype=np.float32)
+    solutions = np.full((c, m, chain.dof), np.nan) if job.keep_solutions else None
+    solves = 0
+    for t0 in range(start, stop, TILE):
+        t1 = min(t0 + TILE, stop)
+        centers = job.grid.centers(t0, t1)
+        near = np.linalg.norm(centers - job.centre, axis=1) <= job.radius + _REACH_SLACK
+        if not near.any():
+            continue
+        rows = np.flatnonzero(near) + (t0 - start)
+        targets = _targets(job, centers[near])
+        ok, w, q = _solve_tile(chain, job, targets, t0 // TILE)
+        solves += targets.shape[0]
+        reached[rows] = ok.reshape(-1, m)
+        manip[rows] = w.reshape(-1, m).astype(np.float32)
+        if solutions is not None:
+            solutions[rows] = q.reshape(-1, m, chain.dof)
+    return ChunkResult(start, stop, reached, manip, solutions, solves)
