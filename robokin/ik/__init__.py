@@ -22,6 +22,7 @@ from ._dispatch import DEFAULT_NUMERICAL_SOLVER, SolverMatch
 from ._newton import NewtonRaphson, newton_raphson
 from ._path import LoopClosure, PathResult, loop_closure_error, solve_path
 from ._robust import RobustSolver
+from ._settings import NewtonSettings, RobustSettings
 from ._velocity import joint_velocities, mass_matrix
 
 __all__ = [
@@ -36,8 +37,10 @@ __all__ = [
     "IKTrace",
     "LoopClosure",
     "NewtonRaphson",
+    "NewtonSettings",
     "NotApplicable",
     "PathResult",
+    "RobustSettings",
     "RobustSolver",
     "SolverMatch",
     "UnknownOptionError",

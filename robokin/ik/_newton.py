@@ -15,30 +15,26 @@ J† is the Moore–Penrose pseudoinverse. Twists are ordered (ω, v).
 
 from __future__ import annotations
 
-import math
 from typing import Any, ClassVar
 
 import numpy as np
 
 from .._chain import Chain, JointType
 from .._lie import _adjoint, _inverse, _log_transform
-from .._validate import choice, transform_batch, vector_batch
-from ..errors import InputError, ShapeError
+from .._validate import transform_batch, vector_batch
+from ..errors import ShapeError
 from ..typing import ArrayLike, FloatArray, Frame
 from ._base import IKResult, IKSolutions, IKSolver, IKStep, IKTrace, check_option_names, register_solver
 from ._joints import periodic_joints, same_solution
 from ._pose import pose_errors
-from ._tolerances import SAME_SOLUTION_NEWTON
+from ._settings import NewtonSettings
+from ._tolerances import EPS_OMEGA, EPS_V, SAME_SOLUTION_NEWTON
+from ._tolerances import NEWTON_MAX_ITERATIONS as MAX_ITERATIONS
 
 __all__ = ["NewtonRaphson", "newton_raphson"]
 
-#: The book's default tolerances (MR Example 6.1): εω [rad] and εv [m].
-EPS_OMEGA = 1e-3
-EPS_V = 1e-4
-#: The iteration cap of the book's reference code.
-MAX_ITERATIONS = 20
 _FORMS: tuple[Frame, Frame] = ("body", "space")
-_OPTIONS = ("form", "eps_omega", "eps_v", "max_iterations", "trace", "all_seeds", "seed")
+_OPTIONS = NewtonSettings.names()
 
 
 def newton_raphson(
@@ -88,20 +84,9 @@ def newton_raphson(
     guess = vector_batch(q0, chain.dof, "q0", what="initial joint values")
     if guess.shape != (chain.dof,):
         raise ShapeError("q0", guess.shape, f"({chain.dof},) initial joint values")
-    frame = choice(form, "form", _FORMS)
-    _check_settings(eps_omega, eps_v, max_iterations)
-    return _iterate(chain, target, guess, frame, float(eps_omega), float(eps_v), int(max_iterations), trace)
-
-
-def _check_settings(eps_omega: float, eps_v: float, max_iterations: int) -> None:
-    for name, value in (("eps_omega", eps_omega), ("eps_v", eps_v)):
-        real = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
-        if not (real and math.isfinite(value) and value > 0.0):
-            raise InputError(f"{name} must be a positive finite number; got {value!r}")
-    if isinstance(max_iterations, bool) or not isinstance(max_iterations, (int, np.integer)):
-        raise InputError(f"max_iterations must be an integer; got {max_iterations!r}")
-    if max_iterations < 0:
-        raise InputError(f"max_iterations must be ≥ 0; got {max_iterations}")
+    settings = NewtonSettings(form=form, eps_omega=eps_omega, eps_v=eps_v, max_iterations=max_iterations)
+    eps_w, eps_v = settings.eps_omega, settings.eps_v
+    return _iterate(chain, target, guess, settings.form, eps_w, eps_v, settings.max_iterations, trace)
 
 
 def _error_twist(T_base_tip: FloatArray, T_base_target: FloatArray, form: Frame) -> FloatArray:
@@ -193,19 +178,23 @@ class NewtonRaphson(IKSolver):
         seed: int = 0,
     ) -> None:
         super().__init__(chain)
-        self.form: Frame = choice(form, "form", _FORMS)
-        _check_settings(eps_omega, eps_v, max_iterations)
-        for name, value, minimum in (("all_seeds", all_seeds, 1), ("seed", seed, 0)):
-            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-                raise InputError(f"{name} must be an integer ≥ {minimum}; got {value!r}")
-        if not isinstance(trace, (bool, np.bool_)):
-            raise InputError(f"trace must be True or False; got {trace!r}")
-        self.eps_omega = float(eps_omega)
-        self.eps_v = float(eps_v)
-        self.max_iterations = int(max_iterations)
-        self.trace = bool(trace)
-        self.all_seeds = int(all_seeds)
-        self.seed = int(seed)
+        settings = NewtonSettings(
+            form=form,
+            eps_omega=eps_omega,
+            eps_v=eps_v,
+            max_iterations=max_iterations,
+            trace=trace,
+            all_seeds=all_seeds,
+            seed=seed,
+        )
+        self.settings = settings
+        self.form: Frame = settings.form
+        self.eps_omega = settings.eps_omega
+        self.eps_v = settings.eps_v
+        self.max_iterations = settings.max_iterations
+        self.trace = settings.trace
+        self.all_seeds = settings.all_seeds
+        self.seed = settings.seed
 
     @classmethod
     def accepted_options(cls) -> frozenset[str]:

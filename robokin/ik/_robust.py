@@ -34,14 +34,14 @@ from __future__ import annotations
 import copy
 import math
 import time
-from typing import Any, ClassVar, Literal
+from typing import Any, ClassVar
 
 import numpy as np
 from scipy.linalg.lapack import dgesdd
 
 from .._chain import Chain
-from .._validate import as_float_array, choice, require_finite
-from ..errors import InputError, ShapeError
+from .._validate import as_float_array, require_finite
+from ..errors import ShapeError
 from ..typing import ArrayLike, FloatArray
 from ._base import (
     IKBatchResult,
@@ -56,6 +56,7 @@ from ._lm import damped_step, restart_generator
 from ._lm import solve_spd_batch as _solve_spd_batch  # noqa: F401  (its former home; tests use it)
 from ._pose import pose_errors_single, pose_gap_single, rotation_error_single
 from ._robust_batch import BatchRun
+from ._settings import RobustSettings, Secondary, Task
 from ._tolerances import (
     FAR_REFERENCE,
     ORIENTATION_TOLERANCE,
@@ -69,34 +70,8 @@ from ._velocity import _potential_step
 
 __all__ = ["RobustSolver", "Secondary", "Task"]
 
-Task = Literal["pose", "position"]
-"""What a target constrains: the full pose, or only the tip position."""
 
-Secondary = Literal["rest", "center"]
-"""Null-space objective of redundant chains: stay near ``q_rest``, or near the range centres."""
-
-_TASKS: tuple[Task, Task] = ("pose", "position")
-_SECONDARY: tuple[Secondary, Secondary] = ("rest", "center")
-
-_OPTIONS = (
-    "position_tolerance",
-    "orientation_tolerance",
-    "max_iterations",
-    "max_restarts",
-    "timeout",
-    "seed",
-    "enforce_limits",
-    "task",
-    "mask",
-    "secondary",
-    "q_rest",
-    "damping",
-    "min_damping",
-    "max_step",
-    "stall_iterations",
-    "all_seeds",
-    "length_scale",
-)
+_OPTIONS = RobustSettings.names()
 
 
 @register_solver
@@ -190,25 +165,41 @@ class RobustSolver(IKSolver):
     ) -> None:
         super().__init__(chain)
         n = chain.dof
-        tolerance = position_tolerance
-        if tolerance is not None:
-            tolerance = _positive(tolerance, "position_tolerance")
-        self.orientation_tolerance = _positive(orientation_tolerance, "orientation_tolerance")
-        self.max_iterations = _count(max_iterations, "max_iterations", 1)
-        self.max_restarts = _count(max_restarts, "max_restarts", 0)
-        self.timeout = None if timeout is None else _positive(timeout, "timeout")
-        self.seed = _count(seed, "seed", 0)
-        self.enforce_limits = _flag(enforce_limits, "enforce_limits")
-        self.mask = _task_mask(task, mask)
-        self.secondary: Secondary | None = (
-            None if secondary is None else choice(secondary, "secondary", _SECONDARY)
+        settings = RobustSettings(
+            position_tolerance=position_tolerance,
+            orientation_tolerance=orientation_tolerance,
+            max_iterations=max_iterations,
+            max_restarts=max_restarts,
+            timeout=timeout,
+            seed=seed,
+            enforce_limits=enforce_limits,
+            task=task,
+            mask=mask,
+            secondary=secondary,
+            q_rest=q_rest,
+            damping=damping,
+            min_damping=min_damping,
+            max_step=max_step,
+            stall_iterations=stall_iterations,
+            all_seeds=all_seeds,
+            length_scale=length_scale,
         )
-        self.damping = _positive(damping, "damping", allow_zero=True)
-        self.min_damping = _positive(min_damping, "min_damping")
-        self.max_step = _positive(max_step, "max_step")
-        self.stall_iterations = _count(stall_iterations, "stall_iterations", 1)
-        self.all_seeds = _count(all_seeds, "all_seeds", 1)
-        scale = None if length_scale is None else _positive(length_scale, "length_scale")
+        self.settings = settings
+        tolerance = settings.position_tolerance
+        self.orientation_tolerance = settings.orientation_tolerance
+        self.max_iterations = settings.max_iterations
+        self.max_restarts = settings.max_restarts
+        self.timeout = settings.timeout
+        self.seed = settings.seed
+        self.enforce_limits = settings.enforce_limits
+        self.mask = np.array(settings.mask, dtype=bool)
+        self.secondary: Secondary | None = settings.secondary
+        self.damping = settings.damping
+        self.min_damping = settings.min_damping
+        self.max_step = settings.max_step
+        self.stall_iterations = settings.stall_iterations
+        self.all_seeds = settings.all_seeds
+        scale = settings.length_scale
         self._plan = JointSpace(chain, self.enforce_limits, scale)
         # Absolute for arms of a metre and more (1e-6 m stays far above double-precision rounding
         # up to ~1e6 m); relative below, so that a 0.1 mm arm is not allowed a 1 % error.
@@ -223,9 +214,7 @@ class RobustSolver(IKSolver):
         # Row scaling: 1 for the ω rows, 1/L for the position rows.
         self._row_scale = np.where(np.arange(6) < 3, 1.0, 1.0 / self._plan.length)[rows]
         self._inv_length = 1.0 / self._plan.length
-        if q_rest is not None and self.secondary != "rest":
-            raise InputError("q_rest is only used with secondary='rest'")
-        self._weights, self._reference = self._objective(q_rest, n)
+        self._weights, self._reference = self._objective(settings.q_rest, n)
 
     # ------------------------------------------------------------------ construction
 
@@ -606,48 +595,9 @@ class RobustSolver(IKSolver):
         return BatchRun(self, np.asarray(T_base_target, dtype=np.float64), q0).run()
 
 
-# ---------------------------------------------------------------------------- option checks
+# ---------------------------------------------------------------------------- helpers
 
 
 def _position(target: tuple[float, ...]) -> tuple[float, float, float]:
     """The target position [m] from its top three rows, flattened."""
     return target[3], target[7], target[11]
-
-
-def _positive(value: object, name: str, *, allow_zero: bool = False) -> float:
-    ok = isinstance(value, (int, float, np.floating, np.integer)) and not isinstance(value, bool)
-    number = float(value) if ok else math.nan  # type: ignore[arg-type]
-    if not (math.isfinite(number) and (number > 0.0 or (allow_zero and number == 0.0))):
-        bound = "≥ 0" if allow_zero else "> 0"
-        raise InputError(f"{name} must be a finite number {bound}; got {value!r}")
-    return number
-
-
-def _count(value: object, name: str, minimum: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise InputError(f"{name} must be an integer ≥ {minimum}; got {value!r}")
-    return int(value)
-
-
-def _flag(value: object, name: str) -> bool:
-    if not isinstance(value, (bool, np.bool_)):
-        raise InputError(f"{name} must be True or False; got {value!r}")
-    return bool(value)
-
-
-def _task_mask(task: str, mask: ArrayLike | None) -> Any:
-    """The six-row mask over (ωx, ωy, ωz, vx, vy, vz) from ``task`` or an explicit ``mask``."""
-    kind = choice(task, "task", _TASKS)
-    if mask is None:
-        return np.array([kind == "pose"] * 3 + [True] * 3, dtype=bool)
-    if kind != "pose":
-        raise InputError("give either task='position' or a mask, not both")
-    raw = np.asarray(mask)
-    if raw.shape != (6,) or not (raw.dtype == bool or np.isin(raw, (0, 1)).all()):
-        raise InputError(
-            f"mask must be six booleans over (ωx, ωy, ωz, vx, vy, vz); got {np.asarray(mask).tolist()!r}"
-        )
-    out = raw.astype(bool)
-    if not out.any():
-        raise InputError("mask selects no row: at least one of (ωx, ωy, ωz, vx, vy, vz) must be True")
-    return out

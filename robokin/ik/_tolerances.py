@@ -8,8 +8,11 @@ of re-typing the numbers. Lengths are in metres, angles in radians, joint values
 from __future__ import annotations
 
 __all__ = [
+    "EPS_OMEGA",
+    "EPS_V",
     "FAR_REFERENCE",
     "HUGE_RANGE",
+    "NEWTON_MAX_ITERATIONS",
     "ORIENTATION_TOLERANCE",
     "POSITION_TOLERANCE",
     "PROGRESS",
@@ -27,6 +30,15 @@ __all__ = [
 POSITION_TOLERANCE = 1e-6
 #: Default success threshold on the orientation error angle [rad].
 ORIENTATION_TOLERANCE = 1e-6
+
+#: The book's default tolerances of Newton–Raphson (MR Example 6.1) on the error *twist*: εω on
+#: ‖ω‖ [rad] and εv on ‖v‖ [m]. ‖v‖ is not the tip's position error (in the space form it is the
+#: velocity of the point at the base origin), so these differ in kind, not only in size, from the
+#: pose tolerances above that every other solver tests.
+EPS_OMEGA = 1e-3
+EPS_V = 1e-4
+#: The iteration cap of the book's reference code.
+NEWTON_MAX_ITERATIONS = 20
 
 #: Below this rotation angle θ [rad], θ / sin θ is evaluated by its Taylor series 1 + θ²/6
 #: (the truncation error, θ⁴·7/360 < 2e-14 at 1e-3, is below rounding in the quotient).
