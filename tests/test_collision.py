@@ -27,6 +27,7 @@ coal = pytest.importorskip(
 from robokin.collision import (  # noqa: E402
     CollisionChecker,
     CollisionDependencyError,
+    CollisionWarning,
     DisabledPair,
     Distance,
     DistanceBatch,
@@ -171,7 +172,8 @@ def test_srdf_pairs_are_not_checked() -> None:
 
 def test_geometry_override_and_empty_checker() -> None:
     chain = slider(0.1)
-    nothing = CollisionChecker(chain, geometry=())
+    with pytest.warns(CollisionWarning, match="checks no pair"):
+        nothing = CollisionChecker(chain, geometry=())
     assert nothing.pairs == ()
     assert not nothing.in_collision([0.0])
     assert nothing.min_distance([0.0]).distance == np.inf
@@ -198,7 +200,7 @@ def test_bad_arguments_raise_clear_errors() -> None:
         Obstacle.box("b", (0.1, 0.1, 0.1), np.full((4, 4), 2.0))
     with pytest.raises(rk.UnknownNameError):
         CollisionChecker(chain, geometry=[rk.Visual("nope", "sphere", (0.1,), np.eye(4))])
-    checker = CollisionChecker(chain)
+    checker = CollisionChecker(chain, obstacles=[Obstacle.sphere("s", 0.1, (3.0, 0.0, 0.0))])
     with pytest.raises(rk.ShapeError):
         checker.in_collision([0.0, 1.0])
     with pytest.raises(rk.NonFiniteError):
@@ -462,10 +464,11 @@ def test_placements_follow_fk_on_a_loaded_chain_with_mimic_and_fixed_joints() ->
 
 
 def test_geometry_that_cannot_be_used_is_left_out_with_a_warning() -> None:
-    from robokin.collision import CollisionWarning
-
     chain = slider(0.1)
     lost = rk.Visual("carriage", "mesh", (1.0, 1.0, 1.0), np.eye(4), mesh=None, mesh_uri="package://x/y.stl")
-    with pytest.warns(CollisionWarning, match="not found"):
+    with pytest.warns(CollisionWarning) as record:
         checker = CollisionChecker(chain, geometry=[lost], obstacles=[Obstacle.sphere("s", 0.1)])
+    messages = [str(w.message) for w in record]
+    assert any("not found" in m for m in messages)
+    assert any("checks no pair" in m and "no link has collision geometry" in m for m in messages)
     assert checker.pairs == ()

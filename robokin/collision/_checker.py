@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 import os
+import warnings
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -27,6 +28,7 @@ from .._geometry import Visual
 from .._validate import as_float_array, require_finite
 from ..errors import InputError, ShapeError, UnknownNameError
 from ..typing import ArrayLike, FloatArray
+from ._errors import CollisionWarning
 from ._shapes import Obstacle, obstacle_pieces, visual_pieces
 from ._srdf import SRDF, DisabledPair, read_srdf
 
@@ -139,8 +141,14 @@ class CollisionChecker:
     per configuration. A checker is not thread-safe (coal caches solver state per pair): make
     one per thread.
 
+    Warns:
+        CollisionWarning: Geometry that cannot be used (a missing mesh) was left out, or the
+            checker has no pair to check at all (e.g. a URDF without ``<collision>`` elements:
+            load it with ``collision_from_visual=True`` or pass ``geometry=``), so that every
+            configuration would be reported collision-free.
+
     Raises:
-        InputError: Bad obstacles, padding or srdf, or no geometry at all.
+        InputError: Bad obstacles, padding or srdf.
         UnknownNameError: Geometry attached to a link the chain does not have.
     """
 
@@ -175,6 +183,20 @@ class CollisionChecker:
         self._pieces = tuple(pieces)
         self._build_pairs(_disabled_pairs(srdf))
         self._prepare_arrays()
+        if not self._pairs:
+            if self._links:
+                why = "every pair of its links is adjacent or disabled by the srdf"
+            else:
+                why = (
+                    "no link has collision geometry; load the URDF with collision_from_visual=True "
+                    "or pass geometry="
+                )
+            warnings.warn(
+                f"this CollisionChecker checks no pair, so every configuration will be reported "
+                f"collision-free: {why}",
+                CollisionWarning,
+                stacklevel=2,
+            )
 
     # ------------------------------------------------------------------ setup
 

@@ -16,6 +16,7 @@ configuration space is missed with probability (1 − f)^samples.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 
 import numpy as np
@@ -24,6 +25,7 @@ from .._chain import Chain, JointType
 from .._geometry import Visual
 from ..errors import InputError
 from ._checker import CollisionChecker
+from ._errors import CollisionWarning
 from ._srdf import DisabledPair
 
 __all__ = ["never_colliding_pairs"]
@@ -66,7 +68,10 @@ def never_colliding_pairs(
         raise InputError(f"seed must be an integer ≥ 0; got {seed!r}")
     if not (isinstance(always_fraction, (int, float)) and 0.0 < always_fraction <= 1.0):
         raise InputError(f"always_fraction must be a number in (0, 1]; got {always_fraction!r}")
-    checker = CollisionChecker(chain, padding=padding, geometry=geometry)
+    with warnings.catch_warnings():
+        # A chain whose links are all adjacent has nothing to sample: that is an answer here.
+        warnings.filterwarnings("ignore", "this CollisionChecker checks no pair", CollisionWarning)
+        checker = CollisionChecker(chain, padding=padding, geometry=geometry)
     adjacent = [p for p in checker.disabled_pairs if p.reason == "Adjacent"]
     pairs = checker.pairs
     home = np.clip(np.zeros(chain.dof), chain.lower, chain.upper)
