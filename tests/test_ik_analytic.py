@@ -318,15 +318,15 @@ def test_planar_2r_counts_follow_the_workspace_annulus():
         t[:2, 3] = x, y
         return t
 
-    inside = chain.ik_all(target(1.2, 0.5))
+    inside = chain.ik_all(target(1.2, 0.5), task="position")
     assert len(inside) == 2
     assert not inside.singular.any()
-    boundary = chain.ik_all(target(2.0 * np.cos(0.4), 2.0 * np.sin(0.4)))
+    boundary = chain.ik_all(target(2.0 * np.cos(0.4), 2.0 * np.sin(0.4)), task="position")
     assert len(boundary) == 1
     assert boundary.singular.all()
     np.testing.assert_allclose(boundary.q[0], [0.4, 0.0], atol=1e-6)
-    assert len(chain.ik_all(target(2.1, 0.3))) == 0
-    centre = chain.ik_all(target(0.0, 0.0))  # folded: every θ1 works
+    assert len(chain.ik_all(target(2.1, 0.3), task="position")) == 0
+    centre = chain.ik_all(target(0.0, 0.0), task="position")  # folded: every θ1 works
     assert len(centre) == 1
     assert centre.singular.all()
     assert abs(abs(centre.q[0, 1]) - np.pi) < 1e-9
@@ -334,7 +334,7 @@ def test_planar_2r_counts_follow_the_workspace_annulus():
 
 def test_planar_2r_example_6_1_labels():
     chain = robokin.robots.load("planar2r")
-    found = chain.ik_all(chain.fk(D([30.0, 90.0])))
+    found = chain.ik_all(chain.fk(D([30.0, 90.0])), task="position")  # both elbows
     by_label = dict(zip(found.labels, found.q, strict=True))
     np.testing.assert_allclose(
         by_label[("righty",)], D([30.0, 90.0]), atol=1e-12
@@ -343,26 +343,67 @@ def test_planar_2r_example_6_1_labels():
 
 
 def test_planar_targets_off_the_plane_of_motion_have_no_solution():
-    for name in ["planar2r", "planar3r"]:
+    for name, options in [("planar2r", {"task": "position"}), ("planar3r", {})]:
         chain = robokin.robots.load(name)
         T = chain.fk(np.full(chain.dof, 0.4))
-        assert len(chain.ik_all(T)) == 2
+        assert len(chain.ik_all(T, **options)) == 2
         T[2, 3] += 1e-3
-        assert len(chain.ik_all(T)) == 0
+        assert len(chain.ik_all(T, **options)) == 0
     chain = robokin.robots.load("planar3r")
     T = chain.fk(np.full(3, 0.4))
     T[:3, :3] = T[:3, :3] @ Rotation.from_rotvec([0.01, 0.0, 0.0]).as_matrix()  # tilted tool
     assert len(chain.ik_all(T)) == 0
 
 
-def test_planar_2r_ignores_the_target_orientation():
+def test_planar_2r_solves_the_position_task_whatever_the_orientation():
     chain = robokin.robots.load("planar2r")
     T = chain.fk(np.array([0.4, 1.1]))
     T[:3, :3] = Rotation.from_rotvec([0.3, -0.2, 1.0]).as_matrix()
-    result = chain.ik(T)
+    result = chain.ik(T, solver="planar-2r", task="position")
     assert result.success
     assert result.position_error < 1e-12
     assert result.orientation_error > 0.1
+    assert len(chain.ik_all(T, solver="planar-2r", task="position")) == 2
+
+
+def test_planar_2r_full_pose_target_that_no_branch_meets_is_not_a_success():
+    # Issue 12: a 4×4 target means the full pose; planar-2r used to report success with the
+    # orientation off by up to 1.7 rad.
+    chain = robokin.robots.load("planar2r")
+    T = chain.fk(np.array([0.4, 1.1]))
+    T[:3, :3] = Rotation.from_rotvec([0.3, -0.2, 1.0]).as_matrix()
+    result = chain.ik(T, solver="planar-2r")
+    assert not result.success
+    assert result.orientation_error > 0.1  # the best attempt, with its honest errors
+    dp, dw = pose_gap(chain, result.q[None], T[None])
+    np.testing.assert_allclose([result.position_error, result.orientation_error], [dp[0], dw[0]], atol=1e-9)
+    assert result.position_error < 1e-12  # the position branch nearest the seed
+    assert len(chain.ik_all(T, solver="planar-2r")) == 0
+    batch = chain.ik_batch(np.stack([T, chain.fk(np.array([0.4, 1.1]))]), solver="planar-2r")
+    assert batch.success.tolist() == [False, True]
+
+
+def test_planar_2r_full_pose_picks_the_branch_that_meets_the_orientation():
+    chain = robokin.robots.load("planar2r")
+    for q in (np.array([0.4, 1.1]), np.array([-2.0, -0.7]), np.array([1.5, 2.9])):
+        T = chain.fk(q)
+        found = chain.ik_all(T)
+        assert len(found) == 1  # the other elbow reaches the point with another orientation
+        assert joint_distance(chain, found.q, q).min() < TOL
+        both = chain.ik_all(T, task="position").q
+        other = both[np.argmax(joint_distance(chain, both, q))]  # the elbow with the wrong orientation
+        result = chain.ik(T, q0=other)
+        assert result.success  # even seeded at the wrong elbow
+        assert joint_distance(chain, result.q[None], q).min() < TOL
+
+
+def test_task_position_is_not_applicable_to_the_six_dof_families():
+    for name in ("ur5", "puma560", "stanford", "planar3r"):
+        chain = robokin.robots.load(name)
+        with pytest.raises(NotApplicable, match="task='position'"):
+            get_solver(chain.analytic_solver).for_chain(chain, task="position")
+    with pytest.raises(InputError, match="task"):
+        get_solver("planar-2r").for_chain(robokin.robots.load("planar2r"), task="orientation")
 
 
 def test_planar_3r_exercise_6_1():

@@ -312,8 +312,10 @@ def test_loads_with_warnings_for_the_missing_meshes(loaded: Loaded) -> None:
     for link, uri in naive.visual_meshes:
         assert uri.startswith("package://")
         assert any(link in w and uri in w and "not found" in w for w in chain.warnings), (link, uri)
-    # Nothing else is wrong with these files: every warning is about a mesh.
-    assert len(chain.warnings) == len(naive.visual_meshes)
+    # Nothing else is wrong with these files: every warning is about a missing (visual or
+    # collision) mesh, and each visual mesh has one.
+    assert all(" mesh 'package://" in w and "not found" in w for w in chain.warnings), chain.warnings
+    assert sum("collision mesh" not in w for w in chain.warnings) == len(naive.visual_meshes)
     drawn = {(v.link, v.kind) for v in chain.visuals}
     assert any(kind in ("box", "cylinder") for _, kind in drawn)
     assert all(v.mesh is None for v in chain.visuals if v.kind == "mesh")

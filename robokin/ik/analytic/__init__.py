@@ -16,12 +16,13 @@ from ._spherical import PumaType, StanfordType
 # isort: on
 from .._base import IKSolutionsBatch
 from ._geometry import GeometryTolerances
-from ._options import OPTION_DEFAULTS, AnalyticSettings
+from ._options import OPTION_DEFAULTS, AnalyticSettings, AnalyticTask
 from ._solver import ClosedFormSolver
 
 __all__ = [
     "OPTION_DEFAULTS",
     "AnalyticSettings",
+    "AnalyticTask",
     "ClosedFormSolver",
     "GeometryTolerances",
     "IKSolutionsBatch",

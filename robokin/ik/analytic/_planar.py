@@ -74,24 +74,31 @@ class _TwoLink:
 
 @register_solver
 class Planar2R(ClosedFormSolver):
-    """Planar 2R arm, position task: 0, 1 or 2 solutions by the workspace annulus (MR §6.1).
+    """Planar 2R arm: 0, 1 or 2 solutions by the workspace annulus (MR §6.1).
 
     Applies to two revolute joints with parallel, distinct axes and the tip off axis 2. The
-    target's orientation is ignored: a 2R arm controls only the tip position in its plane, and
-    the orientation follows from it. The target position is projected onto the plane of motion;
-    a target off that plane by more than ``position_tolerance`` has no solution. The reported
-    ``orientation_error`` is the angle to the target's orientation, for information; success and
-    the solution filter use the position alone.
+    closed form solves the tip position: the target position is projected onto the plane of
+    motion, and a target off that plane by more than ``position_tolerance`` has no solution.
+
+    * ``task="pose"`` (the default, as for every solver): a 4×4 target is the full pose. A 2R
+      arm controls only its tip position, and the orientation follows from it, so of the (up
+      to) two position branches only those whose orientation also meets
+      ``orientation_tolerance`` are solutions; ``solve`` reports ``success=False`` with the
+      nearest branch (its errors) when none does.
+    * ``task="position"``: the position alone; ``orientation_error`` is then the angle to the
+      target's orientation, for information, and neither success nor the filter uses it.
 
     Labels: ``("righty",)`` when the elbow turns positively about axis 2 from the stretched arm
     (MR's θ2 = π − β), ``("lefty",)`` when negatively. Approximate geometry is refined by a
-    position-only Gauss–Newton iteration on the true chain.
+    position-only Gauss–Newton iteration on the true chain (for either task: the orientation is
+    not a 2R arm's to correct).
     """
 
     name: ClassVar[str] = "planar-2r"
     branches: ClassVar[tuple[tuple[str, ...], ...]] = _LABELS
     depth: ClassVar[int] = 1
-    position_only: ClassVar[bool] = True
+    tasks: ClassVar[tuple[str, ...]] = ("pose", "position")
+    position_rows: ClassVar[bool] = True
 
     def __init__(self, chain: Chain, ideal: IdealAxes, settings: AnalyticSettings) -> None:
         super().__init__(chain, ideal, settings)
@@ -139,7 +146,7 @@ class Planar2R(ClosedFormSolver):
                 used = 0
                 while used < s.refine_max_iterations:
                     used += 1
-                    jv = self._task_jacobian(theta)
+                    jv = self._repair.task_jacobian(theta)
                     p = self.chain.fk(theta)[:3, 3]
                     step = np.linalg.lstsq(jv, target - p, rcond=None)[0]
                     theta = theta + step
@@ -148,7 +155,7 @@ class Planar2R(ClosedFormSolver):
                 q[i, k] = theta
                 refined[i, k] = True
                 iterations[i, k] = used
-                singular[i, k] = self._singular_at(theta)
+                singular[i, k] = self._repair.singular_at(theta)
                 misses[k] = float(np.linalg.norm(self.chain.fk(theta)[:3, 3] - target))
             if min(misses.values()) <= s.geometry.exact:
                 for k, miss in misses.items():
