@@ -352,6 +352,17 @@ def test_panda_checker_uses_meshes_and_the_srdf(panda: CollisionChecker) -> None
     assert [len(p) > 0 for p in panda.colliding_pairs(q)] == flags.tolist()
 
 
+@settings(max_examples=scaled(30))
+@given(data=st.data())
+def test_panda_queries_agree_with_each_other(panda: CollisionChecker, data: st.DataObject) -> None:
+    chain = panda.chain
+    q = np.array([data.draw(st.floats(lo, hi)) for lo, hi in zip(chain.lower, chain.upper, strict=True)])
+    hit = panda.in_collision(q)
+    assert (len(panda.colliding_pairs(q)) > 0) == hit
+    assert (panda.min_distance(q).distance > 0) == (not hit)
+    assert panda.in_collision(q[None]).tolist() == [hit]
+
+
 def test_panda_link_touching_an_obstacle_by_one_millimetre(panda: CollisionChecker) -> None:
     # A small sphere placed 1 mm off (or 1 mm into) the arm's surface point closest to it.
     q = np.array([0.0, -0.3, 0.0, -1.8, 0.0, 1.6, 0.8])
