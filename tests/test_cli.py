@@ -197,11 +197,11 @@ def _solution_rows(text: str, chain: robokin.Chain) -> tuple[list[str], np.ndarr
 
 def test_help_lists_every_command(runs: dict[str, Run]) -> None:
     text = _ok(runs["help"]).stdout
-    for command in ("robots", "info", "fk", "ik", "view", "demo"):
+    for command in ("robots", "info", "links", "fk", "ik", "view", "demo"):
         assert re.search(rf"^\s+{command}\s", text, re.MULTILINE), command
 
 
-@pytest.mark.parametrize("command", ["robots", "info", "fk", "ik", "view", "demo"])
+@pytest.mark.parametrize("command", ["robots", "info", "links", "fk", "ik", "view", "demo"])
 def test_every_command_has_help(command: str, capsys: pytest.CaptureFixture[str]) -> None:
     run = _ok(_main([command, "--help"], capsys))
     assert run.stdout.startswith(f"usage: robokin {command}")
@@ -635,3 +635,20 @@ def test_module_entry_point_matches_the_script() -> None:
     # `python -m robokin.cli` is the fallback when the console script is not installed.
     text = Path(ROOT / "pyproject.toml").read_text()
     assert re.search(r'^robokin = "robokin\.cli:main"$', text, re.MULTILINE)
+
+
+def test_links_lists_the_tree_of_a_file(capsys: pytest.CaptureFixture[str]) -> None:
+    from robokin._urdf import urdf_structure
+
+    run = _ok(_main(["links", str(TOOL_URDF)], capsys))
+    structure = urdf_structure(TOOL_URDF)
+    for link in structure.link_names:
+        assert link in run.stdout
+    for joint in structure.joints:
+        assert f"{joint.name} [{joint.describe()}] → {joint.child}" in run.stdout
+    assert "leaves (candidate --tip): tool_tip, camera" in run.stdout
+    bundled = _ok(_main(["links", "puma560"], capsys))
+    assert "tool0" in bundled.stdout
+    missing = _main(["links", str(ROOT / "no-such-file.urdf")], capsys)
+    assert missing.returncode == 2
+    assert "not found" in missing.stderr

@@ -53,6 +53,11 @@ COMMANDS: tuple[Command, ...] = (
     Command(
         "info", "robokin.cli._info", "joints, limits, screw axes, home pose and analytic solver of a robot"
     ),
+    Command(
+        "links",
+        "robokin.cli._links",
+        "the tree of links and joints of a URDF: types, axes, limits (choose --base/--tip)",
+    ),
     Command("fk", "robokin.cli._fk", "forward kinematics: the tip pose at joint values q1 ... qn"),
     Command(
         "ik",
