@@ -4,9 +4,10 @@ On the Panda and the UR5 of ``example-robot-data`` (their ``<collision>`` meshes
 
 1. **Agreement.** ``CollisionChecker.in_collision`` against pinocchio's ``computeCollisions``
    on the same geometry (pinocchio's own ``buildGeomFromUrdf``) and the same pairs (exactly
-   ``checker.pairs``), for configurations drawn uniformly within the limits
-   (``np.random.default_rng(0)``). Every disagreement is listed with robokin's signed distance
-   of that configuration (a disagreement within the contact tolerance has ``|d|`` ≈ 0).
+   ``checker.pairs``), for configurations drawn uniformly within the limits (within ±π for
+   unlimited joints; ``np.random.default_rng(0)``); also, with fewer configurations, on the UR3,
+   UR10, xArm7, Z1 and SO-100 of example-robot-data. Every disagreement is listed with
+   robokin's signed distance of that configuration (within the contact tolerance: ``|d|`` ≈ 0).
 2. **Speed.** One self-collision check (``in_collision(q)``) against pinocchio's
    ``computeCollisions(..., stop_at_first_collision=True)`` (which includes its geometry
    placement update), each the median over repeats of the mean over varied configurations,
@@ -57,6 +58,14 @@ ARMS = {
     ),
     "ur5": ("ur_description/urdf/ur5_robot.urdf", "ur_description/srdf/ur5.srdf", "base_link", "tool0"),
 }
+# Further arms for the agreement check only (fewer configurations): URDF, SRDF or None, base, tip.
+OTHER_ARMS: dict[str, tuple[str, str | None, str | None, str]] = {
+    "ur3": ("ur_description/urdf/ur3_robot.urdf", None, "base_link", "tool0"),
+    "ur10": ("ur_description/urdf/ur10_robot.urdf", None, "base_link", "tool0"),
+    "xarm7": ("xarm_description/urdf/xarm7.urdf", "xarm_description/srdf/xarm7.srdf", None, "link_eef"),
+    "z1": ("z1_description/urdf/z1.urdf", "z1_description/srdf/z1.srdf", None, "gripperMover"),
+    "so100": ("so_arm_description/urdf/so100.urdf", None, None, "jaw"),
+}
 
 
 def erd_root() -> Path | None:
@@ -72,10 +81,11 @@ def _load(name: str) -> tuple[rk.Chain, CollisionChecker, str]:
     root = erd_root()
     if root is None:
         raise SystemExit("example-robot-data is not installed (pip install example-robot-data)")
-    urdf_rel, srdf_rel, base, tip = ARMS[name]
+    urdf_rel, srdf_rel, base, tip = ARMS[name] if name in ARMS else OTHER_ARMS[name]
     urdf = str(root / "robots" / urdf_rel)
     chain = rk.Chain.from_urdf(urdf, base, tip, package_dirs={"example-robot-data": str(root)})
-    return chain, CollisionChecker(chain, srdf=root / "robots" / srdf_rel), urdf
+    srdf = None if srdf_rel is None else root / "robots" / srdf_rel
+    return chain, CollisionChecker(chain, srdf=srdf), urdf
 
 
 class _Pinocchio:
@@ -130,25 +140,27 @@ def _alternate(fns: dict[str, Callable[[], object]], number: int, repeat: int) -
     return {k: statistics.median(v) for k, v in samples.items()}
 
 
-def agreement(n: int) -> None:
+def agreement(n: int, others: int) -> None:
     rows = []
-    for name in ARMS:
+    for name in (*ARMS, *OTHER_ARMS):
+        count = n if name in ARMS else others
         chain, checker, urdf = _load(name)
         peer = _Pinocchio(chain, checker, urdf)
         rng = np.random.default_rng(0)
-        q = rng.uniform(chain.lower, chain.upper, (n, chain.dof))
+        lower, upper = np.maximum(chain.lower, -np.pi), np.minimum(chain.upper, np.pi)
+        q = rng.uniform(lower, upper, (count, chain.dof))
         ours = checker.in_collision(q)
         theirs = np.array([peer.collides(peer.q(x), False) for x in q])
         bad = np.flatnonzero(ours != theirs)
         rows.append(
             (
                 name,
-                n,
+                count,
                 len(checker.pairs),
                 peer.pairs,
                 f"{ours.mean():.1%}",
                 len(bad),
-                f"{1 - len(bad) / n:.4%}",
+                f"{1 - len(bad) / count:.4%}",
             )
         )
         for i in bad[:20]:
@@ -398,7 +410,7 @@ def main() -> None:
     args = parser.parse_args()
     run = set(args.only or ("agreement", "speed", "narrow", "ik"))
     if "agreement" in run:
-        agreement(1000 if args.quick else args.n)
+        agreement(1000 if args.quick else args.n, 200 if args.quick else 1000)
     if "speed" in run:
         speed(100 if args.quick else 300, 5 if args.quick else 11)
     if "narrow" in run:
