@@ -10,7 +10,7 @@ import pytest
 
 import robokin as rk
 from robokin import JointType
-from tests.third_party import erd_root
+from tests.third_party import erd_arm, erd_package_dirs, erd_path, erd_root
 
 pytest.importorskip("coal", reason="the collision extra is not installed (pip install 'robokin[collision]')")
 
@@ -175,3 +175,16 @@ def test_prismatic_chain_without_limits_is_sampled() -> None:
     )
     found = never_colliding_pairs(chain, samples=50)
     assert {p.reason for p in found} == {"Adjacent"}
+
+
+def test_never_colliding_pairs_of_the_panda_match_its_moveit_srdf() -> None:
+    arm = erd_arm("panda")
+    chain = rk.Chain.from_urdf(erd_path(arm.urdf), arm.base, arm.tip, package_dirs=erd_package_dirs())
+    if not chain.collisions:
+        pytest.skip("Chain.from_urdf does not read <collision> elements yet")
+    assert arm.srdf is not None
+    found = never_colliding_pairs(chain, samples=1000, seed=0)
+    # The pairs left to check are those MoveIt's setup assistant left in panda.srdf.
+    ours = CollisionChecker(chain, srdf=found).pairs
+    theirs = CollisionChecker(chain, srdf=erd_path(arm.srdf)).pairs
+    assert ours == theirs
