@@ -1,0 +1,496 @@
+"""7-DOF arms with one free parameter: lock a joint, solve the 6R arm left in closed form.
+
+A 7R arm reaches a pose along a one-parameter family of configurations (its self-motion). Fixing
+one joint value v leaves a 6R arm, and when that arm belongs to a closed-form family (or to any
+analytic solver) every solution at that v is found at once — He & Liu's q7 for the Panda, whose
+first three axes meet at the shoulder, so the locked arm is a
+:class:`~robokin.ik.analytic._families.SphericalShoulder` (Elias & Wen show the same for any
+7R arm with a 6R sub-arm IK-Geo solves).
+
+Locking an end joint keeps the 6R arm's geometry independent of v; only the target moves
+(space screws S, home M, joint j at value v):
+
+* last joint: e^[S₁]θ1 ⋯ e^[S₆]θ6 M = T e^(−[B₇]v), with B₇ = Ad(M⁻¹) S₇ the body screw;
+* first joint: e^[S₂]θ2 ⋯ e^[S₇]θ7 M = e^(−[S₁]v) T.
+
+So one 6R solver serves every v and a batch of v values is one vectorised call. A middle joint
+j moves the later axes with it (S_k → Ad(e^[S_j]v) S_k for k > j, M → e^[S_j]v M): the 6R arm
+is rebuilt for each value (slower; chosen only when asked for with ``free_joint``).
+
+:class:`FreeJointSolver` answers the solver interface with the free joint at its reference
+value (``solve_all``), near the seed's value (``solve``), at a given value (``solve_all(T,
+free=v)``) and swept over its range (:meth:`FreeJointSolver.self_motion`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numpy as np
+
+from ..._chain import Chain, JointType
+from ..._lie import _inverse
+from ...errors import InputError
+from ...typing import FloatArray
+from .._base import (
+    AnalyticSolver,
+    IKBatchResult,
+    IKResult,
+    IKSolutions,
+    IKSolutionsBatch,
+    IKSolver,
+    NotApplicable,
+    get_solver,
+    pose_errors,
+    register_solver,
+    solver_names,
+)
+from . import _families  # noqa: F401  (registers the families the locked arms may need)
+
+__all__ = ["FreeJointSolver", "SelfMotion", "locked_target"]
+
+# Seed-value offsets [rad] tried by solve() when no in-limit solution exists at the seed's value.
+_STEPS = (0.0, 0.02, -0.02, 0.05, -0.05, 0.1, -0.1, 0.2, -0.2, 0.4, -0.4, 0.8, -0.8, 1.6, -1.6)
+
+
+def _exp_screw(screw: FloatArray, theta: FloatArray) -> FloatArray:
+    """``(..., 4, 4)`` e^([S]θ) for one unit revolute screw ``(6,)`` (ω, v) and angles ``(...)``."""
+    w, v = screw[:3], screw[3:]
+    theta = np.asarray(theta, dtype=np.float64)
+    c, s = np.cos(theta)[..., None, None], np.sin(theta)[..., None, None]
+    hat = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+    hat2 = hat @ hat
+    R = np.eye(3) + s * hat + (1.0 - c) * hat2
+    # p = (Iθ + (1 − cos θ)[ω] + (θ − sin θ)[ω]²) v (MR eq. 3.88).
+    t = theta[..., None, None]
+    G = np.eye(3) * t + (1.0 - c) * hat + (t - s) * hat2
+    out = np.zeros((*theta.shape, 4, 4))
+    out[..., :3, :3] = R
+    out[..., :3, 3] = G @ v
+    out[..., 3, 3] = 1.0
+    return out
+
+
+def _adjoint(T: FloatArray) -> FloatArray:
+    """``(6, 6)`` Ad_T for twists (ω, v)."""
+    R, p = T[:3, :3], T[:3, 3]
+    hat = np.array([[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]])
+    out = np.zeros((6, 6))
+    out[:3, :3] = R
+    out[3:, 3:] = R
+    out[3:, :3] = hat @ R
+    return out
+
+
+def locked_target(chain: Chain, joint: int, value: FloatArray, T: FloatArray) -> FloatArray:
+    """The target of the 6R arm left by locking an end joint: ``(..., 4, 4)``.
+
+    Args:
+        chain: The 7R chain.
+        joint: 0 (first) or ``dof − 1`` (last).
+        value: ``(...)`` the locked values [rad].
+        T: ``(..., 4, 4)`` targets of the 7R chain.
+
+    Raises:
+        InputError: ``joint`` is not an end joint.
+    """
+    screws = np.asarray(chain.screws_space, dtype=np.float64)
+    n = screws.shape[0]
+    if joint == 0:
+        out: FloatArray = _exp_screw(screws[0], -np.asarray(value)) @ T
+        return out
+    if joint == n - 1:
+        body = _adjoint(_inverse(np.asarray(chain.home, dtype=np.float64))) @ screws[-1]
+        out = T @ _exp_screw(body, -np.asarray(value))
+        return out
+    raise InputError(f"locked_target needs an end joint (0 or {n - 1}); got {joint}")
+
+
+@dataclass(frozen=True, eq=False)
+class SelfMotion:
+    """Solutions of one target along a sweep of the free joint: the self-motion curves.
+
+    Slot k of consecutive samples is continued by nearest neighbours, so ``q[:, k]`` traces one
+    curve (a branch may end where it leaves the workspace; its slot is then empty).
+
+    Attributes:
+        free_joint: 0-based index of the swept joint.
+        values: ``(S,)`` the swept values [rad].
+        q: ``(S, K, n)`` solutions (NaN in empty slots; read-only).
+        valid: ``(S, K)`` True where the slot holds a solution.
+        within_limits: ``(S, K)`` True where the solution respects the joint limits.
+        singular: ``(S, K)`` True where the solution is singular.
+        solver: The solver of the locked arm.
+    """
+
+    free_joint: int
+    values: FloatArray
+    q: FloatArray
+    valid: Any
+    within_limits: Any
+    singular: Any
+    solver: str
+
+    def __post_init__(self) -> None:
+        for name in ("values", "q", "valid", "within_limits", "singular"):
+            array = np.array(getattr(self, name))
+            array.setflags(write=False)
+            object.__setattr__(self, name, array)
+
+    def curves(self) -> list[FloatArray]:
+        """The non-empty slots as curves: ``(S, n)`` arrays with NaN rows where a branch is absent."""
+        return [self.q[:, k] for k in range(self.q.shape[1]) if self.valid[:, k].any()]
+
+
+class _Locked:
+    """The 6R arm left by locking one joint, and its analytic solver."""
+
+    def __init__(self, chain: Chain, joint: int, value: float, exclude: str) -> None:
+        screws = np.asarray(chain.screws_space, dtype=np.float64)
+        home = np.asarray(chain.home, dtype=np.float64)
+        keep = [k for k in range(chain.dof) if k != joint]
+        sub = screws[keep].copy()
+        if 0 < joint < chain.dof - 1:  # the later axes turn with the locked joint
+            moved = _exp_screw(screws[joint], np.float64(value))
+            sub[joint:] = (_adjoint(moved) @ sub[joint:].T).T
+            home = moved @ home
+        self.chain = Chain.from_screws(sub, home, lower=chain.lower[keep], upper=chain.upper[keep])
+        self.keep = keep
+        reasons = []
+        self.solver: IKSolver | None = None
+        for name in solver_names(analytic=True):
+            if name == exclude:
+                continue
+            try:
+                self.solver = get_solver(name).for_chain(self.chain)
+                break
+            except NotApplicable as exc:
+                reasons.append(f"{name}: {exc.reason}")
+        self.reasons = reasons
+
+
+@register_solver
+class FreeJointSolver(AnalyticSolver):
+    """Every solution of a 7R arm with one joint fixed (the free parameter), by a 6R closed form.
+
+    Attributes:
+        free_joint: 0-based index of the locked joint.
+        inner: The analytic solver of the 6R arm left (its name is in :attr:`match_note`).
+        match_note: Which joint is locked and which family solves the rest.
+    """
+
+    name: ClassVar[str] = "free-joint"
+
+    def __init__(self, chain: Chain, joint: int, locked: _Locked) -> None:
+        super().__init__(chain)
+        if locked.solver is None:
+            raise NotApplicable(self.name, "; ".join(locked.reasons))
+        self.free_joint = joint
+        self._locked = locked
+        self.inner: IKSolver = locked.solver
+        self._end = joint in (0, chain.dof - 1)
+        lo, hi = float(chain.lower[joint]), float(chain.upper[joint])
+        self._range = (max(lo, -math.pi), min(hi, math.pi)) if hi - lo >= 2 * math.pi else (lo, hi)
+        self.reference = min(max(0.0, lo), hi)
+        where = "the first" if joint == 0 else "the last" if joint == chain.dof - 1 else f"joint {joint + 1}"
+        self.match_note = (
+            f"7R arm with {where} joint ({chain.joint_names[joint]}) as the free parameter; the 6R arm "
+            f"left is solved by {self.inner.name!r} ({getattr(self.inner, 'match_note', 'matched')})"
+        )
+
+    @classmethod
+    def for_chain(cls, chain: Chain, **options: Any) -> FreeJointSolver:
+        """Choose the free joint and the 6R solver of the arm left.
+
+        Args:
+            chain: A chain of 7 revolute joints.
+            **options: ``free_joint`` (0-based index; default: the last joint, else the first,
+                whichever leaves an arm an analytic solver covers).
+
+        Raises:
+            NotApplicable: Not a 7R chain, or no end joint leaves a solvable 6R arm (the reason
+                lists each solver's refusal), or ``free_joint`` does not.
+            InputError: Unknown options or a bad ``free_joint``.
+        """
+        free = options.pop("free_joint", None)
+        if options:
+            raise InputError(f"free-joint solver options: free_joint; got {sorted(options)}")
+        n = chain.dof
+        if n != 7 or any(t is not JointType.REVOLUTE for t in chain.joint_types):
+            raise NotApplicable(cls.name, f"needs 7 revolute joints; the chain has {n} DOF")
+        if chain.screws_space.shape[0] != n:
+            raise NotApplicable(cls.name, "mimic joints: needs one independent joint per variable")
+        if free is not None:
+            if isinstance(free, bool) or not isinstance(free, (int, np.integer)) or not 0 <= free < n:
+                raise InputError(f"free_joint must be a joint index 0…{n - 1}; got {free!r}")
+            candidates: Sequence[int] = (int(free),)
+        else:
+            candidates = (n - 1, 0)
+        notes = []
+        for joint in candidates:
+            locked = _Locked(chain, joint, 0.0, cls.name)
+            if locked.solver is not None:
+                return cls(chain, joint, locked)
+            notes.append(f"locking joint {joint + 1}: " + "; ".join(locked.reasons))
+        raise NotApplicable(
+            cls.name, "no locked joint leaves a 6R arm with a closed form (" + " | ".join(notes) + ")"
+        )
+
+    # ------------------------------------------------------------------ the locked arm
+
+    def _check_free(self, free: Any) -> FloatArray:
+        value = np.asarray(free, dtype=np.float64)
+        if not np.all(np.isfinite(value)):
+            raise InputError(f"free must be finite joint values [rad]; got {free!r}")
+        return value
+
+    def _inner_for(self, value: float) -> IKSolver:
+        if self._end:
+            return self.inner
+        locked = _Locked(self.chain, self.free_joint, value, self.name)
+        if locked.solver is None:
+            raise NotApplicable(
+                self.name,
+                f"at {value:g} rad the 6R arm left has no closed form: " + "; ".join(locked.reasons),
+            )
+        return locked.solver
+
+    def _sub_target(self, value: FloatArray, T: FloatArray) -> FloatArray:
+        if self._end:
+            return locked_target(self.chain, self.free_joint, value, T)
+        return np.asarray(T, dtype=np.float64)
+
+    def _insert(self, q6: FloatArray, value: Any) -> FloatArray:
+        j = self.free_joint
+        out = np.insert(q6, j, 0.0, axis=-1)
+        out[..., j] = value
+        return out
+
+    def _free_within(self, value: FloatArray) -> np.ndarray:
+        j = self.free_joint
+        tol = 1e-12
+        return np.asarray((value >= self.chain.lower[j] - tol) & (value <= self.chain.upper[j] + tol))
+
+    # ------------------------------------------------------------------ answers
+
+    def solve_all(self, T_base_target: FloatArray, free: float | None = None) -> IKSolutions:
+        """Every solution of one ``(4, 4)`` target with the free joint at ``free`` [rad].
+
+        Args:
+            T_base_target: ``(4, 4)`` target pose.
+            free: The free joint's value; default :attr:`reference` (0 clipped into its limits).
+        """
+        value = self.reference if free is None else float(self._check_free(free))
+        inner = self._inner_for(value)
+        found = inner.solve_all(self._sub_target(np.float64(value), T_base_target))
+        k = len(found)
+        q = self._insert(np.asarray(found.q).reshape(k, 6), value)
+        within = np.asarray(found.within_limits, bool) & bool(self._free_within(np.float64(value)))
+        refined = found.refined if found.refined is not None else np.zeros(k, bool)
+        return IKSolutions(
+            q=q,
+            labels=found.labels,
+            singular=np.asarray(found.singular, bool),
+            within_limits=within,
+            position_error=np.asarray(found.position_error),
+            orientation_error=np.asarray(found.orientation_error),
+            solver=self.name,
+            refined=np.asarray(refined, bool),
+        )
+
+    def solve_all_batch(self, T_base_target: FloatArray, free: Any = None) -> IKSolutionsBatch:
+        """Every solution of ``(N, 4, 4)`` targets, the free joint at ``free`` (scalar or ``(N,)``).
+
+        Slots are those of the locked arm's solver (``labels``).
+        """
+        T = np.asarray(T_base_target, dtype=np.float64).reshape(-1, 4, 4)
+        n_targets = T.shape[0]
+        value = np.broadcast_to(self._check_free(self.reference if free is None else free), (n_targets,))
+        if not self._end:
+            raise NotApplicable(self.name, "batched solutions need an end joint as the free parameter")
+        solve = getattr(self.inner, "solve_all_batch", None)
+        if solve is None:
+            raise NotApplicable(self.name, f"the locked arm's solver {self.inner.name!r} has no batch form")
+        found: IKSolutionsBatch = solve(self._sub_target(value, T))
+        q = self._insert(np.asarray(found.q), value[:, None])
+        within = np.asarray(found.within_limits) & self._free_within(value)[:, None]
+        return IKSolutionsBatch(
+            q=q,
+            valid=found.valid,
+            labels=found.labels,
+            singular=found.singular,
+            within_limits=within & found.valid,
+            position_error=found.position_error,
+            orientation_error=found.orientation_error,
+            solver=self.name,
+            refined=found.refined,
+        )
+
+    def solve(self, T_base_target: FloatArray, q0: FloatArray | None = None) -> IKResult:
+        """The solution nearest ``q0``, the free joint near ``q0``'s value.
+
+        The free joint first takes ``q0``'s value (the reference without a seed); when no
+        solution within the limits exists there, values up to 1.6 rad away are tried, nearest
+        first, and the first that has one is used.
+        """
+        T = np.asarray(T_base_target, dtype=np.float64)
+        seed = None if q0 is None else np.asarray(q0, dtype=np.float64)
+        start = self.reference if seed is None else float(seed[self.free_joint])
+        lo, hi = float(self.chain.lower[self.free_joint]), float(self.chain.upper[self.free_joint])
+        best: IKResult | None = None
+        for step in _STEPS:
+            value = start + step
+            if not lo <= value <= hi:
+                continue
+            found = self.solve_all(T, free=value)
+            if not len(found):
+                continue
+            result = self._nearest(found, seed, value)
+            if result.success:
+                return result
+            best = best or result
+        if best is not None:
+            return best
+        ref = np.zeros(self.chain.dof) if seed is None else seed
+        dp, dw = pose_errors(self.chain.fk(ref), T)
+        return IKResult(
+            q=ref,
+            success=False,
+            position_error=float(dp),
+            orientation_error=float(dw),
+            iterations=0,
+            solver=self.name,
+            message="no solution with the free joint near the seed's value: the target is out of reach",
+        )
+
+    def _nearest(self, found: IKSolutions, seed: FloatArray | None, value: float) -> IKResult:
+        ref = np.zeros(self.chain.dof) if seed is None else seed
+        diff = (found.q - ref + np.pi) % (2.0 * np.pi) - np.pi
+        dist = np.linalg.norm(diff, axis=1)
+        within = np.asarray(found.within_limits, bool)
+        best = int(np.argmin(np.where(within, dist, np.inf))) if within.any() else int(np.argmin(dist))
+        q = found.q[best]
+        if seed is not None:  # the 2π-equivalent nearest the seed, when it stays within the limits
+            near = ref + diff[best]
+            if np.all(near >= self.chain.lower - 1e-12) and np.all(near <= self.chain.upper + 1e-12):
+                q = near
+        ok = bool(within[best])
+        return IKResult(
+            q=q,
+            success=ok,
+            position_error=float(found.position_error[best]),
+            orientation_error=float(found.orientation_error[best]),
+            iterations=0,
+            solver=self.name,
+            message=(
+                f"closed-form solution with joint {self.free_joint + 1} fixed at {value:.6g} rad"
+                if ok
+                else "no solution within the joint limits"
+            ),
+            label=found.labels[best],
+            singular=bool(found.singular[best]),
+            refined=bool(found.refined[best]) if found.refined is not None else False,
+        )
+
+    def solve_batch(self, T_base_target: FloatArray, q0: FloatArray | None = None) -> IKBatchResult:
+        """The solution nearest ``q0[i]`` per target, the free joint at ``q0[i]``'s value.
+
+        One vectorised call of the locked arm's solver; targets that fail there are retried one
+        by one with :meth:`solve` (which also tries nearby free values).
+        """
+        T = np.asarray(T_base_target, dtype=np.float64).reshape(-1, 4, 4)
+        n_targets = T.shape[0]
+        if not self._end or not hasattr(self.inner, "solve_batch") or n_targets == 0:
+            return super().solve_batch(T, q0)
+        seed = None if q0 is None else np.asarray(q0, dtype=np.float64).reshape(n_targets, -1)
+        value = np.full(n_targets, self.reference) if seed is None else seed[:, self.free_joint]
+        keep = self._locked.keep
+        result = self.inner.solve_batch(self._sub_target(value, T), None if seed is None else seed[:, keep])
+        q = self._insert(np.array(result.q), value)
+        success = np.array(result.success) & self._free_within(value)
+        pos, ori = np.array(result.position_error), np.array(result.orientation_error)
+        for i in np.flatnonzero(~success):
+            retry = self.solve(T[i], None if seed is None else seed[i])
+            q[i], success[i] = retry.q, retry.success
+            pos[i], ori[i] = retry.position_error, retry.orientation_error
+        return IKBatchResult(
+            q=q,
+            success=success,
+            position_error=pos,
+            orientation_error=ori,
+            iterations=np.zeros(n_targets, np.int64),
+            solver=self.name,
+        )
+
+    def self_motion(self, T_base_target: FloatArray, samples: int = 64) -> SelfMotion:
+        """Sweep the free joint over its range and return the solution curves of one target.
+
+        Args:
+            T_base_target: ``(4, 4)`` target pose.
+            samples: Number of free values, evenly spaced over the joint's range (over (−π, π]
+                for a joint with a range of 2π or more).
+
+        Raises:
+            InputError: ``samples`` is not a positive integer.
+        """
+        if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 1:
+            raise InputError(f"samples must be a positive integer; got {samples!r}")
+        lo, hi = self._range
+        full = hi - lo >= 2 * math.pi - 1e-12
+        values = np.linspace(lo, hi, int(samples), endpoint=not full) if samples > 1 else np.array([lo])
+        T = np.asarray(T_base_target, dtype=np.float64)
+        if self._end and hasattr(self.inner, "solve_all_batch"):
+            batch = self.solve_all_batch(np.broadcast_to(T, (values.size, 4, 4)), values)
+            q, valid = np.array(batch.q), np.array(batch.valid)
+            within, singular = np.array(batch.within_limits), np.array(batch.singular)
+        else:
+            rows = [self.solve_all(T, free=float(v)) for v in values]
+            k = max((len(r) for r in rows), default=0)
+            q = np.full((values.size, k, self.chain.dof), np.nan)
+            valid = np.zeros((values.size, k), bool)
+            within, singular = valid.copy(), valid.copy()
+            for i, r in enumerate(rows):
+                m = len(r)
+                q[i, :m], valid[i, :m] = r.q, True
+                within[i, :m], singular[i, :m] = r.within_limits, r.singular
+        q, valid, within, singular = _continue(q, valid, within, singular)
+        return SelfMotion(self.free_joint, values, q, valid, within, singular, self.inner.name)
+
+
+def _continue(
+    q: FloatArray, valid: np.ndarray, within: np.ndarray, singular: np.ndarray
+) -> tuple[FloatArray, np.ndarray, np.ndarray, np.ndarray]:
+    """Reorder the slots of each sample so that slot k continues slot k of the previous sample.
+
+    Greedy nearest-neighbour matching (distances modulo 2π): the closest pair first.
+    """
+    q, valid, within, singular = q.copy(), valid.copy(), within.copy(), singular.copy()
+    for i in range(1, q.shape[0]):
+        prev, cur = q[i - 1], q[i]
+        diff = (cur[None, :, :] - prev[:, None, :] + np.pi) % (2 * np.pi) - np.pi
+        dist = np.linalg.norm(diff, axis=-1)  # (previous slot, current slot)
+        dist = np.where(valid[i - 1][:, None] & valid[i][None, :], dist, np.inf)
+        order = np.full(q.shape[1], -1)
+        taken = np.zeros(q.shape[1], bool)
+        for flat in np.argsort(dist, axis=None):
+            a, b = divmod(int(flat), q.shape[1])
+            if not np.isfinite(dist[a, b]):
+                break
+            if order[a] < 0 and not taken[b]:
+                order[a], taken[b] = b, True
+        rest = iter(np.flatnonzero(~taken & valid[i]).tolist() + np.flatnonzero(~taken & ~valid[i]).tolist())
+        free_slots = [a for a in range(q.shape[1]) if order[a] < 0]
+        # New branches go to slots that were empty before, where possible.
+        free_slots.sort(key=lambda a: bool(valid[i - 1, a]))
+        for a in free_slots:
+            order[a] = next(rest)
+        q[i], valid[i], within[i], singular[i] = (
+            q[i, order],
+            valid[i, order],
+            within[i, order],
+            singular[i, order],
+        )
+    return q, valid, within, singular

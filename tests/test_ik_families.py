@@ -1,0 +1,178 @@
+"""The general decoupled 6R families (spherical wrist / shoulder on arbitrary axes, IK-Geo)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.spatial.transform import Rotation
+
+import robokin
+import robokin.robots
+from robokin.ik import NotApplicable
+from robokin.ik.analytic._families import SphericalShoulder, SphericalWrist, orient_three, rotation_about
+from tests.strategies import poe_fk
+
+
+def _unit(v):
+    return v / np.linalg.norm(v)
+
+
+def decoupled_chain(rng, meeting_first: bool, *, gap: float = 0.0):
+    """A random 6R arm: three axes through one point (the middle one ``gap`` m off it), three free."""
+    centre = rng.normal(size=3) * 0.3
+    rows = []
+    for j in range(6):
+        w = _unit(rng.normal(size=3))
+        meeting = (j < 3) if meeting_first else (j >= 3)
+        point = centre if meeting else rng.normal(size=3) * 0.5
+        if meeting and j in (1, 4):
+            point = point + gap * _unit(np.cross(w, rng.normal(size=3)))
+        rows.append(np.r_[w, -np.cross(w, point)])
+    home = np.eye(4)
+    home[:3, :3] = Rotation.from_rotvec(rng.normal(size=3)).as_matrix()
+    home[:3, 3] = rng.normal(size=3)
+    return np.array(rows), home
+
+
+def _found(solutions_q, q, tol=1e-9):
+    if len(solutions_q) == 0:
+        return False
+    gap = np.abs((np.asarray(solutions_q) - q + np.pi) % (2 * np.pi) - np.pi).max(axis=1)
+    return bool(gap.min() <= tol)
+
+
+CLASSES = [(SphericalWrist, False), (SphericalShoulder, True)]
+
+
+@pytest.mark.parametrize(("cls", "first"), CLASSES)
+@settings(max_examples=8, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_random_arms_every_drawn_configuration_is_found(cls, first, seed):
+    rng = np.random.default_rng(seed)
+    screws, home = decoupled_chain(rng, first)
+    chain = robokin.Chain.from_screws(screws, home)
+    solver = cls.for_chain(chain)
+    q = rng.uniform(-np.pi, np.pi, (12, 6))
+    T = np.array([poe_fk(screws, home, row) for row in q])  # independent forward kinematics
+    batch = solver.solve_all_batch(T)
+    for i in range(12):
+        one = solver.solve_all(T[i])
+        assert _found(one.q, q[i]), (i, one.q, q[i])
+        assert _found(batch.q[i][batch.valid[i]], q[i])
+        assert len(one) <= 8
+        # every reported solution reaches the target
+        for row in one.q:
+            np.testing.assert_allclose(poe_fk(screws, home, row), T[i], atol=1e-9)
+
+
+@pytest.mark.parametrize(("cls", "first"), CLASSES)
+def test_near_matching_geometry_is_refined(cls, first):
+    rng = np.random.default_rng(11)
+    screws, home = decoupled_chain(rng, first, gap=1e-6)
+    chain = robokin.Chain.from_screws(screws, home)
+    solver = cls.for_chain(chain)
+    assert solver.approximate
+    q = rng.uniform(-np.pi, np.pi, (30, 6))
+    T = chain.fk(q)
+    hits = sum(_found(solver.solve_all(T[i]).q, q[i], 1e-8) for i in range(30))
+    assert hits >= 29
+
+
+def test_every_branch_is_labelled_and_reaches_the_target():
+    rng = np.random.default_rng(5)
+    screws, home = decoupled_chain(rng, False)
+    chain = robokin.Chain.from_screws(screws, home)
+    solver = SphericalWrist.for_chain(chain)
+    q = rng.uniform(-np.pi, np.pi, 6)
+    sols = solver.solve_all(chain.fk(q))
+    assert len(set(sols.labels)) == len(sols)
+    assert all(
+        label[0].startswith("position-") and label[1] in ("wrist-noflip", "wrist-flip")
+        for label in sols.labels
+    )
+    # pairs of solutions sharing a position root differ by the wrist flip only
+    assert np.all(sols.position_error < 1e-9)
+
+
+def test_wrist_singularity_is_flagged_with_a_representative():
+    # Axes 4 and 6 on one line (θ5 = 0 of a PUMA-like wrist): only θ4 + θ6 is fixed.
+    rng = np.random.default_rng(8)
+    k4 = _unit(rng.normal(size=3))
+    k5 = _unit(np.cross(k4, rng.normal(size=3)))
+    k = np.array([k4, k5, k4])
+    R = rotation_about(k4, np.array(0.7))
+    theta, ok, singular = orient_three(k, R[None], np.array([[0.25, 0.0, 0.0]]))
+    assert ok[0, 0]
+    assert singular[0, 0]
+    got = rotation_about(k[0], theta[0, 0, 0]) @ rotation_about(k[1], theta[0, 0, 1])
+    got = got @ rotation_about(k[2], theta[0, 0, 2])
+    np.testing.assert_allclose(got, R, atol=1e-9)
+    assert theta[0, 0, 0] == pytest.approx(0.25)  # the free joint keeps its reference
+    # off the singularity nothing is flagged
+    R = rotation_about(k4, np.array(0.7)) @ rotation_about(k5, np.array(0.4))
+    _, ok, singular = orient_three(k, R[None], np.zeros((1, 3)))
+    assert ok[0].all()
+    assert not singular[0].any()
+
+
+def test_out_of_reach_target_has_no_solution():
+    rng = np.random.default_rng(2)
+    screws, home = decoupled_chain(rng, False)
+    chain = robokin.Chain.from_screws(screws, home)
+    solver = SphericalWrist.for_chain(chain)
+    T = np.eye(4)
+    T[:3, 3] = [50.0, 0.0, 0.0]
+    assert len(solver.solve_all(T)) == 0
+    result = solver.solve(T, np.zeros(6))
+    assert not result.success
+    batch = solver.solve_all_batch(T[None])
+    assert not batch.valid.any()
+
+
+def test_degenerate_and_other_geometry_is_refused():
+    rng = np.random.default_rng(3)
+    screws, home = decoupled_chain(rng, False)
+    # no three axes meeting at either end
+    w = screws[5, :3]
+    shift = 0.3 * np.cross(w, [1.0, 0.0, 0.0]) / np.linalg.norm(np.cross(w, [1.0, 0.0, 0.0]))
+    screws[5, 3:] -= np.cross(w, shift)  # the axis moved 0.3 m off the wrist centre
+    chain = robokin.Chain.from_screws(screws, home)
+    with pytest.raises(NotApplicable, match="do not meet"):
+        SphericalWrist.for_chain(chain)
+    with pytest.raises(NotApplicable):
+        SphericalShoulder.for_chain(robokin.robots.load("ur5"))
+    with pytest.raises(NotApplicable, match="RRRRRR"):
+        SphericalWrist.for_chain(robokin.robots.load("stanford"))
+
+
+def test_puma_is_also_solved_by_the_general_family():
+    puma = robokin.robots.load("puma560")
+    solver = SphericalWrist.for_chain(puma)
+    rng = np.random.default_rng(0)
+    q = rng.uniform(puma.lower, puma.upper, (50, 6))
+    T = puma.fk(q)
+    reference = robokin.ik.get_solver("puma-type").for_chain(puma)
+    for i in range(50):
+        mine, theirs = solver.solve_all(T[i]), reference.solve_all(T[i])
+        assert _found(mine.q, q[i], 1e-7)
+        assert len(mine) == len(theirs)
+
+
+def test_batch_and_single_agree_and_inputs_are_untouched():
+    rng = np.random.default_rng(9)
+    screws, home = decoupled_chain(rng, True)
+    chain = robokin.Chain.from_screws(screws, home)
+    solver = SphericalShoulder.for_chain(chain)
+    q = rng.uniform(-np.pi, np.pi, (16, 6))
+    T = chain.fk(q)
+    before = T.copy()
+    batch = solver.solve_all_batch(T)
+    np.testing.assert_array_equal(T, before)
+    for i in range(16):
+        one = solver.solve_all(T[i])
+        assert batch.valid[i].sum() == len(one)
+    results = solver.solve_batch(T, q + 1e-3)
+    assert results.success.all()
+    np.testing.assert_allclose(results.q, q, atol=1e-2)

@@ -1,0 +1,171 @@
+"""7-DOF arms with one free parameter: locked joint + a 6R closed form (Panda, WAM, xArm7)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import robokin
+import robokin.robots
+from robokin.errors import InputError
+from robokin.ik import NotApplicable
+from robokin.ik.analytic._redundant import FreeJointSolver, locked_target
+from tests.strategies import poe_fk
+from tests.third_party import erd_arm, erd_package_dirs, erd_path
+
+
+def _gap(rows, q):
+    if len(rows) == 0:
+        return np.inf
+    return float(np.abs((np.asarray(rows) - q + np.pi) % (2 * np.pi) - np.pi).max(axis=1).min())
+
+
+def _completeness(chain, solver, rng, count):
+    q = rng.uniform(chain.lower, chain.upper, (count, 7))
+    T = chain.fk(q)
+    j = solver.free_joint
+    batch = solver.solve_all_batch(T, q[:, j])
+    strict = loose = 0
+    for i in range(count):
+        gap = _gap(batch.q[i][batch.valid[i]], q[i])
+        strict += gap <= 1e-9
+        loose += gap <= 1e-6
+    return strict / count, loose / count
+
+
+def _erd_chain(name):
+    arm = erd_arm(name)
+    return robokin.Chain.from_urdf(erd_path(arm.urdf), arm.base, arm.tip, package_dirs=erd_package_dirs())
+
+
+@pytest.mark.parametrize("name", ["panda", "wam"])
+def test_bundled_arms_are_complete_at_the_drawn_free_value(name):
+    chain = robokin.robots.load(name)
+    solver = FreeJointSolver.for_chain(chain)
+    assert "free parameter" in solver.match_note
+    strict, loose = _completeness(chain, solver, np.random.default_rng(0), 300)
+    assert loose >= 0.999
+    assert strict >= 0.99
+
+
+@pytest.mark.parametrize("name", ["panda", "xarm7"])
+def test_vendor_arms_are_complete_at_the_drawn_free_value(name):
+    chain = _erd_chain(name)
+    if chain.dof != 7:
+        pytest.skip(f"{name}: {chain.dof} joints between base and tip")
+    solver = FreeJointSolver.for_chain(chain)
+    _strict, loose = _completeness(chain, solver, np.random.default_rng(1), 300)
+    assert loose >= 0.999
+
+
+def test_single_and_batch_agree_and_solutions_reach_the_target():
+    chain = robokin.robots.load("panda")
+    solver = FreeJointSolver.for_chain(chain)
+    rng = np.random.default_rng(2)
+    q = rng.uniform(chain.lower, chain.upper, (20, 7))
+    T = chain.fk(q)
+    screws, home = np.asarray(chain.screws_space), np.asarray(chain.home)
+    batch = solver.solve_all_batch(T, q[:, 6])
+    for i in range(20):
+        one = solver.solve_all(T[i], free=q[i, 6])
+        assert len(one) == int(batch.valid[i].sum())
+        assert _gap(one.q, q[i]) <= 1e-8
+        np.testing.assert_allclose(one.q[:, 6], q[i, 6])
+        for row in one.q:
+            np.testing.assert_allclose(poe_fk(screws, home, row), T[i], atol=1e-9)
+
+
+def test_locked_target_matches_forward_kinematics():
+    chain = robokin.robots.load("panda")
+    rng = np.random.default_rng(3)
+    q = rng.uniform(chain.lower, chain.upper, 7)
+    T = chain.fk(q)
+    screws, home = np.asarray(chain.screws_space), np.asarray(chain.home)
+    np.testing.assert_allclose(locked_target(chain, 6, q[6], T), poe_fk(screws[:6], home, q[:6]), atol=1e-12)
+    np.testing.assert_allclose(locked_target(chain, 0, q[0], T), poe_fk(screws[1:], home, q[1:]), atol=1e-12)
+    with pytest.raises(InputError):
+        locked_target(chain, 3, q[3], T)
+
+
+def test_ik_follows_the_seed():
+    chain = robokin.robots.load("panda")
+    solver = FreeJointSolver.for_chain(chain)
+    rng = np.random.default_rng(4)
+    q = rng.uniform(chain.lower, chain.upper, (30, 7))
+    T = chain.fk(q)
+    for i in range(30):
+        result = solver.solve(T[i], q[i])
+        assert result.success
+        np.testing.assert_allclose(result.q, q[i], atol=1e-8)
+    batch = solver.solve_batch(T, q)
+    assert batch.success.all()
+    np.testing.assert_allclose(batch.q, q, atol=1e-8)
+
+
+def test_ik_moves_the_free_joint_when_the_seed_value_has_no_in_limit_solution():
+    chain = robokin.robots.load("panda")
+    solver = FreeJointSolver.for_chain(chain)
+    rng = np.random.default_rng(5)
+    q = rng.uniform(chain.lower, chain.upper, 7)
+    T = chain.fk(q)
+    result = solver.solve(T, q)
+    assert result.success
+    far = np.eye(4)
+    far[0, 3] = 5.0  # 5 m away: out of reach at every free value
+    out = solver.solve(far)
+    assert not out.success
+
+
+def test_self_motion_curves_solve_the_target_and_are_continued():
+    chain = robokin.robots.load("panda")
+    solver = FreeJointSolver.for_chain(chain)
+    rng = np.random.default_rng(6)
+    q = rng.uniform(chain.lower, chain.upper, 7)
+    T = chain.fk(q)
+    motion = solver.self_motion(T, 200)
+    assert motion.q.shape == (200, 8, 7)
+    assert motion.valid.any()
+    rows = motion.q[motion.valid]
+    np.testing.assert_allclose(chain.fk(rows), np.broadcast_to(T, (len(rows), 4, 4)), atol=1e-9)
+    # along a continued slot, consecutive valid samples move little (the sweep step is ~0.03 rad)
+    steps = []
+    for k in range(8):
+        both = motion.valid[1:, k] & motion.valid[:-1, k]
+        d = np.abs((motion.q[1:, k] - motion.q[:-1, k] + np.pi) % (2 * np.pi) - np.pi).max(axis=1)
+        steps.extend(d[both].tolist())
+    assert np.median(steps) < 0.2
+    assert len(motion.curves()) >= 1
+    with pytest.raises(InputError):
+        solver.self_motion(T, 0)
+
+
+def test_free_joint_option_and_refusals():
+    chain = robokin.robots.load("wam")  # locking joint 1 leaves a spherical wrist
+    first = FreeJointSolver.for_chain(chain, free_joint=0)
+    assert first.free_joint == 0
+    rng = np.random.default_rng(7)
+    q = rng.uniform(chain.lower, chain.upper, (50, 7))
+    T = chain.fk(q)
+    hits = sum(_gap(first.solve_all(T[i], free=q[i, 0]).q, q[i]) <= 1e-6 for i in range(50))
+    assert hits >= 49
+    with pytest.raises(InputError):
+        FreeJointSolver.for_chain(chain, free_joint=9)
+    with pytest.raises(InputError):
+        FreeJointSolver.for_chain(chain, bogus=1)
+    with pytest.raises(NotApplicable, match="7 revolute"):
+        FreeJointSolver.for_chain(robokin.robots.load("ur5"))
+    with pytest.raises(NotApplicable, match="locking joint 1"):  # the Panda's q1 leaves no closed form
+        FreeJointSolver.for_chain(robokin.robots.load("panda"), free_joint=0)
+    solver = FreeJointSolver.for_chain(chain)
+    with pytest.raises(InputError):
+        solver.solve_all(T[0], free=float("nan"))
+
+
+def test_middle_joint_is_rebuilt_per_value():
+    chain = robokin.robots.load("wam")
+    solver = FreeJointSolver.for_chain(chain, free_joint=2)
+    rng = np.random.default_rng(8)
+    q = rng.uniform(chain.lower, chain.upper, (10, 7))
+    T = chain.fk(q)
+    hits = sum(_gap(solver.solve_all(T[i], free=q[i, 2]).q, q[i]) <= 1e-6 for i in range(10))
+    assert hits >= 9
