@@ -240,6 +240,35 @@ def check_urdf_tool_frame(out: Output) -> None:
         assert float(line.split("tip error")[1].split()[0]) < 1e-6
 
 
+def check_tool_and_manipulability(out: Output) -> None:
+    assert "analytic solver kept: ur-type" in out.stdout
+    assert float(_line(out.stdout, "|fk_tool(q)").split("=")[1]) < 1e-12
+    assert float(_line(out.stdout, "|J_world[3:] q_dot").split("=")[1]) < 1e-8
+    rows = [_floats(line) for line in out.stdout.splitlines() if re.match(r"^\s+\d\.\d\d\s", line)]
+    elbow = [r[0] for r in rows]
+    assert elbow == [1.4, 0.7, 0.2, 0.0]
+    yoshikawa, sigma = [r[1] for r in rows], [r[3] for r in rows]
+    assert yoshikawa == sorted(yoshikawa, reverse=True)
+    assert yoshikawa[-1] < 1e-9
+    assert sigma[-1] < 1e-9
+    radii = _floats(_line(out.stdout, "radii").split("force")[0])
+    force = _floats(_line(out.stdout, "radii").split("force radii")[1])
+    np.testing.assert_allclose(sorted(force), sorted(1 / np.array(radii)), rtol=1e-3)
+
+
+def check_timed_line(out: Output) -> None:
+    assert float(_line(out.stdout, "40 poses").split(":")[1].split()[0]) < 1e-12
+    asked = _line(out.stdout, "as asked")
+    assert "all reached: True" in asked
+    assert float(asked.split("peak joint speed")[1].split()[0]) > 1.0
+    retimed = _line(out.stdout, "retimed")
+    scale = float(retimed.split("time_scale")[1].split(",")[0])
+    assert scale > 1.0
+    assert float(retimed.split("duration")[1].split()[0]) == pytest.approx(0.3 * scale, abs=2e-3)
+    assert float(retimed.split("peak joint speed")[1].split()[0]) <= 1.0
+    assert "same joint path: True" in out.stdout
+
+
 def check_view_ik_solutions(out: Output) -> None:
     assert re.search(r"viewer: http://127\.0\.0\.1:\d+/\S+/", out.stdout)
     assert (out.folder / "view.html").stat().st_size > 100_000
@@ -258,6 +287,8 @@ EXAMPLE_CHECKS: dict[str, tuple[Callable[[Path], list[str]], Callable[[Output], 
     "panda_null_space": (lambda tmp: [], check_panda_null_space),
     "cartesian_path": (lambda tmp: ["--html", str(tmp / "path.html")], check_cartesian_path),
     "urdf_tool_frame": (lambda tmp: [], check_urdf_tool_frame),
+    "tool_and_manipulability": (lambda tmp: [], check_tool_and_manipulability),
+    "timed_line": (lambda tmp: [], check_timed_line),
     "view_ik_solutions": (
         lambda tmp: ["--html", str(tmp / "view.html"), "--seconds", "0"],
         check_view_ik_solutions,
