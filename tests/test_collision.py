@@ -483,3 +483,17 @@ def test_geometry_that_cannot_be_used_is_left_out_with_a_warning() -> None:
     assert any("not found" in m for m in messages)
     assert any("checks no pair" in m and "no link has collision geometry" in m for m in messages)
     assert checker.pairs == ()
+
+
+def test_a_checker_survives_pickling_for_worker_processes() -> None:
+    import pickle
+
+    srdf = (p for p in [DisabledPair("l1", "far", "x")])  # a generator: consumed once
+    checker = CollisionChecker(planar_arm(), srdf=srdf, obstacles=[BLOCK], padding=0.01)
+    copy = pickle.loads(pickle.dumps(checker))
+    assert copy.pairs == checker.pairs
+    assert copy.padding == checker.padding
+    assert [o.name for o in copy.obstacles] == ["block"]
+    q = np.random.default_rng(8).uniform(-np.pi, np.pi, (40, 3))
+    np.testing.assert_array_equal(copy.in_collision(q), checker.in_collision(q))
+    assert copy.in_collision(np.zeros((0, 3))).shape == (0,)

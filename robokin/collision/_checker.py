@@ -169,6 +169,8 @@ class CollisionChecker:
             raise InputError(f"padding must be a finite number ≥ 0 [m]; got {padding!r}")
         self._chain = chain
         self._padding = float(padding)
+        given = _disabled_pairs(srdf)
+        self._arguments = (given, padding, None if geometry is None else tuple(geometry))
         link_index = {name: i for i, name in enumerate(chain.link_names)}
         visuals = chain.collisions if geometry is None else tuple(geometry)
         for visual in visuals:
@@ -181,7 +183,7 @@ class CollisionChecker:
             raise InputError(f"obstacle names {sorted(clash)} are link names of the chain; rename them")
         pieces.extend(obstacle_list)
         self._pieces = tuple(pieces)
-        self._build_pairs(_disabled_pairs(srdf))
+        self._build_pairs(given)
         self._prepare_arrays()
         if not self._pairs:
             if self._links:
@@ -196,6 +198,32 @@ class CollisionChecker:
                 f"collision-free: {why}",
                 CollisionWarning,
                 stacklevel=2,
+            )
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickle the construction arguments (coal objects cannot be pickled); rebuilt on load.
+
+        This lets a checker travel to worker processes (multiprocessing, Dask).
+        """
+        srdf, padding, geometry = self._arguments
+        return {
+            "chain": self._chain,
+            "srdf": srdf,
+            "obstacles": self._obstacles,
+            "padding": padding,
+            "geometry": geometry,
+        }
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """Rebuild the checker from the arguments stored by :meth:`__getstate__`."""
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", CollisionWarning)  # issued when it was first built
+            self.__init__(  # type: ignore[misc]
+                state["chain"],
+                state["srdf"],
+                state["obstacles"],
+                state["padding"],
+                geometry=state["geometry"],
             )
 
     # ------------------------------------------------------------------ setup
