@@ -248,8 +248,16 @@ def test_threads_on_different_chains_do_not_interfere() -> None:
 
 
 def _robokin_modules() -> list[Any]:
+    """Every robokin module except the viewer's and the command line's entry point.
+
+    ``__main__`` modules run the program when imported, so they are left out.
+    """
     names = [m.name for m in pkgutil.walk_packages(rk.__path__, "robokin.")]
-    return [importlib.import_module(n) for n in names if ".viz" not in n and not n.endswith(".cli")]
+    return [
+        importlib.import_module(n)
+        for n in names
+        if ".viz" not in n and not n.endswith(".cli") and not n.endswith(".__main__")
+    ]
 
 
 def _writable_arrays(value: Any) -> bool:

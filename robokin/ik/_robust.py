@@ -55,6 +55,7 @@ from ._joints import JointSpace
 from ._lm import damped_step, restart_generator
 from ._lm import solve_spd_batch as _solve_spd_batch  # noqa: F401  (its former home; tests use it)
 from ._pose import pose_errors_single, pose_gap_single, rotation_error_single
+from ._problem import LMProblem
 from ._robust_batch import BatchRun
 from ._settings import RobustSettings, Secondary, Task
 from ._tolerances import (
@@ -215,6 +216,27 @@ class RobustSolver(IKSolver):
         self._row_scale = np.where(np.arange(6) < 3, 1.0, 1.0 / self._plan.length)[rows]
         self._inv_length = 1.0 / self._plan.length
         self._weights, self._reference = self._objective(settings.q_rest, n)
+        self.problem = LMProblem(
+            joints=self._plan,
+            mask=self.mask,
+            rows=rows,
+            full=self._full,
+            row_scale=self._row_scale,
+            inv_length=self._inv_length,
+            position_tolerance=self.position_tolerance,
+            orientation_tolerance=self.orientation_tolerance,
+            damping=self.damping,
+            min_damping=self.min_damping,
+            max_step=self.max_step,
+            max_iterations=self.max_iterations,
+            max_restarts=self.max_restarts,
+            stall_iterations=self.stall_iterations,
+            timeout=self.timeout,
+            seed=self.seed,
+            secondary=self.secondary,
+            weights=self._weights,
+            reference=self._reference,
+        )
 
     # ------------------------------------------------------------------ construction
 
@@ -234,13 +256,29 @@ class RobustSolver(IKSolver):
         check_option_names(cls.name, options, _OPTIONS)
         return cls(chain, **options)
 
-    def _for_tracking(self, max_joint_step: float) -> RobustSolver:
-        """A copy for warm-started path tracking: no wrapping, no restarts, steps ≤ ``max_joint_step``."""
+    @property
+    def joints(self) -> JointSpace:
+        """The joint-space layer of this solver (limits, wrapping, sampling)."""
+        return self.problem.joints
+
+    def for_tracking(self, max_joint_step: float) -> RobustSolver:
+        """A copy for warm-started path tracking: no wrapping, no restarts, steps ≤ ``max_joint_step``.
+
+        Args:
+            max_joint_step: Largest change of any joint per iteration [rad or m].
+
+        Returns:
+            The copy (this solver is unchanged).
+        """
         clone = copy.copy(self)
-        clone._plan = self._plan.without_wrapping()
-        clone.max_restarts = 0
-        clone.max_step = min(self.max_step, max_joint_step)
+        clone.problem = self.problem.for_tracking(max_joint_step)
+        clone._plan = clone.problem.joints
+        clone.max_restarts = clone.problem.max_restarts
+        clone.max_step = clone.problem.max_step
         return clone
+
+    # The name path IK used before ``for_tracking`` was public.
+    _for_tracking = for_tracking
 
     def _objective(self, q_rest: ArrayLike | None, n: int) -> tuple[FloatArray | None, FloatArray | None]:
         """Diagonal weights W and reference r of the null-space objective ½(θ − r)ᵀW(θ − r)."""
@@ -592,7 +630,8 @@ class RobustSolver(IKSolver):
             Results of batch shape ``(N,)``; ``iterations`` counts the iterations per target,
             summed over its restarts.
         """
-        return BatchRun(self, np.asarray(T_base_target, dtype=np.float64), q0).run()
+        targets = np.asarray(T_base_target, dtype=np.float64)
+        return BatchRun(self.problem, self.chain, self.name, targets, q0, self._search).run()
 
 
 # ---------------------------------------------------------------------------- helpers

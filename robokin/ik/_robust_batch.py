@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -15,7 +16,12 @@ from ._tolerances import FAR_REFERENCE, PROGRESS, REFINE_STEP
 from ._velocity import _potential_step
 
 if TYPE_CHECKING:
-    from ._robust import RobustSolver
+    from .._chain import Chain
+    from ._base import IKResult
+    from ._problem import LMProblem
+
+    #: The single-target search a batch hands its last few targets to (``RobustSolver._search``).
+    Search = Callable[..., IKResult]
 
 __all__ = ["BatchRun"]
 
@@ -29,7 +35,7 @@ _MAX_PARALLEL = 8
 
 
 class BatchRun:
-    """State of one vectorised :meth:`RobustSolver.solve_batch` call.
+    """State of one vectorised :meth:`RobustSolver.solve_batch` call on an :class:`LMProblem`.
 
     The run advances *rows*, each an attempt at one target; a target starts with one row. When
     a row stalls and its target has restarts left, the row is reseeded at random and the
@@ -38,12 +44,23 @@ class BatchRun:
     rows converges, or when its restarts are spent and its last row has stalled.
     """
 
-    def __init__(self, solver: RobustSolver, targets: FloatArray, q0: FloatArray | None) -> None:
-        plan = solver._plan
+    def __init__(
+        self,
+        problem: LMProblem,
+        chain: Chain,
+        name: str,
+        targets: FloatArray,
+        q0: FloatArray | None,
+        search: Search,
+    ) -> None:
+        plan = problem.joints
         count = targets.shape[0]
-        self.solver = solver
+        self.problem = problem
+        self.chain = chain
+        self.name = name
+        self.search = search
         self.plan = plan
-        self.rng = restart_generator(solver.seed)
+        self.rng = restart_generator(problem.seed)
         self.targets = targets
         self.positions = targets[:, :3, 3]
         if q0 is None:
@@ -66,10 +83,10 @@ class BatchRun:
         self.row_best = np.full(count, np.inf)
         self.row_stall = np.zeros(count, dtype=np.int64)
         self.row_iterations = np.zeros(count, dtype=np.int64)
-        self.deadline = None if solver.timeout is None else time.perf_counter() + solver.timeout
+        self.deadline = None if problem.timeout is None else time.perf_counter() + problem.timeout
 
     def run(self) -> IKBatchResult:
-        solver = self.solver
+        problem = self.problem
         while self.row_target.size:
             if self.deadline is not None and time.perf_counter() > self.deadline:
                 break
@@ -78,10 +95,10 @@ class BatchRun:
                 break
             self._iterate()
         q = np.where(self.converged[:, None], self.q, self.best_q)
-        if solver.secondary is not None and self.converged.any():
+        if problem.secondary is not None and self.converged.any():
             q = self._refine(q)
         q = self.plan.canonical(q, self.reference)
-        tips = solver.chain.fk(q)
+        tips = self.chain.fk(q)
         position_error, orientation_error = pose_errors(tips, self.targets)
         ok = self._meets_tolerance(tips, np.arange(q.shape[0]))
         ok &= np.all((q >= self.plan.lower) & (q <= self.plan.upper), axis=1)
@@ -91,7 +108,7 @@ class BatchRun:
             position_error=position_error,
             orientation_error=orientation_error,
             iterations=self.iterations,
-            solver=solver.name,
+            solver=self.name,
         )
 
     def _keep_rows(self, keep: Any) -> None:
@@ -102,11 +119,11 @@ class BatchRun:
         self.row_iterations = self.row_iterations[keep]
 
     def _iterate(self) -> None:
-        solver = self.solver
+        problem = self.problem
         targets, q = self.row_target, self.row_q
-        tip, jac = solver.chain.fk_jacobian(q)
+        tip, jac = self.chain.fk_jacobian(q)
         twist, err_w, err_p = self._errors(targets, tip)
-        done = (err_w <= solver.orientation_tolerance) & (err_p <= solver.position_tolerance)
+        done = (err_w <= problem.orientation_tolerance) & (err_p <= problem.position_tolerance)
         if done.any():
             # A target may converge in several rows at once: any of them will do.
             finished = targets[done]
@@ -119,7 +136,7 @@ class BatchRun:
             tip, jac, twist = tip[keep], jac[keep], twist[:, keep]
             if targets.size == 0:
                 return
-        e = (twist[solver._rows] * solver._row_scale[:, None]).T  # (k, m)
+        e = (twist[problem.rows] * problem.row_scale[:, None]).T  # (k, m)
         energy = 0.5 * np.einsum("km,km->k", e, e)
         np.minimum.at(self.best_energy, targets, energy)
         improved = energy <= self.best_energy[targets]
@@ -127,16 +144,17 @@ class BatchRun:
         progress = energy < self.row_best * (1.0 - PROGRESS)
         self.row_best = np.where(progress, energy, self.row_best)
         self.row_stall = np.where(progress, 0, self.row_stall + 1)
-        give_up = (self.row_stall >= solver.stall_iterations) | (self.row_iterations >= solver.max_iterations)
+        stalled = self.row_stall >= problem.stall_iterations
+        give_up = stalled | (self.row_iterations >= problem.max_iterations)
         step_rows = ~give_up
         j = self._task_jacobians(tip[step_rows], jac[step_rows])
         moving = np.flatnonzero(step_rows)
         if moving.size:
-            lam = solver.damping * energy[moving] + solver.min_damping
+            lam = problem.damping * energy[moving] + problem.min_damping
             e_m = e[moving]
             step = damped_step_batch(j, e_m, lam)
             biggest = np.abs(step).max(axis=1)
-            step *= np.minimum(1.0, solver.max_step / np.maximum(biggest, 1e-300))[:, None]
+            step *= np.minimum(1.0, problem.max_step / np.maximum(biggest, 1e-300))[:, None]
             self.row_q[moving] = self._advance(q[moving], step, j, e_m, lam)
             self.row_iterations[moving] += 1
             np.add.at(self.iterations, targets[moving], 1)
@@ -145,9 +163,9 @@ class BatchRun:
 
     def _restart(self, rows: Any) -> None:
         """Reseed stalled rows whose targets have restarts left; drop the others."""
-        solver = self.solver
+        problem = self.problem
         targets = self.row_target[rows]
-        left = solver.max_restarts - self.restarts[targets]
+        left = problem.max_restarts - self.restarts[targets]
         # Rows of the same target share its budget: number them within their target.
         order = np.argsort(targets, kind="stable")
         sorted_targets = targets[order]
@@ -172,7 +190,7 @@ class BatchRun:
         # rows are left: a vectorised iteration costs about the same for a few rows as for
         # a few hundred.
         parallel = min(_MAX_PARALLEL, -(-_FILL_ROWS // max(self.row_target.size, 1)))
-        spare = np.minimum(parallel - counts, solver.max_restarts - self.restarts)
+        spare = np.minimum(parallel - counts, problem.max_restarts - self.restarts)
         spare = np.where(self.open & (counts > 0), np.maximum(spare, 0), 0)
         grow = np.unique(targets[reseed])
         extra = np.repeat(grow, spare[grow])
@@ -187,12 +205,11 @@ class BatchRun:
 
     def _finish_one_by_one(self) -> None:
         """Hand the last few rows to the scalar search, which has far less overhead per step."""
-        solver = self.solver
         targets = np.unique(self.row_target)
         for t in targets.tolist():
             rows = np.flatnonzero(self.row_target == t)
             seed = self.row_q[rows[np.argmin(self.row_best[rows])]]
-            result = solver._search(
+            result = self.search(
                 tuple(self.targets[t, :3].ravel().tolist()),
                 seed,
                 self.rng,
@@ -214,16 +231,16 @@ class BatchRun:
     def _meets_tolerance(self, tips: FloatArray, targets: Any) -> Any:
         """``(k,)`` whether ``(k, 4, 4)`` tip poses meet the tolerances of ``targets``."""
         _, err_w, err_p = self._errors(targets, tips)
-        solver = self.solver
-        return (err_w <= solver.orientation_tolerance) & (err_p <= solver.position_tolerance)
+        problem = self.problem
+        return (err_w <= problem.orientation_tolerance) & (err_p <= problem.position_tolerance)
 
     def _errors(self, targets: Any, tip: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Error twists ``(6, k)`` (unscaled) and constrained error norms against ``targets``."""
         target = self.targets[targets]
         w = rotation_error_batch(tip[:, :3, :3], target[:, :3, :3])
         v = (target[:, :3, 3] - tip[:, :3, 3]).T
-        mask = self.solver.mask
-        if self.solver._full:
+        mask = self.problem.mask
+        if self.problem.full:
             err_w = np.sqrt((w * w).sum(axis=0))
             err_p = np.sqrt((v * v).sum(axis=0))
         else:
@@ -241,8 +258,8 @@ class BatchRun:
         out[:, 3] = jv[:, 0] - (p[:, 1] * jw[:, 2] - p[:, 2] * jw[:, 1])
         out[:, 4] = jv[:, 1] - (p[:, 2] * jw[:, 0] - p[:, 0] * jw[:, 2])
         out[:, 5] = jv[:, 2] - (p[:, 0] * jw[:, 1] - p[:, 1] * jw[:, 0])
-        out[:, 3:] *= self.solver._inv_length
-        return out if self.solver._full else out[:, self.solver._rows]
+        out[:, 3:] *= self.problem.inv_length
+        return out if self.problem.full else out[:, self.problem.rows]
 
     def _advance(
         self, q: FloatArray, step: FloatArray, j: FloatArray, e: FloatArray, lam: FloatArray
@@ -268,7 +285,7 @@ class BatchRun:
         Each round freezes the newly violating joints at their limits and re-solves the rows
         that had a new violation, so later rounds touch fewer and fewer rows.
         """
-        plan, solver = self.plan, self.solver
+        plan, problem = self.plan, self.problem
         lower, upper = plan.lower, plan.upper
         violated = (new < lower) | (new > upper)
         rows = np.flatnonzero(violated.any(axis=1))
@@ -284,7 +301,7 @@ class BatchRun:
             residual = e[rows] - np.einsum("kmn,kn->km", j_r, fixed_move)
             sub = damped_step_batch(j_r * free[:, None, :], residual, lam[rows]) * free
             biggest = np.abs(sub).max(axis=1)
-            sub *= np.minimum(1.0, solver.max_step / np.maximum(biggest, 1e-300))[:, None]
+            sub *= np.minimum(1.0, problem.max_step / np.maximum(biggest, 1e-300))[:, None]
             candidate = np.where(frozen, q_r + fixed_move, plan.wrap(q_r + sub))
             new[rows] = candidate
             again = ((candidate < lower) | (candidate > upper)) & free
@@ -296,8 +313,8 @@ class BatchRun:
 
     def _refine(self, q: FloatArray) -> FloatArray:
         """Batched null-space refinement of the converged targets (see :meth:`RobustSolver._refine`)."""
-        solver, plan = self.solver, self.plan
-        weights, reference = solver._weights, solver._reference
+        problem, plan = self.problem, self.plan
+        weights, reference = problem.weights, problem.reference
         if weights is None or reference is None:
             return q
         q = q.copy()
@@ -306,15 +323,15 @@ class BatchRun:
         best = current.copy()
         w_inv = 1.0 / weights
         moving = np.ones(idx.size, dtype=bool)
-        for _ in range(solver.max_iterations):
+        for _ in range(problem.max_iterations):
             if not moving.any() or (self.deadline is not None and time.perf_counter() > self.deadline):
                 break
             sel = np.flatnonzero(moving)
-            tip, jac = solver.chain.fk_jacobian(current[sel])
+            tip, jac = self.chain.fk_jacobian(current[sel])
             twist, err_w, err_p = self._errors(idx[sel], tip)
-            ok = (err_w <= solver.orientation_tolerance) & (err_p <= solver.position_tolerance)
+            ok = (err_w <= problem.orientation_tolerance) & (err_p <= problem.position_tolerance)
             best[sel[ok]] = current[sel[ok]]
-            e = (twist[solver._rows] * solver._row_scale[:, None]).T
+            e = (twist[problem.rows] * problem.row_scale[:, None]).T
             j = self._task_jacobians(tip, jac)
             gradient = weights * np.clip(reference - current[sel], -FAR_REFERENCE, FAR_REFERENCE)
             step, null_move = _potential_step(j, e, w_inv, gradient)
@@ -323,12 +340,12 @@ class BatchRun:
                 step, null_move = _potential_step(j, e, np.where(blocked, 0.0, w_inv), gradient)
             settled = ok & (np.abs(null_move).max(axis=1) <= REFINE_STEP)
             biggest = np.abs(step).max(axis=1)
-            step *= np.minimum(1.0, solver.max_step / np.maximum(biggest, 1e-300))[:, None]
+            step *= np.minimum(1.0, problem.max_step / np.maximum(biggest, 1e-300))[:, None]
             current[sel] = plan.admit(current[sel] + step)
             moving[sel[settled]] = False
             self.iterations[idx[sel]] += 1
         # Keep the last iterate where it still meets the tolerances.
-        ok = self._meets_tolerance(solver.chain.fk(current), idx)
+        ok = self._meets_tolerance(self.chain.fk(current), idx)
         best[ok] = current[ok]
         q[idx] = best
         return q
