@@ -13,7 +13,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 API = ROOT / "docs" / "api"
-PUBLIC = ("robokin", "robokin.ik", "robokin.robots", "robokin.viz")
+PUBLIC = ("robokin", "robokin.ik", "robokin.paths", "robokin.robots", "robokin.viz")
 
 
 def _documented() -> set[str]:
