@@ -652,3 +652,14 @@ def test_links_lists_the_tree_of_a_file(capsys: pytest.CaptureFixture[str]) -> N
     missing = _main(["links", str(ROOT / "no-such-file.urdf")], capsys)
     assert missing.returncode == 2
     assert "not found" in missing.stderr
+
+
+def test_library_messages_are_worded_with_flags(capsys: pytest.CaptureFixture[str]) -> None:
+    run = _main(["fk", str(TOOL_URDF), "0", "0", "0"], capsys)
+    assert run.returncode == 2
+    assert "pass --tip LINK with one of 'tool_tip', 'camera'" in run.stderr
+    assert "tip=" not in run.stderr
+    from robokin.cli._common import cli_wording
+
+    assert cli_wording("pass package_dirs={'ur_description': ...}") == "pass --package ur_description=DIR"
+    assert cli_wording("or pass base=...") == "or pass --base LINK"

@@ -23,7 +23,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from ..errors import RobokinError
-from ._common import EXIT_USAGE, CommandError, Parser
+from ._common import EXIT_USAGE, CommandError, Parser, cli_wording
 
 __all__ = ["COMMANDS", "Command", "CommandError", "main"]
 
@@ -129,7 +129,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             # The reader of our output went away (e.g. `| head`): stop quietly.
             os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
             return 1
-        message = " ".join(str(exc).split()) or type(exc).__name__
+        message = cli_wording(" ".join(str(exc).split())) or type(exc).__name__
         err.write(f"robokin {args.command}: error: {message}\n")
         return EXIT_USAGE
     except KeyboardInterrupt:

@@ -41,6 +41,25 @@ LIMIT_SLACK = 1e-9
 _NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
 
 
+# Library messages name Python arguments; on the command line they are flags.
+_FLAG_WORDING = (
+    (re.compile(r"\btip=\.\.\."), "--tip LINK"),
+    (re.compile(r"\btip=('[^']*')"), r"--tip \1"),
+    (re.compile(r"\bbase=\.\.\."), "--base LINK"),
+    (re.compile(r"\bbase=('[^']*')"), r"--base \1"),
+    (re.compile(r"package_dirs=\{'([^']+)': \.\.\.\}"), r"--package \1=DIR"),
+    (re.compile(r"\bpackage_dirs\b"), "--package"),
+    (re.compile(r"\bT_base_target\b"), "the target"),
+)
+
+
+def cli_wording(message: str) -> str:
+    """A library message with its Python argument names replaced by the command-line flags."""
+    for pattern, flag in _FLAG_WORDING:
+        message = pattern.sub(flag, message)
+    return message
+
+
 class CommandError(RobokinError):
     """A command-line request that cannot be carried out (one line on stderr, exit status 2)."""
 

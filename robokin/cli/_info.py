@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import TextIO
 
-from ._common import Parser, digits_argument, load, num, robot_arguments, row, table
+from ._common import Parser, cli_wording, digits_argument, load, num, robot_arguments, row, table
 
 
 def configure(p: Parser) -> None:
@@ -42,5 +42,5 @@ def run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     for match in chain.solver_report():
         out.write(f"  {match.name:14s} {'matched' if match.matched else 'no':8s} {match.reason}\n")
     for warning in chain.warnings:
-        out.write(f"warning: {warning}\n")
+        out.write(f"warning: {cli_wording(warning)}\n")
     return 0

@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 from typing import TextIO
 
-from ._common import Parser, robot_arguments, robot_source
+from ._common import Parser, cli_wording, robot_arguments, robot_source
 
 
 def configure(p: Parser) -> None:
@@ -28,5 +28,5 @@ def run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     leaves = ", ".join(structure.leaves) or "none"
     out.write(f"roots: {', '.join(structure.roots)}   leaves (candidate --tip): {leaves}\n")
     for warning in structure.warnings:
-        out.write(f"warning: {warning}\n")
+        out.write(f"warning: {cli_wording(warning)}\n")
     return 0
