@@ -13,7 +13,9 @@ from ._compute import TILE, CollisionTest, manipulability
 from ._errors import MapFormatError, MissingDependencyError
 from ._grid import VoxelGrid, approach_orientations, capability_orientations, reach_sphere, so3_grid
 from ._map import FORMAT_NAME, FORMAT_VERSION, ReachabilityMap
+from ._placement import BasePlacement, best_base_placements
 from ._run import LOCAL_CLUSTER_MIN_SOLVES, MAP_MAX_RESTARTS, TARGETS_PER_CHUNK, reachability_map
+from ._view import show_map
 
 __all__ = [
     "FORMAT_NAME",
@@ -22,15 +24,18 @@ __all__ = [
     "MAP_MAX_RESTARTS",
     "TARGETS_PER_CHUNK",
     "TILE",
+    "BasePlacement",
     "CollisionTest",
     "MapFormatError",
     "MissingDependencyError",
     "ReachabilityMap",
     "VoxelGrid",
     "approach_orientations",
+    "best_base_placements",
     "capability_orientations",
     "manipulability",
     "reach_sphere",
     "reachability_map",
+    "show_map",
     "so3_grid",
 ]

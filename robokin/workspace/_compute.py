@@ -90,9 +90,9 @@ class ChunkResult:
 def manipulability(chain: Chain, q: FloatArray) -> FloatArray:
     """Yoshikawa's manipulability of configurations: the product of the Jacobian's singular values.
 
-    That is √det(J Jᵀ) for n ≥ 6 joints and √det(JᵀJ) for fewer, with J the body Jacobian
-    (rows ω [rad/s] and v [m/s]; the same value as for the Jacobian of the tip point in base
-    axes, and independent of where the base frame is).
+    That is √det(J Jᵀ) for n ≥ 6 joints (|det J| for n = 6) and √det(JᵀJ) for fewer, with J
+    the 6 × n Jacobian in world axes (rows ω [rad/s] and v [m/s] of the tip point; the body
+    Jacobian gives the same value, and neither depends on where the base frame is).
 
     Args:
         chain: The chain.
@@ -103,9 +103,12 @@ def manipulability(chain: Chain, q: FloatArray) -> FloatArray:
     """
     if q.shape[0] == 0:
         return np.zeros(0)
-    jac = chain.jacobian(q, frame="body")
-    sigma = np.linalg.svd(jac, compute_uv=False)
-    return np.asarray(np.prod(sigma, axis=-1))
+    jac = chain.jacobian(q, frame="world")
+    n = jac.shape[-1]
+    if n == 6:
+        return np.asarray(np.abs(np.linalg.det(jac)))
+    gram = jac @ np.swapaxes(jac, -1, -2) if n > 6 else np.swapaxes(jac, -1, -2) @ jac
+    return np.asarray(np.sqrt(np.maximum(np.linalg.det(gram), 0.0)))
 
 
 def tile_seed(seed: int, tile: int) -> int:

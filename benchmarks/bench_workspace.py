@@ -1,0 +1,216 @@
+"""Reachability maps: throughput in-process and on Dask, a full UR5 map, driver memory.
+
+1. **throughput**: the same targets (a box of voxels in the UR5's reach × SO(3) orientations)
+   solved (a) by the single-process batched closed-form solver alone
+   (``solve_all_batch`` in blocks of 4096 targets: the baseline), (b) by ``reachability_map``
+   in-process (which also filters limits, computes manipulability and assembles the map),
+   and (c) by ``reachability_map`` on local Dask clusters of 1 and 2 worker processes
+   (started before timing). Medians over ``--repeat`` runs, measured in the same run.
+2. **full**: the UR5 map at 5 cm with 64 orientations, default settings (a local cluster of
+   one worker per core), wall time including the cluster's start and stop.
+3. **memory**: the driver's peak traced memory (``tracemalloc``) minus the result arrays, for
+   maps of growing voxel counts, in-process and on a 2-worker cluster.
+
+Run from the repository root::
+
+    python benchmarks/bench_workspace.py [--only throughput|full|memory] [--repeat 3] [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import os
+import statistics
+import time
+import tracemalloc
+from typing import Any
+
+import numpy as np
+
+from robokin import robots
+from robokin.ik._dispatch import resolve_solver
+from robokin.workspace import reachability_map, so3_grid
+from robokin.workspace._compute import manipulability
+
+try:
+    from benchmarks._common import table
+except ImportError:  # run as a script from another folder
+    from _common import table  # type: ignore[no-redef]
+
+
+def _cluster(workers: int) -> tuple[Any, Any]:
+    import distributed
+
+    cluster = distributed.LocalCluster(
+        n_workers=workers,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=None,
+        silence_logs=logging.ERROR,
+    )
+    return cluster, distributed.Client(cluster)
+
+
+def _box_targets(chain: Any, bounds: np.ndarray, resolution: float, orientations: int) -> np.ndarray:
+    from robokin.workspace import VoxelGrid
+
+    grid = VoxelGrid.from_bounds(bounds, resolution)
+    centers = grid.centers()
+    R = so3_grid(orientations)
+    T = np.tile(np.eye(4), (centers.shape[0], orientations, 1, 1))
+    T[:, :, :3, :3] = R[None]
+    T[:, :, :3, 3] = centers[:, None]
+    return T.reshape(-1, 4, 4)
+
+
+def throughput(repeat: int, quick: bool) -> None:
+    ur5 = robots.load("ur5")
+    m = 32 if quick else 64
+    # A box well inside the reach ball (no voxel is skipped), so every map solves every target.
+    bounds = (
+        np.array([[0.1, 0.5], [-0.3, 0.3], [-0.1, 0.3]])
+        if quick
+        else np.array([[0.1, 0.6], [-0.4, 0.4], [-0.1, 0.4]])
+    )
+    res = 0.05
+    targets = _box_targets(ur5, bounds, res, m)
+    solver = resolve_solver(ur5, "auto", {})
+
+    def baseline() -> None:
+        for s in range(0, targets.shape[0], 4096):
+            solver.solve_all_batch(targets[s : s + 4096])
+
+    def baseline_manip() -> None:
+        for s in range(0, targets.shape[0], 4096):
+            b = solver.solve_all_batch(targets[s : s + 4096])
+            ok = b.valid & b.within_limits
+            manipulability(ur5, b.q[ok])
+
+    def timed(fn: Any) -> float:
+        fn()  # warm-up
+        samples = []
+        for _ in range(repeat):
+            t = time.perf_counter()
+            fn()
+            samples.append(time.perf_counter() - t)
+        return statistics.median(samples)
+
+    n = targets.shape[0]
+    rows = []
+    t_base = timed(baseline)
+    rows.append(["solve_all_batch (baseline)", 1, f"{n / t_base:,.0f}", "1.00", ""])
+    t_bm = timed(baseline_manip)
+    rows.append(["solve_all_batch + manipulability", 1, f"{n / t_bm:,.0f}", f"{t_base / t_bm:.2f}", ""])
+    t_proc = timed(lambda: reachability_map(ur5, res, m, bounds=bounds, client="process"))
+    rows.append(["reachability_map in-process", 1, f"{n / t_proc:,.0f}", f"{t_base / t_proc:.2f}", ""])
+    per_worker = {}
+    for workers in (1, 2):
+        cluster, client = _cluster(workers)
+        try:
+            t = timed(lambda client=client: reachability_map(ur5, res, m, bounds=bounds, client=client))
+        finally:
+            client.close()
+            cluster.close()
+        per_worker[workers] = t
+        speedup = "" if workers == 1 else f"{per_worker[1] / t:.2f}x one worker"
+        rows.append(
+            [
+                f"reachability_map, Dask {workers} worker(s)",
+                workers,
+                f"{n / t:,.0f}",
+                f"{t_base / t:.2f}",
+                speedup,
+            ]
+        )
+    print(
+        table(
+            f"UR5, {n:,} targets ({n // m} voxels x {m} orientations), medians of {repeat}; "
+            f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores",
+            ["run", "workers", "solves/s", "vs baseline (1 process)", "scaling"],
+            rows,
+        )
+    )
+    print(f"per-worker throughput on 1 worker vs baseline: {t_base / per_worker[1]:.2f}")
+
+
+def full(quick: bool) -> None:
+    ur5 = robots.load("ur5")
+    res, m = (0.1, 32) if quick else (0.05, 64)
+    t = time.perf_counter()
+    rmap = reachability_map(ur5, res, m, client="local", progress=False)
+    wall = time.perf_counter() - t
+    info = rmap.info
+    print(
+        table(
+            f"UR5 map at {res * 100:g} cm x {m} orientations (load average {os.getloadavg()[0]:.1f})",
+            ["voxels", "solved voxels", "solves", "map s", "wall s (with cluster)", "solves/s", "workers"],
+            [
+                [
+                    rmap.grid.count,
+                    info["solves"] // m,
+                    f"{info['solves']:,}",
+                    f"{info['seconds']:.1f}",
+                    f"{wall:.1f}",
+                    f"{info['solves'] / info['seconds']:,.0f}",
+                    info["workers"],
+                ]
+            ],
+        )
+    )
+
+
+def memory(quick: bool) -> None:
+    ur5 = robots.load("ur5")
+    resolutions = (0.2, 0.14, 0.1) if quick else (0.2, 0.12, 0.08, 0.06)
+    rows = []
+    for where in ("process", "dask-2"):
+        cluster = client = None
+        if where == "dask-2":
+            cluster, client = _cluster(2)
+        try:
+            for res in resolutions:
+                tracemalloc.start()
+                rmap = reachability_map(ur5, res, 16, client="process" if client is None else client)
+                _, peak = tracemalloc.get_traced_memory()
+                tracemalloc.stop()
+                result = rmap.reached.nbytes + rmap.orientation_manipulability.nbytes
+                rows.append(
+                    [
+                        where,
+                        res,
+                        rmap.grid.count,
+                        f"{result / 1e6:.2f}",
+                        f"{peak / 1e6:.2f}",
+                        f"{(peak - result) / 1e6:.2f}",
+                    ]
+                )
+        finally:
+            if client is not None:
+                client.close()
+                cluster.close()
+    print(
+        table(
+            "driver peak traced memory, UR5 maps with 16 orientations",
+            ["where", "resolution m", "voxels", "result MB", "peak MB", "peak - result MB"],
+            rows,
+        )
+    )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--only", choices=("throughput", "full", "memory"))
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--quick", action="store_true", help="smaller problems")
+    args = parser.parse_args()
+    if args.only in (None, "throughput"):
+        throughput(args.repeat, args.quick)
+    if args.only in (None, "memory"):
+        memory(args.quick)
+    if args.only in (None, "full"):
+        full(args.quick)
+
+
+if __name__ == "__main__":
+    main()
