@@ -63,6 +63,17 @@ def test_load_passes_base_and_tip_and_caches():
         robokin.robots.load("ur5", tip="tool1")
 
 
+def test_load_collision_from_visual_is_cached_separately():
+    plain = robokin.robots.load("ur5")
+    solid = robokin.robots.load("ur5", collision_from_visual=True)
+    assert plain.collisions == ()  # the bundled files have no <collision>
+    assert solid is robokin.robots.load("ur5", collision_from_visual=True)
+    assert solid is not plain
+    assert [(c.link, c.kind) for c in solid.collisions] == [(v.link, v.kind) for v in solid.visuals]
+    with pytest.raises(robokin.InputError, match="collision_from_visual must be True or False"):
+        robokin.robots.load("ur5", collision_from_visual=1)
+
+
 def test_locate_takes_the_first_folder_with_urdfs(tmp_path):
     empty, full = tmp_path / "empty", tmp_path / "full"
     empty.mkdir()

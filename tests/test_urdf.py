@@ -1052,3 +1052,10 @@ def test_link_off_the_chain_is_recorded_for_messages():
     chain = Chain.from_urdf(GRIPPER, tip="tcp")
     assert "right_finger" in chain.metadata["urdf_links"]
     assert "right_finger" not in chain.link_names
+
+
+def test_base_below_the_tip_suggests_swapping_them():
+    with pytest.raises(URDFError, match=r"the base lies below the tip.*swap base and tip"):
+        Chain.from_urdf(GRIPPER, base="link3", tip="link1")
+    with pytest.raises(URDFError, match="going up from the tip reaches the root"):
+        Chain.from_urdf(GRIPPER, base="link3", tip="camera_link")

@@ -194,6 +194,14 @@ class Tree:
             base,
         )
 
+    def _is_below(self, link: str, ancestor: str) -> bool:
+        """Whether ``link`` lies in the subtree below ``ancestor`` (the tree has no loops)."""
+        while link in self.parent_joint:
+            link = self.parent_joint[link].parent
+            if link == ancestor:
+                return True
+        return False
+
     def path(self, base: str, tip: str) -> list[Any]:
         """The joints from ``base`` down to ``tip``, in order from the base.
 
@@ -208,6 +216,12 @@ class Tree:
         while link != base:
             joint = self.parent_joint.get(link)
             if joint is None:
+                if self._is_below(base, tip):
+                    raise self._fail(
+                        f"tip {tip!r} is not below base {base!r}: the base lies below the tip "
+                        "(a chain runs from a link down to one of its descendants); swap base and tip",
+                        tip,
+                    )
                 raise self._fail(
                     f"tip {tip!r} is not below base {base!r}: going up from the tip reaches the "
                     f"root {link!r} without passing the base; choose a tip from {base!r}'s subtree "

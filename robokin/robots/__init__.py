@@ -20,7 +20,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 from .._chain import Chain
-from ..errors import RobokinError, UnknownNameError
+from ..errors import InputError, RobokinError, UnknownNameError
 
 __all__ = ["load", "names", "path"]
 
@@ -75,6 +75,7 @@ def load(
     tip: str | None = None,
     *,
     package_dirs: Mapping[str, str | os.PathLike[str]] | None = None,
+    collision_from_visual: bool = False,
 ) -> Chain:
     """Load a bundled robot as a chain (by default ``base_link`` → ``tool0``).
 
@@ -85,25 +86,34 @@ def load(
         base: Base link (default: the root, ``base_link``).
         tip: Tip link (default: ``tool0``).
         package_dirs: As for :meth:`robokin.Chain.from_urdf`.
+        collision_from_visual: As for :meth:`robokin.Chain.from_urdf`. The bundled files have
+            no ``<collision>`` elements, so their chains have collision geometry only with
+            ``True`` (their visuals are simple boxes, cylinders and spheres).
 
     Raises:
         UnknownNameError: ``name`` is not a bundled robot, or ``base``/``tip`` not one of its links.
+        InputError: ``collision_from_visual`` is not a bool.
     """
     file = path(name)
+    if not isinstance(collision_from_visual, bool):
+        raise InputError(f"collision_from_visual must be True or False; got {collision_from_visual!r}")
     if package_dirs is not None:
-        return Chain.from_urdf(file, base, tip, package_dirs=package_dirs)
-    return _load_cached(file, base, tip)
+        return Chain.from_urdf(
+            file, base, tip, package_dirs=package_dirs, collision_from_visual=collision_from_visual
+        )
+    return _load_cached(file, base, tip, collision_from_visual)
 
 
-_LOADED: dict[tuple[Path, str | None, str | None], Chain] = {}
+_LOADED: dict[tuple[Path, str | None, str | None, object], Chain] = {}
 _LOADED_LOCK = threading.Lock()
 
 
-def _load_cached(file: Path, base: str | None, tip: str | None) -> Chain:
+def _load_cached(file: Path, base: str | None, tip: str | None, collision_from_visual: bool) -> Chain:
     # A lock, not functools.lru_cache: concurrent first loads must return one and the same chain.
-    key = (file, base, tip)
+    key = (file, base, tip, collision_from_visual)
     with _LOADED_LOCK:
         chain = _LOADED.get(key)
         if chain is None:
-            chain = _LOADED[key] = Chain.from_urdf(file, base, tip)
+            chain = Chain.from_urdf(file, base, tip, collision_from_visual=collision_from_visual)
+            _LOADED[key] = chain
     return chain
