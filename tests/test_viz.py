@@ -99,6 +99,45 @@ def objects(commands: list[dict]) -> dict[str, dict]:
     return {c["path"]: c["object"] for c in commands if c["type"] == "set_object"}
 
 
+def leaves(commands: list[dict]) -> dict[str, dict]:
+    """Every drawn object of the set_object commands, groups expanded, by its path.
+
+    A group's children are named; a child's path is its group's path, "/", its name (a robot
+    link's shapes are ``<link path>/visual_<i>``, a ghost's ``<ghost>/robot/links/<link>/…``).
+    Each entry holds the object, its material and geometry (when it has them) and ``pose``, its
+    (4, 4) pose relative to the scene node of the set_object command. Library entries are left out.
+    """
+    out: dict[str, dict] = {}
+    for c in commands:
+        if c["type"] != "set_object" or c["path"].startswith("/robokin/"):
+            continue
+        data = c["object"]
+        materials = {m["uuid"]: m for m in data.get("materials", [])}
+        geometries = {g["uuid"]: g for g in data.get("geometries", [])}
+
+        def walk(obj: dict, path: str, parent: np.ndarray) -> None:
+            pose = parent @ np.array(obj["matrix"], dtype=float).reshape(4, 4).T
+            if obj["type"] == "Group":
+                for child in obj.get("children", []):
+                    walk(child, f"{path}/{child['name']}", pose)
+                return
+            out[path] = {
+                "object": obj,
+                "material": materials.get(obj.get("material")),
+                "geometry": geometries.get(obj.get("geometry")),
+                "pose": pose,
+            }
+
+        walk(data["object"], c["path"], np.eye(4))
+    return out
+
+
+def group_poses(commands: list[dict], path: str) -> dict[str, np.ndarray]:
+    """Name → (4, 4) pose of the children of the group set at ``path`` (e.g. a ghost's links)."""
+    obj = objects(commands)[path]["object"]
+    return {c["name"]: np.array(c["matrix"], dtype=float).reshape(4, 4).T for c in obj["children"]}
+
+
 def ur5_screws() -> Chain:
     """MR Example 4.5 (UR5), space screws: a chain without visuals."""
     return Chain.from_screws(UR5_SPACE, UR5_HOME)
@@ -313,7 +352,7 @@ def test_mirroring_scale_keeps_normals_pointing_outwards(tmp_path):
     trimesh.creation.icosphere(radius=0.1).export(tmp_path / "ball.stl")
     for scale in ([1, 1, 1], [-1, 1, 1], [1, -2, 1]):
         geometry = load_mesh(str(tmp_path / "ball.stl"), scale, np.eye(4), None)[0].geometry
-        outward = np.einsum("ij,ij->i", geometry.normals, geometry.positions)
+        outward = np.einsum("ij,ij->i", geometry.normals, geometry.points)
         assert outward.min() > 0, scale
 
 
@@ -349,15 +388,15 @@ def test_every_link_is_placed_where_yourdfpy_puts_it(name):
         for link in chain.link_names:
             expected = urdf.get_transform(frame_to=link, frame_from=chain.base_link)
             np.testing.assert_allclose(placed[viewer.link_path(link)], expected, atol=1e-12, err_msg=link)
-        visuals = [p for p in objects(recorded(viewer)) if p.startswith("/meshcat/robot/")]
+        visuals = [p for p in leaves(recorded(viewer)) if p.startswith("/meshcat/robot/")]
         assert len(visuals) == len(chain.visuals)
 
 
 def test_urdf_colours_reach_the_scene(puma):
     with Viewer(puma, serve=False) as viewer:
         colors = {
-            o["materials"][0]["color"]
-            for p, o in objects(recorded(viewer)).items()
+            leaf["material"]["color"]
+            for p, leaf in leaves(recorded(viewer)).items()
             if p.startswith("/meshcat/robot")
         }
     expected = {
@@ -439,22 +478,23 @@ def test_ghosts_show_every_solution_in_distinct_colours(puma):
     with Viewer(puma, serve=False) as viewer:
         colors = viewer.show_solutions(solutions, layout="side_by_side", spacing=1.5)
         commands = recorded(viewer)
-    placed, objs = transforms(commands), objects(commands)
+    placed, objs, drawn = transforms(commands), objects(commands), leaves(commands)
     assert len(set(colors)) == 5
     for i, q in enumerate(qs):
         np.testing.assert_allclose(placed[f"/meshcat/solutions/{i}"][:3, 3], [0, 1.5 * (i + 1), 0])
+        links = group_poses(commands, f"/meshcat/solutions/{i}/robot")
         for link in puma.link_names:
-            np.testing.assert_allclose(
-                placed[f"/meshcat/solutions/{i}/robot/links/{link}"], puma.fk(q, link), atol=1e-12
-            )
-        ghost = [o for p, o in objs.items() if p.startswith(f"/meshcat/solutions/{i}/robot/")]
+            if f"links/{link}" in links:  # links without shapes have no node in a ghost
+                np.testing.assert_allclose(links[f"links/{link}"], puma.fk(q, link), atol=1e-12)
+        assert {v.link for v in puma.visuals} == {n.removeprefix("links/") for n in links}
+        ghost = [o for p, o in drawn.items() if p.startswith(f"/meshcat/solutions/{i}/robot/")]
         assert len(ghost) == len(puma.visuals)
-        hexes = {o["materials"][0]["color"] for o in ghost}
+        hexes = {o["material"]["color"] for o in ghost}
         assert len(hexes) == 1
-        assert all(o["materials"][0]["transparent"] and o["materials"][0]["opacity"] < 1 for o in ghost)
+        assert all(o["material"]["transparent"] and o["material"]["opacity"] < 1 for o in ghost)
         assert objs[f"/meshcat/solutions/{i}/label"]["object"]["type"] == "Sprite"
     all_hexes = {
-        objs[f"/meshcat/solutions/{i}/robot/links/link2/visual_0"]["materials"][0]["color"] for i in range(5)
+        drawn[f"/meshcat/solutions/{i}/robot/links/link2/visual_0"]["material"]["color"] for i in range(5)
     }
     assert len(all_hexes) == 5
 
@@ -638,10 +678,21 @@ def test_mesh_visuals_are_drawn(tmp_path):
         visuals=visuals,
     )
     with Viewer(chain, serve=False) as viewer:
-        objs = objects(recorded(viewer))
-    meshes = [o for p, o in objs.items() if p.startswith("/meshcat/robot/links/link1/")]
+        commands = recorded(viewer)
+    meshes = [o for p, o in leaves(commands).items() if p.startswith("/meshcat/robot/links/link1/")]
     assert len(meshes) == 3
-    assert all(o["geometries"][0]["type"] == "BufferGeometry" for o in meshes)
+    # each mesh is a reference to a geometry sent once to the page's library, with its data
+    library = {
+        c["path"].rsplit("/", 1)[1]: c["object"]
+        for c in commands
+        if c["path"].startswith("/robokin/library/")
+    }
+    assert len(library) == 3
+    for mesh in meshes:
+        assert mesh["geometry"]["userData"] == {"robokinShared": True}
+        stored = library[mesh["geometry"]["uuid"]]["geometries"][0]
+        assert stored["type"] == "BufferGeometry"
+        assert stored["data"]["attributes"]["position"]["array"]
 
 
 # --------------------------------------------------------------------------- the server
@@ -823,12 +874,12 @@ def test_solution_labels_come_from_the_branches_and_note_special_cases(puma):
 
 def test_frames_option_draws_a_triad_on_every_link(puma):
     with Viewer(puma, serve=False, frames=True) as viewer:
-        objs = objects(recorded(viewer))
+        drawn = leaves(recorded(viewer))
     for link in puma.link_names:
-        triad = objs[f"{viewer.link_path(link)}/frame"]
+        triad = drawn[f"{viewer.link_path(link)}/frame"]
         assert triad["object"]["type"] == "LineSegments"
     with Viewer(puma, serve=False) as plain:
-        assert not any(p.endswith("/frame") for p in objects(recorded(plain)))
+        assert not any(p.endswith("/frame") for p in leaves(recorded(plain)))
 
 
 def test_the_page_lives_under_a_secret_path(puma):

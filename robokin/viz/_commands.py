@@ -15,12 +15,15 @@ from ..typing import FloatArray
 
 __all__ = [
     "CAMERA_DIRECTION",
+    "LEGEND",
+    "LIBRARY",
     "Command",
     "animation",
     "animation_clip",
-    "camera_position",
+    "camera_view",
     "delete",
     "label_anchors",
+    "legend_entry",
     "no_animation",
     "set_object",
     "set_property",
@@ -29,8 +32,10 @@ __all__ = [
 
 Command = tuple[str, str, str, dict[str, Any]]
 
-#: Scene path of meshcat's camera object (in three.js's y-up frame, under the z-up scene).
-CAMERA = "/Cameras/default/rotated/<object>"
+#: Paths the page's hook handles itself (see ``_html``): shared geometries, legend lines, camera.
+LIBRARY = "/robokin/library"
+LEGEND = "/robokin/legend"
+CAMERA = "/robokin/camera"
 
 #: Direction from the orbit target (the base origin) to the default camera, in the base frame.
 CAMERA_DIRECTION = np.array([0.8, 0.5, 0.35]) / np.linalg.norm([0.8, 0.5, 0.35])
@@ -73,11 +78,15 @@ def no_animation() -> Command:
     return animation([], play=False, repetitions=1)
 
 
-def camera_position(size: float, distance: float) -> Command:
-    """Put the default camera ``distance · size`` from the base origin along :data:`CAMERA_DIRECTION`."""
-    world = CAMERA_DIRECTION * distance * size
-    # The camera node lives in three.js's y-up frame: (x, y, z)_three = (x, z, −y)_world.
-    return set_property(CAMERA, "position", [float(world[0]), float(world[2]), float(-world[1])])
+def camera_view(position: FloatArray, target: FloatArray) -> Command:
+    """Put the camera at ``position`` looking at (and orbiting around) ``target``, base frame [m]."""
+    view = {"position": [float(x) for x in position], "target": [float(x) for x in target]}
+    return set_property(CAMERA, "view", view)
+
+
+def legend_entry(key: str, entry: str | dict[str, Any]) -> Command:
+    """Show one legend line (a text, or ``{"text", "gradient", "low", "high"}``); ``""`` removes it."""
+    return set_property(f"{LEGEND}/{key}", "text", entry)
 
 
 def label_anchors(points: FloatArray, lift: float, gap: float, side: float) -> FloatArray:

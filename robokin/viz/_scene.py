@@ -14,20 +14,26 @@ import math
 import uuid
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import meshcat.geometry as mg
 import numpy as np
 from numpy.typing import ArrayLike
 
 __all__ = [
+    "COLORMAPS",
     "DEFAULT_RGBA",
+    "Colormap",
     "Shape",
     "box",
+    "colormap",
     "cylinder",
     "distinct_colors",
+    "group",
     "label",
+    "library_object",
     "lowered",
+    "points",
     "polyline",
     "sphere",
     "triad",
@@ -75,6 +81,9 @@ def _material(rgba: RGBA, *, vertex_colors: bool = False) -> mg.MeshPhongMateria
         transparent=translucent,
         vertexColors=vertex_colors,
         depthWrite=not translucent,  # ghosts do not hide what is behind them
+        # Translucent shapes show their outside only: three.js draws double-sided translucent
+        # shapes twice (back faces, then front), which doubles the cost of every ghost.
+        side=0 if translucent else 2,
         shininess=30,
     )
 
@@ -95,15 +104,71 @@ class Shape:
     rgba: RGBA | None
     vertex_colors: bool = False
 
+    @property
+    def shared(self) -> bool:
+        """Whether the geometry is sent once and referred to by uuid (triangle meshes)."""
+        return hasattr(self.geometry, "reference")
+
     def lower(self, override: RGBA | None = None) -> dict[str, Any]:
-        """The lowered three.js object, in ``override`` colour when given (ghosts)."""
+        """The lowered three.js object, in ``override`` colour when given (ghosts).
+
+        A shared geometry is lowered as a reference to its uuid (see :func:`library_object`).
+        """
         if override is not None:
             material = _material(override)
         elif self.vertex_colors and self.rgba is None:
             material = _material((1.0, 1.0, 1.0, 1.0), vertex_colors=True)
         else:
             material = _material(self.rgba or DEFAULT_RGBA)
-        return lowered(mg.Mesh(self.geometry, material))
+        geometry = self.geometry.reference() if self.shared else self.geometry
+        return lowered(mg.Mesh(geometry, material))
+
+
+def library_object(shape: Shape) -> dict[str, Any]:
+    """The object that carries a shared geometry's data to the page, once per scene.
+
+    The page keeps the geometry under its uuid (it draws nothing at the library's path); every
+    shape lowered by :meth:`Shape.lower` refers to it.
+    """
+    return lowered(mg.Mesh(shape.geometry, _material(DEFAULT_RGBA)))
+
+
+def group(children: Sequence[tuple[str, dict[str, Any], Any]], name: str = "") -> dict[str, Any]:
+    """One lowered three.js ``Group`` holding lowered objects as named, placed children.
+
+    A whole link (or a whole ghost) then travels in one ``set_object`` command and makes one
+    meshcat scene node, however many shapes it has: the page stays quick to build (every scene
+    node costs meshcat a control panel entry). Geometries and materials used by several
+    children are stored once (three.js refers to them by uuid).
+
+    Args:
+        children: ``(name, lowered object, (4, 4) pose in the group)`` of each child; a child
+            may itself be a group.
+        name: Name of the group object.
+    """
+    stores: dict[str, dict[str, Any]] = {k: {} for k in ("geometries", "materials", "textures", "images")}
+    objects = []
+    for child_name, data, pose in children:
+        for key, store in stores.items():
+            for item in data.get(key, ()):
+                store.setdefault(item["uuid"], item)
+        obj = dict(data["object"])
+        own = np.asarray(obj.get("matrix", np.eye(4).ravel()), dtype=float).reshape(4, 4).T
+        obj["matrix"] = [float(x) for x in (np.asarray(pose, dtype=float) @ own).T.ravel()]
+        obj["name"] = child_name
+        objects.append(obj)
+    out: dict[str, Any] = {"metadata": {"version": 4.5, "type": "Object"}}
+    out.update({key: list(store.values()) for key, store in stores.items() if store})
+    out.setdefault("geometries", [])
+    out.setdefault("materials", [])
+    out["object"] = {
+        "uuid": str(uuid.uuid4()),
+        "type": "Group",
+        "name": name,
+        "matrix": [float(x) for x in np.eye(4).ravel()],
+        "children": objects,
+    }
+    return out
 
 
 def lowered(obj: mg.Object) -> dict[str, Any]:
@@ -179,3 +244,77 @@ def label(text: str, rgba: RGBA, height: float) -> dict[str, Any]:
             "renderOrder": 10,
         },
     }
+
+
+Colormap = Literal["viridis", "plasma", "coolwarm", "red_green", "gray"]
+
+#: Built-in colour maps: anchor colours at evenly spaced values in [0, 1], interpolated linearly
+#: (viridis and plasma from a few samples of matplotlib's maps; coolwarm after Moreland).
+COLORMAPS: dict[str, tuple[tuple[float, float, float], ...]] = {
+    "viridis": (
+        (0.267, 0.005, 0.329),
+        (0.283, 0.141, 0.458),
+        (0.254, 0.265, 0.530),
+        (0.207, 0.372, 0.553),
+        (0.164, 0.471, 0.558),
+        (0.128, 0.567, 0.551),
+        (0.135, 0.659, 0.518),
+        (0.267, 0.749, 0.441),
+        (0.478, 0.821, 0.318),
+        (0.741, 0.873, 0.150),
+        (0.993, 0.906, 0.144),
+    ),
+    "plasma": (
+        (0.050, 0.030, 0.528),
+        (0.294, 0.012, 0.631),
+        (0.492, 0.012, 0.658),
+        (0.659, 0.134, 0.588),
+        (0.798, 0.280, 0.470),
+        (0.899, 0.424, 0.360),
+        (0.973, 0.586, 0.252),
+        (0.994, 0.772, 0.155),
+        (0.940, 0.975, 0.131),
+    ),
+    "coolwarm": ((0.230, 0.299, 0.754), (0.865, 0.865, 0.865), (0.706, 0.016, 0.150)),
+    "red_green": ((0.84, 0.15, 0.16), (0.95, 0.85, 0.25), (0.17, 0.63, 0.17)),
+    "gray": ((0.1, 0.1, 0.1), (0.95, 0.95, 0.95)),
+}
+
+
+def colormap(values: Any, name: str) -> Any:
+    """``(N,)`` values in [0, 1] → ``(N, 3)`` colours of the colour map ``name``.
+
+    Values outside [0, 1] are clipped. ``name`` is a key of :data:`COLORMAPS`.
+    """
+    anchors = np.asarray(COLORMAPS[name], dtype=float)
+    t = np.clip(np.asarray(values, dtype=float), 0.0, 1.0) * (len(anchors) - 1)
+    low = np.minimum(np.floor(t).astype(np.int64), len(anchors) - 2)
+    frac = (t - low)[:, None]
+    return anchors[low] * (1.0 - frac) + anchors[low + 1] * frac
+
+
+def points(centers: Any, colors: Any, size: float, opacity: float = 1.0) -> dict[str, Any]:
+    """One three.js ``Points`` object: ``(N, 3)`` centres [m], ``(N, 3)`` colours, ``size`` [m] squares.
+
+    One geometry for all points keeps 10⁵ of them light: two float32 arrays in the page, one
+    draw call. Squares are ``size`` wide at the distance of their centre (size attenuation).
+    """
+    geometry = mg.PointsGeometry(
+        np.ascontiguousarray(np.asarray(centers, dtype=np.float32).T),
+        color=np.ascontiguousarray(np.asarray(colors, dtype=np.float32).T),
+    )
+    data = lowered(mg.Points(geometry, mg.PointsMaterial()))
+    translucent = opacity < 1.0
+    data["materials"] = [
+        {
+            "uuid": data["object"]["material"],
+            "type": "PointsMaterial",
+            "size": float(size),
+            "sizeAttenuation": True,
+            "vertexColors": True,
+            "opacity": float(opacity),
+            "transparent": translucent,
+            "depthWrite": not translucent,
+        }
+    ]
+    return data

@@ -5,27 +5,29 @@ from __future__ import annotations
 import html
 import math
 import threading
+import warnings
 import weakref
 import webbrowser
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from types import TracebackType
-from typing import TYPE_CHECKING, Any, Literal, cast
+from typing import TYPE_CHECKING, Any, Literal, cast, get_args
 
 import numpy as np
 import umsgpack
 
 from .._chain import Chain
 from .._validate import as_float_array, choice, require_finite, transform_batch, vector_batch
-from ..errors import InputError, ShapeError
+from ..errors import InputError, MeshWarning, ShapeError
 from ..typing import ArrayLike, FloatArray
+from . import _camera, _drawing, _scene
 from . import _commands as cmd
-from . import _scene
 from ._commands import Command
 from ._errors import ViewerError
 from ._html import static_page
 from ._record import SceneRecord, split_path
-from ._rig import Rig, node_name, rig_for
+from ._rig import GeometryKind, Rig, StandIn, node_name, rig_for
+from ._scene import Colormap, Shape
 from ._server import ServerProcess
 from ._window import ViewerWindow
 from ._wire import encode_frame
@@ -35,7 +37,7 @@ if TYPE_CHECKING:
 
     from ..ik._base import IKResult, IKSolutions, IKTrace
 
-__all__ = ["Layout", "Viewer"]
+__all__ = ["Layout", "StandInWarning", "Viewer"]
 
 Layout = Literal["overlay", "side_by_side"]
 RGBA = tuple[float, float, float, float]
@@ -45,6 +47,32 @@ ROBOT = "/meshcat/robot"
 SOLUTIONS = "/meshcat/solutions"
 TARGETS = "/meshcat/targets"
 PATHS = "/meshcat/paths"
+ELLIPSOIDS = "/meshcat/ellipsoids"
+VOXELS = "/meshcat/voxels"
+SEGMENTS = "/meshcat/segments"
+GEOMETRY = "/meshcat/geometry"
+
+Drawing = Literal["solutions", "targets", "paths", "ellipsoids", "voxels", "segments", "geometry"]
+_DRAWINGS: dict[str, str] = {
+    "solutions": SOLUTIONS,
+    "targets": TARGETS,
+    "paths": PATHS,
+    "ellipsoids": ELLIPSOIDS,
+    "voxels": VOXELS,
+    "segments": SEGMENTS,
+    "geometry": GEOMETRY,
+}
+
+#: Default colours of ellipsoids, segments and obstacles.
+ELLIPSOID_RGBA: RGBA = (0.2, 0.55, 1.0, 0.35)
+SEGMENT_RGBA: RGBA = (1.0, 0.15, 0.15, 1.0)
+GEOMETRY_RGBA: RGBA = (0.55, 0.57, 0.62, 1.0)
+
+#: Segment rod radius, end-ball radius, and axis length of the scaled meshcat axes, as
+#: fractions of the robot's size.
+SEGMENT_RADIUS = 0.006
+SEGMENT_BALL = 2.5
+AXES_LENGTH = 0.3
 
 #: Default opacity of solution ghosts and colour of tip paths.
 GHOST_OPACITY = 0.4
@@ -59,7 +87,6 @@ LABEL_GAP = 0.095
 LEGEND_SIDE = 0.7
 GHOST_SPACING = 2.0
 TARGET_AXIS = 0.2
-CAMERA_DISTANCE = 2.1
 
 #: Seconds to wait for the server to start, and for a browser to answer a capture request.
 STARTUP_TIMEOUT = 30.0
@@ -72,6 +99,33 @@ def _translation(p: ArrayLike) -> FloatArray:
     t = np.eye(4)
     t[:3, 3] = np.asarray(p, dtype=float)
     return t
+
+
+class StandInWarning(MeshWarning):
+    """Meshes of the chain could not be found or read: the viewer draws stand-ins for them.
+
+    Attributes:
+        uris: The mesh references that could not be drawn, as written in the URDF.
+        packages: The ROS package names among them (``package://NAME/...``).
+    """
+
+    def __init__(self, stand_ins: Sequence[StandIn]) -> None:
+        self.uris = tuple(dict.fromkeys(s.uri for s in stand_ins))
+        packages = [u[len("package://") :].split("/", 1)[0] for u in self.uris if u.startswith("package://")]
+        self.packages = tuple(dict.fromkeys(packages))
+        listed = "; ".join(f"{s.uri} (link {s.link!r}: {s.reason})" for s in stand_ins)
+        if self.packages:
+            dirs = ", ".join(f"{p!r}: '/path/to/{p}'" for p in self.packages)
+            how = (
+                f"pass package_dirs={{{dirs}}} to Chain.from_urdf or robokin.robots.load "
+                f"(--package {self.packages[0]}=DIR on the command line)"
+            )
+        else:
+            how = "check the paths (relative ones start at the URDF's folder) or load the URDF from a file"
+        super().__init__(
+            f"{len(stand_ins)} mesh(es) could not be drawn and are shown as magenta stand-ins: {listed}. "
+            f"To draw them, {how}."
+        )
 
 
 def _shutdown(server: ServerProcess | None) -> None:
@@ -94,14 +148,22 @@ class Viewer:
     Chains with visual geometry (URDF boxes, cylinders, spheres and meshes read by trimesh, in the
     URDF's colours) are drawn with it, each link placed by ``chain.link_frames(q)``; chains built
     from screws are drawn as a stick-and-joint figure (a cylinder along each joint axis, sticks
-    between the joints, a triad at the tip).
+    between the joints, a triad at the tip). Each mesh is sent to the page once, however many
+    ghosts and animation frames draw it. A mesh that cannot be found or read is drawn as a
+    magenta stand-in capsule from its link's origin to the next joint, named in the page's
+    legend, and announced by a :class:`StandInWarning` (a :class:`robokin.errors.MeshWarning`).
+
+    The camera opens on the robot's reach (link frames over a few configurations within the
+    limits), with meshcat's floor grid at the base, scaled to the robot;
+    :meth:`set_camera` and :meth:`look_at` move it, and saved pages keep the view.
 
     Use it as a context manager, or call :meth:`close`; the server also stops when the viewer
     is garbage-collected or the interpreter exits, and when this process dies.
 
     Args:
         chain: The chain to show.
-        q: ``(n,)`` initial joint values [rad or m] (default zeros).
+        q: ``(n,)`` initial joint values [rad or m] (default: zeros, except the middle of the
+            limits for joints whose limits exclude 0).
         host: Address the web server binds to. Use ``"0.0.0.0"`` only to share the scene with
             other machines on purpose.
         port: TCP port, or None to let the system choose a free one (see :attr:`url`).
@@ -111,10 +173,23 @@ class Viewer:
         frames: Draw a small triad at every link frame.
         title: Title of the page (default: the robot's name, or the chain's description).
         startup_timeout: Seconds to wait for the server to start.
+        geometry: ``"visual"`` (the chain's visuals), ``"collision"`` (its collision shapes,
+            :attr:`Chain.collisions`) or ``"both"`` (collision shapes translucent over the
+            visuals). A chain without the geometry asked for is drawn as a stick figure, and
+            the legend says so.
+        max_triangles: Decimate every mesh part with more triangles than this, for display
+            only (None, the default: never). The legend states each reduction. Needs the
+            ``fast_simplification`` package.
 
     Raises:
-        ViewerError: The server did not start, or a mesh file cannot be read.
+        ViewerError: The server did not start.
         ShapeError, NonFiniteError: Bad ``q``.
+        OptionError: Unknown ``geometry``.
+        InputError: ``max_triangles`` not a positive integer.
+        MissingDependencyError: ``max_triangles`` without ``fast_simplification`` installed.
+
+    Warns:
+        StandInWarning: Meshes could not be found or read (stand-ins are drawn instead).
 
     Example:
         >>> with Viewer(chain) as viewer:               # doctest: +SKIP
@@ -136,23 +211,37 @@ class Viewer:
         frames: bool = False,
         title: str | None = None,
         startup_timeout: float = STARTUP_TIMEOUT,
+        geometry: GeometryKind = "visual",
+        max_triangles: int | None = None,
     ) -> None:
         if not isinstance(chain, Chain):
             raise InputError(f"Viewer needs a robokin Chain; got {type(chain).__name__}")
+        kind: GeometryKind = choice(geometry, "geometry", get_args(GeometryKind))
+        if max_triangles is not None and (
+            isinstance(max_triangles, bool) or not isinstance(max_triangles, int) or max_triangles < 4
+        ):
+            raise InputError(f"max_triangles must be None or an integer ≥ 4; got {max_triangles!r}")
         self._chain = chain
-        self._rig: Rig = rig_for(chain, frames=frames)
+        self._rig: Rig = rig_for(chain, frames=frames, geometry=kind, max_triangles=max_triangles)
+        self._geometry: GeometryKind = kind
+        self._library: set[str] = set()
+        self._link_colors: dict[int, RGBA] = {}
+        self._view: tuple[FloatArray, FloatArray] | None = None
         name = chain.metadata.get("robot_name")
         self._title = title if title is not None else f"robokin: {name if name else repr(chain)}"
         self._record = SceneRecord()
         self._lock = threading.Lock()
         self._closed = False
         self._animated = False
-        q0 = np.zeros(chain.dof) if q is None else self._check_q(q)
+        q0 = _camera.default_q(chain) if q is None else self._check_q(q)
+        if self._rig.stand_ins:
+            warnings.warn(StandInWarning(self._rig.stand_ins), stacklevel=2)
         self._server = ServerProcess(host, port, self._title, startup_timeout) if serve else None
         self._finalizer = weakref.finalize(self, _shutdown, self._server)
         self._node_paths = tuple(f"{ROBOT}/{node}" for node in self._rig.nodes)
-        self._draw(ROBOT, None, markers=True)
-        self._frame_camera()
+        self._draw()
+        self._send(self._legend_commands())
+        self._frame_camera(q0)
         self._q = q0
         self.display(q0)
         if open_browser:
@@ -190,6 +279,27 @@ class Viewer:
     def size(self) -> float:
         """Characteristic size of the robot [m]: its radius around the base at home."""
         return self._rig.size
+
+    @property
+    def geometry(self) -> GeometryKind:
+        """Which geometry is drawn: ``"visual"``, ``"collision"`` or ``"both"``."""
+        return self._geometry
+
+    @property
+    def stand_ins(self) -> tuple[tuple[str, str, str], ...]:
+        """``(link, mesh URI, reason)`` of every mesh drawn as a stand-in (empty when none)."""
+        return tuple((s.link, s.uri, s.reason) for s in self._rig.stand_ins)
+
+    @property
+    def legend(self) -> tuple[str, ...]:
+        """The lines of the page's legend about the robot (stand-ins, simplified meshes, notes)."""
+        return tuple(str(entry) for _, entry in self._robot_legend())
+
+    @property
+    def camera(self) -> tuple[FloatArray, FloatArray]:
+        """``(position, target)`` of the camera in the base frame [m] (copies)."""
+        assert self._view is not None  # set in __init__
+        return self._view[0].copy(), self._view[1].copy()
 
     def link_path(self, link: str) -> str:
         """Scene path of the node that follows ``link`` (``"/meshcat/robot/links/…"``).
@@ -230,22 +340,133 @@ class Viewer:
             if frames and self._server is not None:
                 self._server.send(b"".join(frames))
 
-    def _draw(self, root: str, color: RGBA | None, *, markers: bool) -> None:
-        """Send the rig's shapes under ``root`` (in ``color`` for ghosts)."""
+    def _shared(self, shapes: Sequence[Shape]) -> list[Command]:
+        """Commands that send the geometries of ``shapes`` the page has not received yet."""
         commands = []
-        for node, name, shape in self._rig.shapes:
-            path = f"{root}/{self._rig.nodes[node]}/{name}"
-            commands.append(cmd.set_object(path, shape.lower(color)))
-            commands.append(cmd.set_transform(path, shape.T_node_shape))
+        for shape in shapes:
+            uuid = str(shape.geometry.uuid)
+            if shape.shared and uuid not in self._library:
+                self._library.add(uuid)
+                commands.append(cmd.set_object(f"{cmd.LIBRARY}/{uuid}", _scene.library_object(shape)))
+        return commands
+
+    def _node_object(self, node: int, color: RGBA | None, *, markers: bool) -> dict[str, Any] | None:
+        """The group of every shape (and marker) on ``node``, in ``color`` when given; None if none."""
+        tint = color if color is not None else self._link_colors.get(node)
+        children = [
+            (name, shape.lower(tint), shape.T_node_shape) for n, name, shape in self._rig.shapes if n == node
+        ]
         if markers:
-            for node, name, obj in self._rig.markers:
-                commands.append(cmd.set_object(f"{root}/{self._rig.nodes[node]}/{name}", obj))
+            children += [(name, obj, np.eye(4)) for n, name, obj in self._rig.markers if n == node]
+        return _scene.group(children) if children else None
+
+    def _draw(self) -> None:
+        """Send the robot: its shared geometry once, then one object per node (all its shapes)."""
+        commands = self._shared([shape for _, _, shape in self._rig.shapes])
+        for k, node in enumerate(self._rig.nodes):
+            obj = self._node_object(k, None, markers=True)
+            if obj is not None:
+                commands.append(cmd.set_object(f"{ROBOT}/{node}", obj))
         self._send(commands)
 
-    def _frame_camera(self) -> None:
-        # The orbit target stays at the base origin: back off enough that an arm of radius
-        # `size` standing on its base fits in meshcat's 75° field of view.
-        self._send([cmd.camera_position(self._rig.size, CAMERA_DISTANCE)])
+    def _ghost(self, poses: FloatArray, color: RGBA) -> dict[str, Any]:
+        """One object drawing the robot at ``(K, 4, 4)`` node poses in ``color`` (a ghost).
+
+        Ghosts do not move, so each is a single scene node: its links are children placed at
+        their poses, their shapes grandchildren, the meshes references to the shared geometry.
+        """
+        children = []
+        for k, node in enumerate(self._rig.nodes):
+            obj = self._node_object(k, color, markers=False)
+            if obj is not None:
+                children.append((node, obj, poses[k]))
+        return _scene.group(children)
+
+    def _robot_legend(self) -> list[tuple[str, str]]:
+        entries = []
+        for i, s in enumerate(self._rig.stand_ins):
+            what = "" if s.geometry == "visual" else f" {s.geometry}"
+            entries.append((f"robot/stand-in/{i:03d}", f"magenta stand-in{what}: link {s.link}: {s.reason}"))
+        for i, (uri, before, after) in enumerate(self._rig.simplified):
+            entries.append(
+                (f"robot/simplified/{i:03d}", f"{uri} simplified for display: {before} → {after} triangles")
+            )
+        for i, note in enumerate(self._rig.notes):
+            entries.append((f"robot/note/{i:03d}", note))
+        return entries
+
+    def _legend_commands(self) -> list[Command]:
+        return [cmd.legend_entry(key, text) for key, text in self._robot_legend()]
+
+    def _frame_camera(self, q: FloatArray) -> None:
+        """Fit the view to the robot's reach; put the grid (and axes) at the base, sized to it."""
+        size = self._rig.size
+        centre, radius = _camera.reach_sphere(self._rig, _camera.sample_q(self._chain, q, size))
+        self._reach = (centre, radius)
+        position = centre + cmd.CAMERA_DIRECTION * _camera.fit_distance(radius)
+        axes = np.diag([AXES_LENGTH * size / 0.5] * 3 + [1.0])
+        self._send(
+            [cmd.set_transform("/Grid", _camera.grid_transform(size)), cmd.set_transform("/Axes", axes)]
+        )
+        self.set_camera(position, centre)
+
+    # ------------------------------------------------------------------ camera
+
+    def set_camera(self, position: ArrayLike, target: ArrayLike) -> None:
+        """Place the camera at ``position``, looking at ``target`` (the point it orbits around).
+
+        The view is recorded: pages that connect later and saved HTML open on it.
+
+        Args:
+            position: ``(3,)`` camera position in the base frame [m].
+            target: ``(3,)`` point looked at, in the base frame [m].
+
+        Raises:
+            ShapeError, NonFiniteError: Not finite ``(3,)`` points.
+            InputError: ``position`` and ``target`` coincide.
+        """
+        eye, centre = _drawing.point(position, "position"), _drawing.point(target, "target")
+        if np.linalg.norm(eye - centre) <= 1e-9 * max(1.0, float(np.abs(centre).max())):
+            raise InputError("the camera position must differ from its target")
+        self._send([cmd.camera_view(eye, centre)])
+        self._view = (eye, centre)
+
+    def look_at(
+        self,
+        target: ArrayLike | None = None,
+        *,
+        direction: ArrayLike | None = None,
+        distance: float | None = None,
+    ) -> tuple[FloatArray, FloatArray]:
+        """Point the camera at ``target`` from ``direction``, ``distance`` away.
+
+        Args:
+            target: ``(3,)`` point [m] in the base frame (default: the centre of the robot's reach).
+            direction: ``(3,)`` direction from the target towards the camera (any length;
+                default: the opening view's, from the front right and above).
+            distance: Camera distance from the target [m] (default: the distance at which the
+                robot's reach fits the view).
+
+        Returns:
+            The camera's ``(position, target)``.
+
+        Raises:
+            ShapeError, NonFiniteError: Bad points.
+            InputError: A zero ``direction`` or a non-positive ``distance``.
+        """
+        centre = self._reach[0] if target is None else _drawing.point(target, "target")
+        if direction is None:
+            unit = cmd.CAMERA_DIRECTION
+        else:
+            d = _drawing.point(direction, "direction")
+            if np.linalg.norm(d) == 0:
+                raise InputError("direction must be a non-zero (3,) vector")
+            unit = d / np.linalg.norm(d)
+        far = _camera.fit_distance(self._reach[1]) if distance is None else float(distance)
+        if not (math.isfinite(far) and far > 0):
+            raise InputError(f"distance must be a positive length [m]; got {distance}")
+        self.set_camera(centre + far * unit, centre)
+        return self.camera
 
     def _check_q(self, q: ArrayLike) -> FloatArray:
         n = self._chain.dof
@@ -336,13 +557,10 @@ class Viewer:
         for i, color in enumerate(colors):
             root = self.solution_path(i)
             ghost: RGBA = (color[0], color[1], color[2], float(opacity))
-            self._draw(f"{root}/robot", ghost, markers=False)
             offset = _translation((0.0, (i + 1) * step, 0.0)) if form == "side_by_side" else np.eye(4)
-            commands = [cmd.set_transform(root, offset)]
-            commands += [
-                cmd.set_transform(f"{root}/robot/{node}", poses[i, k])
-                for k, node in enumerate(self._rig.nodes)
-            ]
+            commands = self._shared([shape for _, _, shape in self._rig.shapes])
+            commands.append(cmd.set_object(f"{root}/robot", self._ghost(poses[i], ghost)))
+            commands.append(cmd.set_transform(root, offset))
             label = _scene.label(texts[i], color, LABEL_HEIGHT * self._rig.size)
             commands.append(cmd.set_object(f"{root}/label", label))
             commands.append(cmd.set_transform(f"{root}/label", _translation(anchors[i])))
@@ -434,26 +652,233 @@ class Viewer:
         self._send([cmd.set_object(f"{PATHS}/{node_name(name)}", _scene.polyline(pts, rgba))])
         return pts.copy()
 
-    def clear(self, what: Literal["solutions", "targets", "paths", "all"] = "all") -> None:
-        """Remove ghosts, targets and/or paths (the robot stays).
+    def clear(self, what: Drawing | Literal["all"] = "all") -> None:
+        """Remove ghosts, targets, paths, ellipsoids, voxels, segments and/or geometry (the robot stays).
 
         Raises:
             OptionError: Unknown ``what``.
         """
-        kinds: dict[str, tuple[str, ...]] = {"solutions": (SOLUTIONS,), "targets": (TARGETS,)}
-        kinds |= {"paths": (PATHS,), "all": (SOLUTIONS, TARGETS, PATHS)}
-        self._send([cmd.delete(p) for p in kinds[choice(what, "what", tuple(kinds))]])
+        form = choice(what, "what", (*_DRAWINGS, "all"))
+        kinds = tuple(_DRAWINGS) if form == "all" else (form,)
+        commands = [cmd.delete(_DRAWINGS[k]) for k in kinds]
+        if "voxels" in kinds:
+            commands.append(cmd.delete(f"{cmd.LEGEND}/voxels"))
+        self._send(commands)
 
-    def set_visible(
-        self, visible: bool, what: Literal["robot", "solutions", "targets", "paths"] = "robot"
-    ) -> None:
-        """Show or hide the robot, the ghosts, the targets or the paths.
+    def set_visible(self, visible: bool, what: Drawing | Literal["robot"] = "robot") -> None:
+        """Show or hide the robot, or one kind of drawing (``"solutions"``, ``"voxels"``, …).
 
         Raises:
             OptionError: Unknown ``what``.
         """
-        paths = {"robot": ROBOT, "solutions": SOLUTIONS, "targets": TARGETS, "paths": PATHS}
+        paths = {"robot": ROBOT, **_DRAWINGS}
         self._send([cmd.set_property(paths[choice(what, "what", tuple(paths))], "visible", bool(visible))])
+
+    # ------------------------------------------------------------------ drawing primitives
+
+    def show_ellipsoid(
+        self,
+        name: str,
+        center: ArrayLike,
+        axes: ArrayLike,
+        radii: ArrayLike,
+        *,
+        rgba: RGBA = ELLIPSOID_RGBA,
+    ) -> None:
+        """Draw an ellipsoid, e.g. a manipulability ellipsoid from :meth:`Chain.ellipsoids`.
+
+        The ellipsoid is {center + axes · diag(radii) · u : ‖u‖ ≤ 1}. A zero radius (at a
+        singularity) is drawn as a flat disc, a thousandth of the largest radius thick.
+
+        Args:
+            name: Ellipsoids with different names are shown together; the same name replaces.
+            center: ``(3,)`` centre in the base frame [m].
+            axes: ``(3, 3)`` principal directions as orthonormal columns (base frame).
+            radii: ``(3,)`` semi-axis lengths along those columns [m] (or any unit you draw in).
+            rgba: Colour (red, green, blue, alpha) in [0, 1]; translucent by default.
+
+        Raises:
+            ShapeError, NonFiniteError: Bad shapes or values.
+            InputError: Non-orthonormal ``axes``, negative radii or a bad colour.
+        """
+        pose = _drawing.ellipsoid_pose(center, axes, radii)
+        shape = _scene.sphere(1.0, np.eye(4), _drawing.check_rgba(rgba))
+        path = f"{ELLIPSOIDS}/{node_name(str(name))}"
+        self._send([cmd.set_object(path, shape.lower()), cmd.set_transform(path, pose)])
+
+    def show_voxels(
+        self,
+        name: str,
+        centers: ArrayLike,
+        size: float,
+        values: ArrayLike,
+        *,
+        colormap: Colormap = "viridis",
+        title: str | None = None,
+        opacity: float = 1.0,
+    ) -> None:
+        """Draw voxels (e.g. a reachability map) as one point cloud coloured by ``values``.
+
+        All voxels share one geometry and one draw call, which keeps 10⁵ voxels light: each is
+        a square ``size`` wide facing the camera, at its centre. A legend line gives the title
+        and the colour scale from 0 to 1.
+
+        Args:
+            name: Voxel sets with different names are shown together; the same name replaces.
+            centers: ``(N, 3)`` voxel centres in the base frame [m].
+            size: Edge length of a voxel [m].
+            values: ``(N,)`` values in [0, 1] (e.g. a reachability index), mapped to colours.
+            colormap: ``"viridis"``, ``"plasma"``, ``"coolwarm"``, ``"red_green"`` or ``"gray"``.
+            title: Legend title (default: ``name``).
+            opacity: Opacity in (0, 1].
+
+        Raises:
+            ShapeError, NonFiniteError: Bad shapes or values.
+            InputError: ``size`` not positive, values outside [0, 1], opacity outside (0, 1].
+            OptionError: Unknown colour map.
+        """
+        c, colors, cmap = _drawing.voxel_colors(centers, size, values, colormap)
+        if not 0.0 < opacity <= 1.0:
+            raise InputError(f"opacity must lie in (0, 1]; got {opacity}")
+        key = node_name(str(name))
+        entry = {
+            "text": f"{name if title is None else title} ({cmap}, {len(c)} voxels of {size:g} m):",
+            "gradient": _drawing.gradient(cmap),
+            "low": "0",
+            "high": "1",
+        }
+        self._send(
+            [
+                cmd.set_object(f"{VOXELS}/{key}", _scene.points(c, colors, float(size), float(opacity))),
+                cmd.legend_entry(f"voxels/{key}", entry),
+            ]
+        )
+
+    def show_segment(
+        self, name: str, p: ArrayLike, q: ArrayLike, *, rgba: RGBA = SEGMENT_RGBA, radius: float | None = None
+    ) -> None:
+        """Draw the segment from ``p`` to ``q`` (e.g. between two closest points) with balls at its ends.
+
+        Args:
+            name: Segments with different names are shown together; the same name replaces.
+            p: ``(3,)`` start in the base frame [m].
+            q: ``(3,)`` end in the base frame [m].
+            rgba: Colour (red, green, blue, alpha) in [0, 1].
+            radius: Rod radius [m] (default: 0.6 % of the robot's size); the balls are 2.5× wider.
+
+        Raises:
+            ShapeError, NonFiniteError: Bad points.
+            InputError: A bad colour or a non-positive radius.
+        """
+        a, b = _drawing.point(p, "p"), _drawing.point(q, "q")
+        color = _drawing.check_rgba(rgba)
+        r = SEGMENT_RADIUS * self._rig.size if radius is None else float(radius)
+        if not (math.isfinite(r) and r > 0):
+            raise InputError(f"radius must be a positive length [m]; got {radius}")
+        path = f"{SEGMENTS}/{node_name(str(name))}"
+        commands = [cmd.delete(path)]
+        for end, point in (("start", a), ("end", b)):
+            ball = _scene.sphere(SEGMENT_BALL * r, np.eye(4), color)
+            commands += [
+                cmd.set_object(f"{path}/{end}", ball.lower()),
+                cmd.set_transform(f"{path}/{end}", _translation(point)),
+            ]
+        length = float(np.linalg.norm(b - a))
+        if length > 0:
+            from ._rig import _segment_frames
+
+            frame = _segment_frames(a, b)
+            frame[:3, 2] /= length
+            rod = _scene.cylinder(r, length, _translation((0.0, 0.0, 0.5 * length)), color)
+            commands += [
+                cmd.set_object(f"{path}/rod", rod.lower()),
+                cmd.set_transform(f"{path}/rod", frame @ rod.T_node_shape),
+            ]
+        self._send(commands)
+
+    def show_geometry(
+        self,
+        name: str,
+        shape: Any,
+        T_base_shape: ArrayLike | None = None,
+        *,
+        rgba: RGBA | None = None,
+    ) -> None:
+        """Draw a shape of your own (an obstacle, a tool): a :class:`robokin.Visual` or a ``trimesh.Trimesh``.
+
+        A ``Visual`` (box, cylinder, sphere or resolved mesh) is placed by its own
+        ``T_link_visual`` within ``T_base_shape``; a trimesh's vertices are taken in the
+        ``T_base_shape`` frame [m].
+
+        Args:
+            name: Shapes with different names are shown together; the same name replaces.
+            shape: The geometry.
+            T_base_shape: ``(4, 4)`` pose of the shape's frame in the base frame (default identity).
+            rgba: Colour (default: the visual's own, else grey).
+
+        Raises:
+            InputError: Not a Visual or Trimesh, an unreadable mesh, or a bad colour.
+            ShapeError, NonFiniteError, NotSE3Error: A bad pose.
+        """
+        pose = _drawing.pose(T_base_shape, "T_base_shape")
+        color = None if rgba is None else _drawing.check_rgba(rgba)
+        pieces = _drawing.obstacle_shapes(shape, color)
+        if color is None:
+            pieces = [
+                Shape(p.geometry, p.T_node_shape, p.rgba or GEOMETRY_RGBA, p.vertex_colors) for p in pieces
+            ]
+        path = f"{GEOMETRY}/{node_name(str(name))}"
+        commands = [cmd.delete(path), *self._shared(pieces), cmd.set_transform(path, pose)]
+        for i, piece in enumerate(pieces):
+            commands += [
+                cmd.set_object(f"{path}/part_{i}", piece.lower()),
+                cmd.set_transform(f"{path}/part_{i}", piece.T_node_shape),
+            ]
+        self._send(commands)
+
+    def set_link_colors(self, colors: Mapping[str, RGBA]) -> None:
+        """Draw some links of the robot in other colours (e.g. colliding links in red).
+
+        Links not named keep their colour; :meth:`reset_link_colors` restores them all. Only
+        the geometry's material is re-sent (meshes are not).
+
+        Args:
+            colors: ``{link name: (red, green, blue, alpha)}``, values in [0, 1].
+
+        Raises:
+            UnknownNameError: A name is not a link of the chain (close matches listed).
+            ViewerError: The link has no geometry node in this drawing (stick figures draw
+                only the base and tip links).
+            InputError: A bad colour.
+        """
+        if not isinstance(colors, Mapping):
+            raise InputError(
+                f"set_link_colors needs a mapping of link names to colours; got {type(colors).__name__}"
+            )
+        chosen = {
+            self._link_node(link): _drawing.check_rgba(rgba, f"colour of {link!r}")
+            for link, rgba in colors.items()
+        }
+        self._link_colors.update(chosen)
+        self._recolor(set(chosen))
+
+    def reset_link_colors(self) -> None:
+        """Give every link back its own colour (undoes :meth:`set_link_colors`)."""
+        changed = set(self._link_colors)
+        self._link_colors.clear()
+        self._recolor(changed)
+
+    def _link_node(self, link: str) -> int:
+        path = self.link_path(link)
+        return self._node_paths.index(path)
+
+    def _recolor(self, nodes: set[int]) -> None:
+        commands = []
+        for node in sorted(nodes):
+            obj = self._node_object(node, None, markers=True)
+            if obj is not None:
+                commands.append(cmd.set_object(f"{ROBOT}/{self._rig.nodes[node]}", obj))
+        self._send(commands)
 
     # ------------------------------------------------------------------ motion
 
@@ -549,13 +974,19 @@ class Viewer:
     def save_html(self, path: str | Path) -> Path:
         """Write the current scene (animations included) to a self-contained HTML file.
 
-        The file needs no server or network: open it from ``file://`` or share it.
+        The file needs no server or network: open it from ``file://`` or share it. Each mesh is
+        stored once, however many ghosts draw it; the camera view is kept.
 
         Returns:
             The path written.
+
+        Warns:
+            StandInWarning: The scene shows stand-ins for meshes that could not be drawn.
         """
         target = Path(path)
         target.write_text(self.static_html(), encoding="utf-8")
+        if self._rig.stand_ins:
+            warnings.warn(StandInWarning(self._rig.stand_ins), stacklevel=2)
         return target
 
     def sync(self, timeout: float = REQUEST_TIMEOUT) -> int:
