@@ -12,9 +12,10 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, ClassVar, TypeVar
+from typing import Any, ClassVar, TypeAlias, TypeVar
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .._chain import Chain, JointType
 from ..errors import InputError, SolverError, UnknownNameError
@@ -41,6 +42,10 @@ __all__ = [
     "registry_version",
     "solver_names",
 ]
+
+
+BoolArray: TypeAlias = NDArray[np.bool_]
+"""A numpy bool array (flags per solution or per target); shapes are documented where used."""
 
 
 def _frozen_array(value: Any, dtype: Any = np.float64) -> Any:
@@ -275,10 +280,10 @@ class IKSolutionsBatch:
     """
 
     q: FloatArray
-    valid: Any
+    valid: BoolArray
     labels: tuple[tuple[str, ...], ...]
-    singular: Any
-    within_limits: Any
+    singular: BoolArray
+    within_limits: BoolArray
     position_error: FloatArray
     orientation_error: FloatArray
     solver: str
@@ -332,10 +337,10 @@ class IKBatchResult:
     """
 
     q: FloatArray
-    success: Any
+    success: BoolArray
     position_error: FloatArray
     orientation_error: FloatArray
-    iterations: Any
+    iterations: NDArray[np.int64]
     solver: str
 
     def __post_init__(self) -> None:
