@@ -176,7 +176,12 @@ class Chain:
         * Screws and twists are ordered (ω, v); a screw list is ``(n, 6)``, one row per joint
           (Modern Robotics' ``Slist``/``Blist`` are the transpose, one column per joint).
         * Transforms are ``(..., 4, 4)``; ``T_base_tip`` maps tip coordinates to base coordinates.
-        * Jacobians are ``(..., 6, n)`` with rows (ω, v), in the space (base) or body (link) frame.
+        * Jacobians are ``(..., 6, n)`` with rows (ω, v), in the space (base) or body (link)
+          frame, or world-aligned (the link origin's velocity in base axes; see :meth:`jacobian`).
+        * :attr:`link_names` are in kinematic order: the base, the frames along the chain, the tip.
+
+    Derived chains: :meth:`with_tool` and :meth:`with_base` move the tip or the base by a fixed
+    transform, keeping everything else (names, limits, visuals, inertials, analytic solver).
     """
 
     __slots__ = (
@@ -642,7 +647,11 @@ class Chain:
 
     @property
     def link_names(self) -> tuple[str, ...]:
-        """Names of every frame :meth:`fk` and :meth:`link_frames` can evaluate."""
+        """Names of every frame :meth:`fk` and :meth:`link_frames` can evaluate, in kinematic order.
+
+        The base first, then the other frames by the number of moving joints between the base and
+        them (in the URDF's order among equals), the tip last.
+        """
         return self._link_names
 
     @property
