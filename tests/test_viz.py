@@ -115,11 +115,11 @@ def leaves(commands: list[dict]) -> dict[str, dict]:
         materials = {m["uuid"]: m for m in data.get("materials", [])}
         geometries = {g["uuid"]: g for g in data.get("geometries", [])}
 
-        def walk(obj: dict, path: str, parent: np.ndarray) -> None:
+        def walk(obj: dict, path: str, parent: np.ndarray, materials: dict, geometries: dict) -> None:
             pose = parent @ np.array(obj["matrix"], dtype=float).reshape(4, 4).T
             if obj["type"] == "Group":
                 for child in obj.get("children", []):
-                    walk(child, f"{path}/{child['name']}", pose)
+                    walk(child, f"{path}/{child['name']}", pose, materials, geometries)
                 return
             out[path] = {
                 "object": obj,
@@ -128,7 +128,7 @@ def leaves(commands: list[dict]) -> dict[str, dict]:
                 "pose": pose,
             }
 
-        walk(data["object"], c["path"], np.eye(4))
+        walk(data["object"], c["path"], np.eye(4), materials, geometries)
     return out
 
 
