@@ -352,6 +352,46 @@ def test_panda_checker_uses_meshes_and_the_srdf(panda: CollisionChecker) -> None
     assert [len(p) > 0 for p in panda.colliding_pairs(q)] == flags.tolist()
 
 
+def test_convex_hulls_are_conservative_and_signed(panda: CollisionChecker) -> None:
+    hulls = CollisionChecker(panda.chain, srdf=panda.disabled_pairs, meshes="convex")
+    assert hulls.meshes == "convex"
+    assert hulls.pairs == panda.pairs
+    q = np.random.default_rng(9).uniform(panda.chain.lower, panda.chain.upper, (300, 7))
+    exact = panda.in_collision(q)
+    hull = hulls.in_collision(q)
+    assert exact.any()
+    assert not (exact & ~hull).any()  # a collision of the triangles is one of the hulls
+    d_exact = panda.min_distance(q[:40])
+    d_hull = hulls.min_distance(q[:40])
+    free = ~hull[:40]
+    assert (d_hull.distance[free] <= d_exact.distance[free] + 1e-9).all()
+    deep = np.flatnonzero(hull[:40])
+    assert (d_hull.distance[deep] < 0).all()
+
+
+def test_convex_hull_of_a_non_convex_mesh_closes_its_gap() -> None:
+    trimesh = pytest.importorskip("trimesh")
+    upper = trimesh.creation.box((0.2, 0.8, 0.2))
+    upper.apply_translation((1.0, 0.6, 0.0))
+    lower = upper.copy()
+    lower.apply_translation((0.0, -1.2, 0.0))
+    fork = trimesh.util.concatenate([upper, lower])  # two prongs with a 0.4 m slot between them
+    through = [1.0]  # the 0.1 m cube in the middle of the slot
+    assert not CollisionChecker(slider(0.1), obstacles=[fork]).in_collision(through)
+    assert CollisionChecker(slider(0.1), obstacles=[fork], meshes="convex").in_collision(through)
+
+
+def test_convex_mode_keeps_triangles_of_flat_meshes() -> None:
+    trimesh = pytest.importorskip("trimesh")
+    sheet = trimesh.Trimesh(vertices=[[1, -1, -1], [1, 1, -1], [1, 0, 1]], faces=[[0, 1, 2]])
+    with pytest.warns(CollisionWarning, match="convex hull"):
+        checker = CollisionChecker(slider(0.1), obstacles=[sheet], meshes="convex")
+    assert checker.in_collision([0.96])
+    assert not checker.in_collision([0.9])
+    with pytest.raises(rk.OptionError):
+        CollisionChecker(slider(0.1), obstacles=[sheet], meshes="hull")  # type: ignore[arg-type]
+
+
 @settings(max_examples=scaled(30))
 @given(data=st.data())
 def test_panda_queries_agree_with_each_other(panda: CollisionChecker, data: st.DataObject) -> None:

@@ -25,11 +25,11 @@ import numpy as np
 
 from .._chain import Chain
 from .._geometry import Visual
-from .._validate import as_float_array, require_finite
+from .._validate import as_float_array, choice, require_finite
 from ..errors import InputError, ShapeError, UnknownNameError
 from ..typing import ArrayLike, FloatArray
 from ._errors import CollisionWarning
-from ._shapes import Obstacle, obstacle_pieces, visual_pieces
+from ._shapes import MESH_MODES, MeshMode, Obstacle, obstacle_pieces, visual_pieces
 from ._srdf import SRDF, DisabledPair, read_srdf
 
 __all__ = ["CollisionChecker", "Distance", "DistanceBatch"]
@@ -132,6 +132,10 @@ class CollisionChecker:
             bare ``trimesh.Trimesh`` meshes (named ``obstacle0``, …).
         padding: Safety margin [m] ≥ 0: shapes closer than this count as colliding.
         geometry: Link geometry to use instead of ``chain.collisions`` (e.g. ``chain.visuals``).
+        meshes: ``"triangles"`` (default) checks meshes as triangle surfaces, as pinocchio does;
+            ``"convex"`` replaces each mesh by its convex hull: conservative (never misses a
+            collision of the triangles), distances some 100× faster, and signed penetration
+            depths for meshes.
 
     Pairs of links on the same rigid body (joined by fixed joints) and of adjacent bodies (one
     moving joint apart, counting through bodies without geometry, as MoveIt does) are never
@@ -160,6 +164,7 @@ class CollisionChecker:
         padding: float = 0.0,
         *,
         geometry: Sequence[Visual] | None = None,
+        meshes: MeshMode = "triangles",
     ) -> None:
         if not isinstance(chain, Chain):
             raise InputError(f"chain must be a robokin.Chain; got {type(chain).__name__}")
@@ -167,8 +172,10 @@ class CollisionChecker:
             raise InputError(f"padding must be a number ≥ 0 [m]; got {padding!r}")
         if not (math.isfinite(padding) and padding >= 0.0):
             raise InputError(f"padding must be a finite number ≥ 0 [m]; got {padding!r}")
+        mode: MeshMode = choice(meshes, "meshes", MESH_MODES)
         self._chain = chain
         self._padding = float(padding)
+        self._meshes = mode
         given = _disabled_pairs(srdf)
         self._arguments = (given, padding, None if geometry is None else tuple(geometry))
         link_index = {name: i for i, name in enumerate(chain.link_names)}
@@ -176,8 +183,8 @@ class CollisionChecker:
         for visual in visuals:
             if isinstance(visual, Visual) and visual.link not in link_index:
                 raise UnknownNameError("link", visual.link, chain.link_names)
-        pieces = visual_pieces(visuals, link_index)
-        self._obstacles, obstacle_list = obstacle_pieces(obstacles)
+        pieces = visual_pieces(visuals, link_index, mode)
+        self._obstacles, obstacle_list = obstacle_pieces(obstacles, mode)
         clash = {o.name for o in self._obstacles} & set(link_index)
         if clash:
             raise InputError(f"obstacle names {sorted(clash)} are link names of the chain; rename them")
@@ -212,6 +219,7 @@ class CollisionChecker:
             "obstacles": self._obstacles,
             "padding": padding,
             "geometry": geometry,
+            "meshes": self._meshes,
         }
 
     def __setstate__(self, state: dict[str, Any]) -> None:
@@ -326,6 +334,11 @@ class CollisionChecker:
     def padding(self) -> float:
         """Safety margin [m]: shapes closer than this count as colliding."""
         return self._padding
+
+    @property
+    def meshes(self) -> MeshMode:
+        """How meshes are checked: ``"triangles"`` or ``"convex"`` (their hulls)."""
+        return self._meshes
 
     @property
     def obstacles(self) -> tuple[Obstacle, ...]:

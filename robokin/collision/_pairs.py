@@ -26,6 +26,7 @@ from .._geometry import Visual
 from ..errors import InputError
 from ._checker import CollisionChecker
 from ._errors import CollisionWarning
+from ._shapes import MeshMode
 from ._srdf import DisabledPair
 
 __all__ = ["never_colliding_pairs"]
@@ -46,6 +47,7 @@ def never_colliding_pairs(
     geometry: Sequence[Visual] | None = None,
     always_fraction: float = ALWAYS_FRACTION,
     padding: float = 0.0,
+    meshes: MeshMode = "triangles",
 ) -> tuple[DisabledPair, ...]:
     """Link pairs that need no collision check: adjacent, colliding at home, always or never.
 
@@ -56,6 +58,7 @@ def never_colliding_pairs(
         geometry: Link geometry to use instead of ``chain.collisions``.
         always_fraction: Fraction of samples in (0, 1] from which a pair counts as always colliding.
         padding: Safety margin [m] used for the checks.
+        meshes: ``"triangles"`` or ``"convex"``, as for :class:`CollisionChecker`.
 
     Returns:
         The pairs, in the order Adjacent, Default, Always, Never; pass them as
@@ -71,7 +74,7 @@ def never_colliding_pairs(
     with warnings.catch_warnings():
         # A chain whose links are all adjacent has nothing to sample: that is an answer here.
         warnings.filterwarnings("ignore", "this CollisionChecker checks no pair", CollisionWarning)
-        checker = CollisionChecker(chain, padding=padding, geometry=geometry)
+        checker = CollisionChecker(chain, padding=padding, geometry=geometry, meshes=meshes)
     adjacent = [p for p in checker.disabled_pairs if p.reason == "Adjacent"]
     pairs = checker.pairs
     home = np.clip(np.zeros(chain.dof), chain.lower, chain.upper)

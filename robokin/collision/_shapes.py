@@ -25,9 +25,13 @@ from ..errors import InputError
 from ..typing import ArrayLike, FloatArray
 from ._errors import CollisionWarning
 
-__all__ = ["Obstacle", "ObstacleKind", "Piece", "obstacle_pieces", "visual_pieces"]
+__all__ = ["MeshMode", "Obstacle", "ObstacleKind", "Piece", "obstacle_pieces", "visual_pieces"]
 
 ObstacleKind = Literal["box", "cylinder", "sphere", "mesh"]
+#: How meshes are checked: ``"triangles"`` (the surface, as pinocchio does) or ``"convex"``
+#: (their convex hull: conservative, much faster distances, signed penetration depths).
+MeshMode = Literal["triangles", "convex"]
+MESH_MODES: tuple[MeshMode, ...] = ("triangles", "convex")
 _SIZES = {"box": 3, "cylinder": 2, "sphere": 1, "mesh": 3}
 
 # Meshes read from files, shared by every checker: path → (vertices (V, 3), faces (F, 3)).
@@ -136,6 +140,7 @@ class Piece:
         shape: The coal collision geometry.
         center: ``(3,)`` bounding-sphere centre in the owner's frame [m].
         radius: Bounding-sphere radius [m].
+        keep: An object the shape depends on (the mesh model of a convex hull), kept alive.
     """
 
     owner: str
@@ -144,6 +149,7 @@ class Piece:
     shape: Any
     center: FloatArray
     radius: float
+    keep: Any = None
 
 
 def _mesh_arrays(mesh: Any, what: str) -> tuple[FloatArray, Any] | None:
@@ -181,10 +187,30 @@ def _bvh(vertices: FloatArray, faces: Any) -> Any:
     return model
 
 
+def _hull(model: Any, what: str) -> Any:
+    """The convex hull of a mesh model (coal's qhull), or None (with a warning) when degenerate."""
+    try:
+        model.buildConvexHull(False, "Qt")
+    except Exception as exc:  # qhull refuses flat or tiny meshes in several ways
+        warnings.warn(
+            f"{what}: no convex hull ({exc}); its triangles are checked instead", CollisionWarning, 4
+        )
+        return None
+    return model.convex
+
+
 def _piece(
-    owner: str, frame: int, kind: str, size: FloatArray, pose: FloatArray, mesh: Any, what: str
+    owner: str,
+    frame: int,
+    kind: str,
+    size: FloatArray,
+    pose: FloatArray,
+    mesh: Any,
+    what: str,
+    meshes: MeshMode = "triangles",
 ) -> Piece | None:
     """The coal shape and bounding sphere of one element, or None (with a warning) if unusable."""
+    keep: Any = None
     if kind == "box":
         shape: Any = coal.Box(*size.tolist())
         center, radius = np.zeros(3), 0.5 * float(np.linalg.norm(size))
@@ -206,7 +232,10 @@ def _piece(
             warnings.warn(f"{what}: mesh {mesh!r} has no triangles; it is left out", CollisionWarning, 3)
             return None
         vertices = vertices * size
-        shape = _bvh(vertices, faces)
+        keep = shape = _bvh(vertices, faces)
+        if meshes == "convex":
+            hull = _hull(shape, what)
+            shape = shape if hull is None else hull
         lo, hi = vertices.min(axis=0), vertices.max(axis=0)
         center = 0.5 * (lo + hi)
         radius = float(np.sqrt(((vertices - center) ** 2).sum(axis=1).max()))
@@ -214,10 +243,12 @@ def _piece(
     frozen_pose.setflags(write=False)
     c = frozen_pose[:3, :3] @ center + frozen_pose[:3, 3]
     c.setflags(write=False)
-    return Piece(owner, frame, frozen_pose, shape, c, radius)
+    return Piece(owner, frame, frozen_pose, shape, c, radius, keep)
 
 
-def visual_pieces(visuals: Sequence[Visual], link_index: dict[str, int]) -> list[Piece]:
+def visual_pieces(
+    visuals: Sequence[Visual], link_index: dict[str, int], meshes: MeshMode = "triangles"
+) -> list[Piece]:
     """Coal pieces of a chain's collision elements (``robokin.Visual`` records)."""
     out = []
     for visual in visuals:
@@ -233,13 +264,16 @@ def visual_pieces(visuals: Sequence[Visual], link_index: dict[str, int]) -> list
             visual.T_link_visual,
             visual.mesh,
             f"collision geometry of link {visual.link!r}",
+            meshes,
         )
         if piece is not None:
             out.append(piece)
     return out
 
 
-def obstacle_pieces(obstacles: Sequence[Any]) -> tuple[tuple[Obstacle, ...], list[Piece]]:
+def obstacle_pieces(
+    obstacles: Sequence[Any], meshes: MeshMode = "triangles"
+) -> tuple[tuple[Obstacle, ...], list[Piece]]:
     """Validate obstacles (``Obstacle`` or bare ``trimesh.Trimesh`` in the base frame) → pieces."""
     if isinstance(obstacles, (Obstacle, str)) or hasattr(obstacles, "faces"):
         obstacles = (obstacles,)
@@ -267,6 +301,7 @@ def obstacle_pieces(obstacles: Sequence[Any]) -> tuple[tuple[Obstacle, ...], lis
             obstacle.T_base_obstacle,
             obstacle.mesh,
             f"obstacle {obstacle.name!r}",
+            meshes,
         )
         if piece is not None:
             pieces.append(piece)
