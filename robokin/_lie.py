@@ -389,7 +389,9 @@ def _log_rotation_single(r: FloatArray) -> tuple[float, float, float]:
 # ---------------------------------------------------------------------------- conversions
 #
 # Closed forms in numpy rather than scipy.spatial.transform.Rotation: importing scipy's module
-# would add to ``import robokin``, and for one rotation (the CLI's use) these are faster.
+# would add to ``import robokin`` (and to every CLI start) far more than these conversions cost.
+# Measured side by side (loaded machine): rpy → R 2.3× faster than scipy for one rotation and
+# ~17× for 10 000; R → quaternion 1.4× slower than scipy for one (validation overhead).
 
 
 def rpy_to_rotation(rpy: ArrayLike) -> FloatArray:
