@@ -12,8 +12,8 @@ On the Panda and the UR5 of ``example-robot-data`` (their ``<collision>`` meshes
    ``computeCollisions(..., stop_at_first_collision=True)`` (which includes its geometry
    placement update), each the median over repeats of the mean over varied configurations,
    measured alternately in the same run; the batched check ``in_collision(Q)`` per
-   configuration; ``min_distance`` with closest points against pinocchio's
-   ``computeDistances``.
+   configuration; ``min_distance`` with closest points (triangles, and ``meshes="convex"``)
+   against pinocchio's ``computeDistances``.
 3. **coal vs python-fcl.** The narrow phase alone on the same meshes and the same transforms:
    one collision and one distance query (with closest points) per pair, looping over every
    checked pair in Python, in both libraries; and their installed size with dependencies.
@@ -201,12 +201,18 @@ def _speed_row(name: str, number: int, repeat: int) -> tuple[str, ...]:
         for x in qs[:10]:
             checker.min_distance(x)
 
+    hulls = CollisionChecker(chain, srdf=checker.disabled_pairs, meshes="convex")
+
+    def hull_distance() -> None:
+        for x in qs[:10]:
+            hulls.min_distance(x)
+
     def theirs_distance() -> None:
         for x in pq[:10]:
             peer.distance(x)
 
     fns = {"ours": ours_single, "pin": theirs_single, "batch": ours_batch}
-    t = _alternate({**fns, "od": ours_distance, "pd": theirs_distance}, 1, repeat)
+    t = _alternate({**fns, "od": ours_distance, "hd": hull_distance, "pd": theirs_distance}, 1, repeat)
     per = {k: t[k] / number for k in fns}
     return (
         f"{name} ({chain.dof}-DOF, {len(checker.pairs)} pairs)",
@@ -217,6 +223,7 @@ def _speed_row(name: str, number: int, repeat: int) -> tuple[str, ...]:
         f"{per['batch'] / per['ours']:.2f}",
         f"{per['batch'] / per['pin']:.2f}",
         f"{t['od'] / 10 * 1e6:.0f}",
+        f"{t['hd'] / 10 * 1e6:.0f}",
         f"{t['pd'] / 10 * 1e6:.0f}",
     )
 
@@ -236,6 +243,7 @@ def speed(number: int, repeat: int) -> None:
                 "batched/single",
                 "batched/pin",
                 "min_distance",
+                "min_distance (convex)",
                 "pin computeDistances",
             ),
             rows,
