@@ -10,6 +10,10 @@ is re-checked this way. Single solves go through ``chain.ik`` (input validation 
 ``RobustSolver.solve`` without ``chain.ik``'s input validation. For context, the book's
 Newton–Raphson (``solver="newton"``, MR defaults) from the same starts (a).
 
+A second table: random-start ``ik`` on mobile manipulators whose x/y base joints have ±999999 m
+limits (the fixture ``tests/fixtures/mobile/mobile_ur.urdf`` and TIAGo from example-robot-data on
+a holonomic base), targets with the base anywhere in that range (issue 12.4: ≥ 99.9 %, ≤ 10 ms).
+
 Run: ``python benchmarks/bench_ik.py [--n 500] [--quick]``. The machine is shared and noisy:
 compare ratios rather than absolutes.
 """
@@ -55,6 +59,10 @@ def _chain_ik(
     chain: rk.Chain, targets: np.ndarray, q0: np.ndarray, solver: rk.ik.IKSolver, i: int
 ) -> rk.ik.IKResult:
     return chain.ik(targets[i], q0[i], solver=solver)
+
+
+def _random_start(chain: rk.Chain, targets: np.ndarray, solver: rk.ik.IKSolver, i: int) -> rk.ik.IKResult:
+    return chain.ik(targets[i], solver=solver)
 
 
 def _direct(solver: rk.ik.IKSolver, targets: np.ndarray, q0: np.ndarray, i: int) -> rk.ik.IKResult:
@@ -160,6 +168,56 @@ def main(argv: list[str] | None = None) -> None:
             ],
             rows,
         )
+    )
+
+    print()
+    print(mobile(count))
+
+
+def mobile_chains() -> dict[str, rk.Chain]:
+    """Mobile manipulators with ±999999 m x/y base joints (issue 12.4): the test fixture, TIAGo."""
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    chains = {"mobile-ur (9 DOF)": rk.Chain.from_urdf(root / "tests/fixtures/mobile/mobile_ur.urdf")}
+    try:
+        from tests.test_ik_mobile import mobile_tiago
+
+        chains["tiago + base (11 DOF)"] = mobile_tiago()
+    except Exception as exc:  # example-robot-data missing: the row is left out, saying why
+        print(f"(TIAGo row left out: {exc})")
+    return chains
+
+
+def mobile(count: int) -> str:
+    """Random-start ``ik`` on mobile manipulators; targets with the base anywhere in ±999999 m."""
+    rows = []
+    for name, chain in mobile_chains().items():
+        rng = np.random.default_rng(0)
+        lo = np.where(np.isfinite(chain.lower), chain.lower, -np.pi)
+        hi = np.where(np.isfinite(chain.upper), chain.upper, np.pi)
+        q_true = rng.uniform(lo, hi, (count, chain.dof))
+        q_true[:, :2] = rng.uniform(-999999.0, 999999.0, (count, 2))
+        targets = chain.fk(q_true)
+        solver = RobustSolver.for_chain(chain)
+        chain.ik(targets[0], solver=solver)  # warm-up
+        q, seconds, claimed = per_solve(functools.partial(_random_start, chain, targets, solver), count)
+        ok = successes(chain, q, targets)
+        rows.append(
+            [
+                name,
+                f"{100 * ok.mean():.1f}",
+                "≥ 99.9",
+                f"{1e3 * np.median(seconds):.3f}",
+                "≤ 10",
+                f"{1e3 * seconds.mean():.3f}",
+                "yes" if bool(np.all(ok[claimed])) else "NO",
+            ]
+        )
+    return table(
+        f"mobile manipulators, random starts, N = {count} (base joints ±999999 m)",
+        ["robot", "success %", "target", "median [ms]", "target", "mean [ms]", "honest"],
+        rows,
     )
 
 
