@@ -582,3 +582,31 @@ def test_fuzzed_urdfs_raise_only_robokin_errors(text, seed, data):
         check_loaded(chain, seed)
     assert all(issubclass(w.category, robokin.URDFWarning) for w in caught)
     assert bool(caught) == bool(chain.warnings)
+
+
+# ----------------------------------------------------------------------------- undeclared prefixes
+
+
+@pytest.mark.parametrize(
+    ("body", "words"),
+    [
+        ('<link name="a"><drake:x></link>', "Opening and ending tag mismatch"),
+        ('<link name="a"><drake:x/>&undefined;</link>', "Entity 'undefined' not defined"),
+        ('<link name="a"><drake:x/></link></robot><link name="b"/>', "Extra content at the end"),
+        ("<drake:x>" * 300 + "</drake:x>" * 300, "nest more than 256 levels deep"),
+    ],
+)
+def test_undeclared_prefixes_do_not_excuse_other_xml_errors(body, words):
+    text = f'<robot name="r">{body}<link name="b2"/></robot>'
+    with pytest.raises(URDFError, match=words) as info:
+        Chain.from_urdf(text)
+    assert "Namespace prefix" not in str(info.value)
+
+
+def test_undeclared_prefixes_do_not_excuse_entity_declarations():
+    text = (
+        '<?xml version="1.0"?><!DOCTYPE robot [<!ENTITY lol "lol">]>'
+        '<robot name="r"><link name="a" drake:x="&lol;"/></robot>'
+    )
+    with pytest.raises(URDFError, match="DOCTYPE declarations are not accepted"):
+        Chain.from_urdf(text)

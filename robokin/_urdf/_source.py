@@ -60,6 +60,12 @@ _WIDE_STARTS = {
     b"<\x00?\x00": "utf-16-le",
 }
 _DECLARED = re.compile(rb"""\A\s*<\?xml[^>]*?\sencoding\s*=\s*["']([A-Za-z0-9._:-]+)["']""")
+#: libxml2's message for a namespace prefix used without being declared (elements, attributes).
+_UNDECLARED_PREFIX = re.compile(r"Namespace prefix ([^\W\d][\w.-]*) (?:for \S+ )?on \S+ is not defined")
+#: The root element's opening up to its name, after the prolog (declaration, comments, PIs).
+_ROOT_OPENING = re.compile(rb"(?:\s|<\?.*?\?>|<!--.*?-->)*<[^\s/>!?]+", re.DOTALL)
+#: Namespace URI given to undeclared prefixes (followed by the prefix).
+_PLACEHOLDER = b"urn:robokin:undeclared-prefix:"
 #: Elements nest at most this deep in libxml2 without its "huge" option (which robokin never sets).
 _MAX_DEPTH = 256
 
@@ -210,31 +216,25 @@ def _parse(source: Source, parser: etree.XMLParser) -> etree._Element:
     Vendor files carry extension markup such as ``<drake:joint_damping>`` or
     ``drake:acceleration="…"`` without declaring the prefix. That breaks only the Namespaces in
     XML rules, not XML well-formedness, and yourdfpy's fallback parser and urdfdom read such
-    files. When the strict parse fails, the file is parsed again by libxml2's recovering parser,
-    whose result is used only if every error it logged is an undeclared prefix: any other
-    error (a real malformation) is raised as the strict parser reported it.
+    files. When the strict parse fails on undeclared prefixes, each is declared on the root
+    element (with a placeholder URI) and the text is parsed strictly again, so that any other
+    error is reported exactly as without the prefixes. (libxml2's recovering parser is not used:
+    it drops malformed parts, such as content after the root, without a word.)
     """
     try:
         return etree.fromstring(source.data, parser)
     except etree.XMLSyntaxError as exc:
         strict = exc
-    lenient = etree.XMLParser(
-        encoding="utf-8",
-        resolve_entities=False,
-        no_network=True,
-        load_dtd=False,
-        remove_comments=True,
-        remove_pis=True,
-        recover=True,
-    )
-    try:
-        root = etree.fromstring(source.data, lenient)
-    except etree.XMLSyntaxError:
-        root = None
-    errors = list(lenient.error_log)
-    if root is None or not errors or any(e.type_name != "NS_ERR_UNDEFINED_NAMESPACE" for e in errors):
+    prefixes = sorted({m.group(1) for e in strict.error_log if (m := _UNDECLARED_PREFIX.match(e.message))})
+    opening = _ROOT_OPENING.match(source.data)
+    if not prefixes or opening is None:
         raise URDFError(_syntax_message(strict), source=source.name) from None
-    return root
+    declarations = b"".join(b' xmlns:%s="%s%s"' % (p.encode(), _PLACEHOLDER, p.encode()) for p in prefixes)
+    at = opening.end()
+    try:
+        return etree.fromstring(source.data[:at] + declarations + source.data[at:], parser)
+    except etree.XMLSyntaxError as exc:
+        raise URDFError(_syntax_message(exc), source=source.name) from None
 
 
 def _qualified(name: str, element: etree._Element) -> str:
