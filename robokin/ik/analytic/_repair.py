@@ -32,8 +32,8 @@ from ...typing import FloatArray
 from ._limits import JointLimits
 from ._options import AnalyticSettings
 from ._tuning import (
-    CHORD_STEPS,
     COINCIDENT,
+    CONTRACTION,
     INV_SQRT2,
     MUCH_NEARER,
     POLISH_STEPS,
@@ -148,15 +148,17 @@ class Repair:
     def newton(self, T: FloatArray, q0: FloatArray) -> tuple[FloatArray, np.ndarray, np.ndarray, np.ndarray]:
         """Chord Newton steps from ``(M, n)`` leaves towards ``(M, 4, 4)`` targets, all at once.
 
-        The task Jacobian J is evaluated once, at the leaves (they are within the geometric
-        deviation of the solution), and its inverse — or, where its Frobenius condition number
-        reaches 1/RCOND, its pseudoinverse truncated at RCOND — is reused for every step:
+        The task Jacobian J is evaluated at the leaves (they are within the geometric deviation
+        of the solution), and its inverse — or, where its Frobenius condition number reaches
+        1/RCOND, its pseudoinverse truncated at RCOND — is reused for the following steps:
         Δθ = J⁺ e with e = (½ vee(R_t Rᵀ − R Rᵀ_t), p_t − p), the small-angle space rotation
         error (its error, θ³/6, is far below the deviation). The chord method converges
         linearly at the rate ‖J⁺‖ ‖J(θ) − J(θ₀)‖ ≈ ‖Δθ‖, so a deviation of 1e-5 reaches
         rounding error in two steps. A step is kept only where it lowers the error relative to
-        the tolerances (per-leaf masks); a leaf stops when that error is at most
-        :data:`~._tuning.POLISHED` (converged), or does not improve, or after
+        the tolerances (per-leaf masks); a leaf whose error did not fall by the factor
+        :data:`~._tuning.CONTRACTION` gets the Jacobian at its current θ (Newton's method
+        proper). A leaf stops when its error is at most :data:`~._tuning.POLISHED`
+        (converged), or a step with a current Jacobian does not improve it, or after
         ``refine_max_iterations`` steps.
 
         Returns:
@@ -169,28 +171,43 @@ class Repair:
         pinv, ratio = self._pseudoinverse(J)
         q = q0.copy()
         steps = np.zeros(q.shape[0], dtype=np.int64)
+        fresh = np.ones(q.shape[0], dtype=bool)  # the Jacobian is the one at the current q
         active = error > POLISHED
-        for _ in range(min(CHORD_STEPS, self.settings.refine_max_iterations)):
+        for _ in range(self.settings.refine_max_iterations):
             idx = np.flatnonzero(active)
             if not idx.size:
                 break
             trial = q[idx] + np.matmul(pinv[idx], residual[idx, :, None])[..., 0]
-            tips = self._tips(trial)
-            trial_residual, trial_error = self._residual(tips, T[idx])
-            better = trial_error < error[idx]  # False for NaN
+            trial_residual, trial_error = self._residual(self._tips(trial), T[idx])
+            before = error[idx]
+            better = trial_error < before  # False for NaN
             take = idx[better]
             q[take], residual[take], error[take] = trial[better], trial_residual[better], trial_error[better]
             steps[take] += 1
-            active[idx[~better]] = False
+            fresh[take] = False
+            # A step that did not improve with the Jacobian at q ends the leaf; one with a stale
+            # Jacobian that did not improve, or contracted the error by less than CONTRACTION,
+            # is retried with the Jacobian at the current q (near a singularity, or a large
+            # deviation, where the chord method slows down).
+            stop = idx[~better & fresh[idx]]
+            active[stop] = False
             active[take] = error[take] > POLISHED
+            slow = idx[active[idx] & (~better | (trial_error > CONTRACTION * before))]
+            if slow.size:
+                _, J_slow = self._tip_jacobian(q[slow])
+                pinv[slow], ratio[slow] = self._pseudoinverse(J_slow)
+                fresh[slow] = True
         converged = error <= POLISHED
         moved = np.abs(q - q0).max(axis=1, initial=0.0)
         singular = np.zeros(q.shape[0], dtype=bool)
         # The σ ratio changes by about the distance moved (J is Lipschitz in θ at unit rate
-        # relative to its norm); a margin of 10× that leaves the flag unchanged between θ₀ and θ.
+        # relative to its norm); where the ratio at the Jacobian's θ does not clear the
+        # threshold by 10× that, the singular values are computed at the answer.
         unsure = np.flatnonzero(ratio <= self._sqrt_singular + 10.0 * moved)
-        for m in unsure.tolist():
-            singular[m] = self.singular_at(q[m])
+        if unsure.size:
+            _, J_end = self._tip_jacobian(q[unsure])
+            sigma = np.linalg.svd(J_end, compute_uv=False)
+            singular[unsure] = sigma[:, -1] <= self._sqrt_singular * sigma[:, 0]
         return q, converged, steps, singular
 
     def fallback(self, T: FloatArray, q: FloatArray) -> tuple[FloatArray, int] | None:

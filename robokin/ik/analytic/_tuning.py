@@ -12,8 +12,8 @@ from __future__ import annotations
 import math
 
 __all__ = [
-    "CHORD_STEPS",
     "COINCIDENT",
+    "CONTRACTION",
     "INV_SQRT2",
     "MUCH_NEARER",
     "POLISHED",
@@ -38,10 +38,10 @@ SCALAR_TARGETS = 8
 INV_SQRT2 = 1.0 / math.sqrt(2.0)
 #: A twist tolerance no step meets: one unconditional Newton–Raphson step of the book solver.
 TINY = 1e-300
-#: Chord-Newton steps (one Jacobian per leaf) of the vectorised refinement before a leaf is left
-#: to the one-by-one fallback: a deviation δ converges as δ, δ², δ³ …, so a leaf that needs more
-#: than a few steps is near a singularity, where fresh Jacobians do better.
-CHORD_STEPS = 4
+#: A chord-Newton step (the Jacobian of an earlier θ) must shrink a leaf's error by this factor;
+#: otherwise the leaf gets the Jacobian at its current θ. A deviation δ converges as δ, δ², …
+#: while the chord is good, so a weaker contraction means a large deviation or a singularity.
+CONTRACTION = 1e-2
 #: Local Newton–Raphson steps that polish a near-singular leaf of an exact match: a root off
 #: by ~√(rounding) ≈ 1e-8 reaches rounding error in two quadratic steps; one spare.
 POLISH_STEPS = 3
