@@ -99,39 +99,57 @@ def throughput(repeat: int, quick: bool) -> None:
     n = targets.shape[0]
     rows = []
     t_base = timed(baseline)
-    rows.append(["solve_all_batch (baseline)", 1, f"{n / t_base:,.0f}", "1.00", ""])
+    rows.append(["solve_all_batch (baseline)", "no", 1, f"{n / t_base:,.0f}", "1.00", ""])
     t_bm = timed(baseline_manip)
-    rows.append(["solve_all_batch + manipulability", 1, f"{n / t_bm:,.0f}", f"{t_base / t_bm:.2f}", ""])
-    t_proc = timed(lambda: reachability_map(ur5, res, m, bounds=bounds, client="process"))
-    rows.append(["reachability_map in-process", 1, f"{n / t_proc:,.0f}", f"{t_base / t_proc:.2f}", ""])
-    per_worker = {}
-    for workers in (1, 2):
-        cluster, client = _cluster(workers)
-        try:
-            t = timed(lambda client=client: reachability_map(ur5, res, m, bounds=bounds, client=client))
-        finally:
+    rows.append(["solve_all_batch + manipulability", "yes", 1, f"{n / t_bm:,.0f}", "1.00", ""])
+    reference = {False: t_base, True: t_bm}
+    clusters = {}
+    try:
+        for workers in (1, 2):
+            clusters[workers] = _cluster(workers)
+        for manip in (False, True):
+            ref = reference[manip]
+            t_proc = timed(
+                lambda manip=manip: reachability_map(
+                    ur5, res, m, bounds=bounds, client="process", manipulability=manip
+                )
+            )
+            label = "yes" if manip else "no"
+            rows.append(
+                ["reachability_map in-process", label, 1, f"{n / t_proc:,.0f}", f"{ref / t_proc:.2f}", ""]
+            )
+            per_worker = {}
+            for workers in (1, 2):
+                client = clusters[workers][1]
+                t = timed(
+                    lambda client=client, manip=manip: reachability_map(
+                        ur5, res, m, bounds=bounds, client=client, manipulability=manip
+                    )
+                )
+                per_worker[workers] = t
+                speedup = "" if workers == 1 else f"{per_worker[1] / t:.2f}x one worker"
+                rows.append(
+                    [
+                        f"reachability_map, Dask {workers} worker(s)",
+                        label,
+                        workers,
+                        f"{n / t:,.0f}",
+                        f"{ref * workers / t:.2f} per worker",
+                        speedup,
+                    ]
+                )
+    finally:
+        for cluster, client in clusters.values():
             client.close()
             cluster.close()
-        per_worker[workers] = t
-        speedup = "" if workers == 1 else f"{per_worker[1] / t:.2f}x one worker"
-        rows.append(
-            [
-                f"reachability_map, Dask {workers} worker(s)",
-                workers,
-                f"{n / t:,.0f}",
-                f"{t_base / t:.2f}",
-                speedup,
-            ]
-        )
     print(
         table(
             f"UR5, {n:,} targets ({n // m} voxels x {m} orientations), medians of {repeat}; "
             f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores",
-            ["run", "workers", "solves/s", "vs baseline (1 process)", "scaling"],
+            ["run", "manipulability", "workers", "solves/s", "vs 1-process batched solver", "scaling"],
             rows,
         )
     )
-    print(f"per-worker throughput on 1 worker vs baseline: {t_base / per_worker[1]:.2f}")
 
 
 def full(quick: bool) -> None:

@@ -530,3 +530,12 @@ def test_cli_reach_urdf_path_and_errors(tmp_path: Path) -> None:
         run_reach(_parse(["reach", "no-such-robot", "--workers", "0"]), io.StringIO())
     with pytest.raises(SystemExit):
         _parse(["reach", "ur5", "--resolution", "-1"])
+
+
+def test_manipulability_can_be_skipped(ur5: Chain) -> None:
+    full = reachability_map(ur5, 0.3, 6, client="process")
+    bare = reachability_map(ur5, 0.3, 6, client="process", manipulability=False)
+    np.testing.assert_array_equal(bare.reached, full.reached)
+    assert not bare.orientation_manipulability.any()
+    assert full.orientation_manipulability[full.reached].min() > 0.0
+    assert bare.info["manipulability"] is False

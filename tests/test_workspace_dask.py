@@ -75,7 +75,6 @@ def test_killed_worker_neither_loses_nor_duplicates_chunks(client: Any, ur5: Cha
     assert seen == list(range(1, disturbed.info["chunks"] + 1))  # every chunk once
     assert disturbed.info["solves"] == reference.info["solves"]
     _same(reference, disturbed)
-    client.wait_for_workers(2, timeout=60)
 
 
 @pytest.mark.slow

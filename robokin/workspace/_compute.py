@@ -20,7 +20,7 @@ from ..ik._dispatch import resolve_solver
 from ..typing import FloatArray
 from ._grid import VoxelGrid
 
-__all__ = ["ChunkResult", "CollisionTest", "MapJob", "manipulability", "solve_chunk"]
+__all__ = ["ChunkResult", "CollisionTest", "MapJob", "manipulability", "solve_bundle", "solve_chunk"]
 
 #: Voxels per solver call. The random restarts of a numerical solver are seeded per tile of
 #: this many voxels (numbered from voxel 0), so a map does not depend on the chunk size.
@@ -49,6 +49,8 @@ class MapJob:
         options: Solver options (a numerical solver also gets a per-tile ``seed``).
         seed: The map's seed.
         keep_solutions: Whether chunks return the chosen joint values.
+        manipulability: Whether to compute the solutions' manipulability (else 0, and the first
+            admissible branch is the chosen one).
         collision: A collision test applied to the solutions, or None.
         centre: ``(3,)`` centre of the reach ball [m].
         radius: Radius of the reach ball [m] (inf: no pruning).
@@ -61,6 +63,7 @@ class MapJob:
     options: dict[str, Any] = field(default_factory=dict)
     seed: int = 0
     keep_solutions: bool = False
+    manipulability: bool = True
     collision: Any = None
     centre: FloatArray = field(default_factory=lambda: np.zeros(3))
     radius: float = float("inf")
@@ -158,7 +161,7 @@ def _solve_tile(
             ok[rows[hit], slots[hit]] = False
             rows, slots = rows[~hit], slots[~hit]
         score = np.full(ok.shape, -1.0)
-        score[rows, slots] = manipulability(chain, q_all[rows, slots])
+        score[rows, slots] = manipulability(chain, q_all[rows, slots]) if job.manipulability else 0.0
         best = np.argmax(score, axis=1)
         pick = np.arange(count)
         found: NDArray[np.bool_] = np.asarray(ok.any(axis=1), dtype=bool)
@@ -172,7 +175,8 @@ def _solve_tile(
         idx = np.flatnonzero(reached)
         reached[idx[_collides(job, q[idx])]] = False
     w = np.zeros(count)
-    w[reached] = manipulability(chain, q[reached])
+    if job.manipulability:
+        w[reached] = manipulability(chain, q[reached])
     q[~reached] = np.nan
     return reached, w, q
 
@@ -217,3 +221,9 @@ def solve_chunk(chain: Chain, job: MapJob, start: int, stop: int) -> ChunkResult
         if solutions is not None:
             solutions[rows] = q.reshape(-1, m, chain.dof)
     return ChunkResult(start, stop, reached, manip, solutions, solves)
+
+
+def solve_bundle(bundle: tuple[Chain, MapJob], start: int, stop: int) -> ChunkResult:
+    """:func:`solve_chunk` with the chain and the job given as one pair (a Dask task's result)."""
+    chain, job = bundle
+    return solve_chunk(chain, job, start, stop)

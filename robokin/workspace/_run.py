@@ -19,7 +19,7 @@ from ..errors import InputError, OptionError, SolverError
 from ..ik._base import get_solver
 from ..ik._dispatch import DEFAULT_NUMERICAL_SOLVER, analytic_matches
 from ..typing import ArrayLike
-from ._compute import TILE, ChunkResult, CollisionTest, MapJob, solve_chunk
+from ._compute import TILE, ChunkResult, CollisionTest, MapJob, solve_bundle, solve_chunk
 from ._errors import MissingDependencyError
 from ._grid import VoxelGrid, _resolution, as_orientations, reach_sphere
 from ._map import ReachabilityMap
@@ -97,6 +97,7 @@ def reachability_map(
     seed: int = 0,
     collision: CollisionTest | None = None,
     keep_solutions: bool = False,
+    manipulability: bool = True,
     progress: Progress = None,
 ) -> ReachabilityMap:
     """Compute a reachability map (or capability map) of the tip over a voxel grid.
@@ -145,6 +146,9 @@ def reachability_map(
             ``robokin.collision.CollisionChecker``; colliding solutions do not count. It must
             be picklable to run on Dask.
         keep_solutions: Keep the chosen solution of every pose (``(V, M, n)`` floats).
+        manipulability: Compute the manipulability of the solutions (the default). Its
+            Jacobians cost several times the closed-form solves themselves; with False the
+            map records 0 and is computed at the solver's own speed.
         progress: True for a progress bar (tqdm) on stderr, False for none, a callable
             ``progress(done_chunks, total_chunks)`` called as chunks complete, or None
             (default): a bar when stderr is a terminal.
@@ -185,6 +189,7 @@ def reachability_map(
         options=options,
         seed=int(seed),
         keep_solutions=bool(keep_solutions),
+        manipulability=bool(manipulability),
         collision=collision,
         centre=ball_centre,
         radius=ball_radius,
@@ -227,6 +232,7 @@ def reachability_map(
         "analytic": analytic,
         "solver_options": {k: _jsonable(x) for k, x in options.items()},
         "seed": int(seed),
+        "manipulability": bool(manipulability),
         "orientation_set": kind,
         "collision": None if collision is None else type(collision).__name__,
         "reach_centre": [float(x) for x in ball_centre],
@@ -325,7 +331,9 @@ def _on_client(client: Any) -> Runner:
         distributed = _distributed()
         workers = max(1, len(client.scheduler_info().get("workers", {})))
         token = uuid.uuid4().hex[:12]
-        chain_f, job_f = client.scatter([chain, job], broadcast=True, hash=False)
+        # The chain and settings travel as the result of a task, not as scattered data: a task
+        # result lost with a worker is recomputed by Dask, scattered data would be gone.
+        bundle = client.submit(_bundle, chain, job, key=f"robokin-reach-{token}-job", pure=False)
         window = _IN_FLIGHT_PER_WORKER * workers
         pending = iter(enumerate(spans))
         numbers: dict[str, int] = {}
@@ -333,14 +341,16 @@ def _on_client(client: Any) -> Runner:
         def submit(i: int, span: tuple[int, int]) -> Any:
             key = f"robokin-reach-{token}-{i}"
             numbers[key] = i
-            return client.submit(solve_chunk, chain_f, job_f, span[0], span[1], key=key, pure=False)
+            return client.submit(solve_bundle, bundle, span[0], span[1], key=key, pure=False)
 
         first = [submit(i, span) for i, span in _take(pending, window)]
         stream = distributed.as_completed(first)
         finished = 0
         try:
             for future in stream:
-                i = numbers.pop(future.key)
+                i = numbers.pop(future.key, None)
+                if i is None:  # a chunk reported twice: it is stored already
+                    continue
                 store(i, future.result())
                 future.release()
                 finished += 1
@@ -352,9 +362,13 @@ def _on_client(client: Any) -> Runner:
                 future.cancel()
             raise
         finally:
-            client.cancel([chain_f, job_f])
+            bundle.release()
 
     return run
+
+
+def _bundle(chain: Chain, job: MapJob) -> tuple[Chain, MapJob]:
+    return chain, job
 
 
 def _take(iterator: Iterator[tuple[int, tuple[int, int]]], n: int) -> list[tuple[int, tuple[int, int]]]:
