@@ -27,7 +27,7 @@ def main() -> None:
     args = parser.parse_args()
 
     chain = robokin.robots.load(args.robot)
-    q_start = np.zeros(chain.dof)
+    q_start = np.clip(np.zeros(chain.dof), chain.lower, chain.upper)  # within the limits
     q_goal = np.clip(np.linspace(0.4, -0.4, chain.dof), chain.lower, chain.upper)
     target = chain.fk(q_goal)
 

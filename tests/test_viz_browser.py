@@ -39,21 +39,45 @@ window.robokinFind = function (path) {
   }
   return node;
 };
+// The three.js object at a path: scene-tree nodes first, then (inside a node's <object>, which
+// may be a group of a link's shapes or a whole ghost) children by name; names may hold "/".
+// A path that ends at a scene-tree node gives that node's group, or with own=true its <object>.
+window.robokinObject = function (path, own) {
+  var node = viewer.scene_tree;
+  var parts = path.split("/").filter(function (p) { return p.length > 0; });
+  var i = 0;
+  while (i < parts.length && node.children[parts[i]] !== undefined) { node = node.children[parts[i]]; i++; }
+  if (i === parts.length && !own) { return node.object; }
+  var holder = node.children["<object>"];
+  var obj = holder === undefined ? null : holder.object;
+  while (obj !== null && i < parts.length) {
+    var found = null;
+    for (var k = parts.length; k > i && found === null; k--) {
+      var name = parts.slice(i, k).join("/");
+      for (var c = 0; c < obj.children.length; c++) {
+        if (obj.children[c].name === name) { found = obj.children[c]; i = k; break; }
+      }
+    }
+    obj = found;
+  }
+  return obj;
+};
 window.robokinMatrices = function (paths) {
   var out = {};
   paths.forEach(function (p) {
-    var node = robokinFind(p);
-    if (node === null) { out[p] = null; return; }
-    node.object.updateMatrix();
-    out[p] = Array.from(node.object.matrix.elements);
+    var object = robokinObject(p, false);
+    if (object === null) { out[p] = null; return; }
+    object.updateMatrix();
+    out[p] = Array.from(object.matrix.elements);
   });
   return out;
 };
 window.robokinMaterials = function (paths) {
   var out = {};
   paths.forEach(function (p) {
-    var node = robokinFind(p + "/<object>");
-    if (node === null || !node.object.material) { out[p] = null; return; }
+    var object = robokinObject(p, true);
+    if (object === null || !object.material) { out[p] = null; return; }
+    var node = {object: object};
     var m = node.object.material;
     out[p] = {type: node.object.type, color: m.color ? m.color.getHex() : null,
               opacity: m.opacity, transparent: m.transparent};
@@ -194,22 +218,18 @@ def test_ghosts_of_all_ik_solutions_exist_in_distinct_colours(driver, viewer, pu
     k = len(solutions)
     assert k >= 2
     colors = viewer.show_solutions(solutions)
-    ghost_links = {
-        i: [f"{viewer.solution_path(i)}/robot/links/{link}" for link in puma.link_names] for i in range(k)
-    }
+    drawn = list(dict.fromkeys(v.link for v in puma.visuals))  # a ghost holds the links with shapes
+    ghost_links = {i: [f"{viewer.solution_path(i)}/robot/links/{link}" for link in drawn] for i in range(k)}
 
     def check() -> None:
         every = [path for paths in ghost_links.values() for path in paths]
         found = driver.execute_script("return robokinMatrices(arguments[0]);", every)
         for i, q in enumerate(solutions.q):
             expected = reference(urdf, puma, q)
-            for link, path in zip(puma.link_names, ghost_links[i], strict=True):
+            for link, path in zip(drawn, ghost_links[i], strict=True):
                 assert found[path] is not None, path
                 np.testing.assert_allclose(matrix(found[path]), expected[link], atol=1e-9, err_msg=path)
-            # every ghost's tool reaches the target
-            np.testing.assert_allclose(
-                matrix(found[ghost_links[i][puma.link_names.index("tool0")]]), target, atol=1e-6
-            )
+            np.testing.assert_allclose(puma.fk(q), target, atol=1e-6)  # each ghost solves the target
 
     eventually(check)
     hexes = []
@@ -250,9 +270,8 @@ function front(px, py) {
 }
 var out = [];
 arguments[0].forEach(function (path) {
-  var node = robokinFind(path + "/<object>");
-  if (node === null) { return; }
-  var object = node.object;
+  var object = robokinObject(path, true);
+  if (object === null) { return; }
   object.geometry.computeBoundingBox();
   var box = object.geometry.boundingBox;
   var fractions = [0.5, 0.3, 0.7];

@@ -22,12 +22,11 @@ import robokin
 import robokin.robots
 from robokin import Chain, JointType, Visual
 from robokin.errors import InputError, MeshWarning, NonFiniteError, OptionError, ShapeError, UnknownNameError
-from robokin.viz import Viewer
+from robokin.viz import StandInWarning, Viewer
 from robokin.viz._camera import default_q, fit_distance, grid_transform, nice_step, reach_sphere, sample_q
 from robokin.viz._mesh import TriangleSoup, simplified
 from robokin.viz._rig import STAND_IN_RGBA
 from robokin.viz._scene import COLORMAPS, Shape, colormap
-from robokin.viz._viewer import StandInWarning
 from tests.test_viz import leaves, objects, recorded, transforms
 from tests.third_party import erd_arm, erd_package_dirs, erd_path
 

@@ -29,6 +29,6 @@ except ImportError as _missing:
 
 from ._errors import MissingDependencyError, ViewerError
 from ._scene import distinct_colors
-from ._viewer import Layout, Viewer
+from ._viewer import Layout, StandInWarning, Viewer
 
-__all__ = ["Layout", "MissingDependencyError", "Viewer", "ViewerError", "distinct_colors"]
+__all__ = ["Layout", "MissingDependencyError", "StandInWarning", "Viewer", "ViewerError", "distinct_colors"]

@@ -1,0 +1,183 @@
+# ruff: noqa: E402  (the optional-dependency check must run before the viewer imports)
+"""Real scenes in a real browser: shared meshes, stand-ins and legend, the camera, drawings (pixels).
+
+Saved pages are opened from ``file://`` in headless Chromium (see ``tests/browser.py``); what they
+draw is read from ``viewer.capture_image()`` and from the page's hook (``viewer.robokinLibrary``,
+the legend's DOM).
+"""
+
+from __future__ import annotations
+
+import gc
+import time
+import warnings
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from browser import chromium, png_pixels, require_viz_extra, server_processes, severe_console_entries
+
+require_viz_extra()
+
+import robokin.robots
+from robokin import Chain
+from robokin.errors import MeshWarning
+from robokin.viz import StandInWarning, Viewer
+from robokin.viz._rig import STAND_IN_RGBA
+from tests.third_party import erd_arm, erd_package_dirs, erd_path
+
+pytestmark = [pytest.mark.browser, pytest.mark.viz]
+
+MISSING = Path(__file__).parent / "fixtures" / "viz" / "missing_meshes.urdf"
+
+
+@pytest.fixture(scope="module")
+def driver():
+    with chromium() as d:
+        d.set_page_load_timeout(180)
+        d.set_script_timeout(120)
+        yield d
+    gc.collect()
+    assert not server_processes()
+
+
+def open_page(driver: Any, path: Path) -> np.ndarray:
+    """Load a saved page, let it draw, and return its pixels."""
+    driver.get(path.as_uri())
+    time.sleep(0.3)
+    return png_pixels(driver.execute_script("return viewer.capture_image();"))
+
+
+def background_mask(pixels: np.ndarray, empty: np.ndarray) -> np.ndarray:
+    """Pixels that differ from the empty scene's (where something is drawn)."""
+    return np.abs(pixels[..., :3].astype(int) - empty[..., :3].astype(int)).max(axis=-1) > 25
+
+
+def chroma(pixels: np.ndarray) -> np.ndarray:
+    rgb = pixels[..., :3].astype(float)
+    return rgb / np.maximum(rgb.sum(axis=-1, keepdims=True), 1.0)
+
+
+def test_the_robot_fills_a_sensible_share_and_two_cameras_differ(driver, tmp_path):
+    puma = robokin.robots.load("puma560")
+    with Viewer(puma, serve=False) as viewer:
+        viewer.save_html(tmp_path / "fit.html")
+        viewer.set_visible(False)
+        viewer.save_html(tmp_path / "empty.html")
+        viewer.set_visible(True)
+        viewer.look_at(direction=[0.0, -1.0, 0.2], distance=0.6 * np.linalg.norm(np.subtract(*viewer.camera)))
+        viewer.save_html(tmp_path / "near.html")
+    fit = open_page(driver, tmp_path / "fit.html")
+    placed = driver.execute_script(
+        "return [viewer.camera.position.toArray(), viewer.controls.target.toArray()];"
+    )
+    np.testing.assert_allclose(placed[0], viewer.camera[0], atol=1e-9)
+    np.testing.assert_allclose(placed[1], viewer.camera[1], atol=1e-9)
+    empty = open_page(driver, tmp_path / "empty.html")
+    near = open_page(driver, tmp_path / "near.html")
+    share = background_mask(fit, empty).mean()
+    assert 0.03 < share < 0.6, share
+    rows, cols = np.nonzero(background_mask(fit, empty))
+    # the robot is in the middle of the frame, not cut off at an edge
+    assert 0.2 < cols.mean() / fit.shape[1] < 0.8
+    assert 0.15 < rows.mean() / fit.shape[0] < 0.85
+    assert background_mask(near, empty).mean() > share  # closer: bigger
+    assert np.abs(near.astype(int) - fit.astype(int)).max(axis=-1).mean() > 5
+    assert severe_console_entries(driver) == []
+
+
+def test_the_saved_camera_is_the_one_set(driver, tmp_path):
+    puma = robokin.robots.load("puma560")
+    with Viewer(puma, serve=False) as viewer:
+        viewer.set_camera([1.5, -1.0, 0.8], [0.1, 0.0, 0.4])
+        viewer.save_html(tmp_path / "camera.html")
+    driver.get((tmp_path / "camera.html").as_uri())
+    _position, target, world = driver.execute_script(
+        "viewer.camera.updateMatrixWorld(true);"
+        "var w = new MeshCat.THREE.Vector3(); viewer.camera.getWorldPosition(w);"
+        "return [viewer.camera.position.toArray(), viewer.controls.target.toArray(), w.toArray()];"
+    )
+    np.testing.assert_allclose(world, [1.5, -1.0, 0.8], atol=1e-9)
+    np.testing.assert_allclose(target, [0.1, 0.0, 0.4], atol=1e-9)
+    forward = driver.execute_script(
+        "var d = new MeshCat.THREE.Vector3(); viewer.camera.getWorldDirection(d); return d.toArray();"
+    )
+    expected = np.subtract([0.1, 0.0, 0.4], [1.5, -1.0, 0.8])
+    np.testing.assert_allclose(forward, expected / np.linalg.norm(expected), atol=1e-6)
+
+
+def test_stand_ins_are_drawn_and_the_legend_names_them(driver, tmp_path):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", MeshWarning)
+        chain = Chain.from_urdf(MISSING)
+        viewer = Viewer(chain, serve=False)
+        viewer.save_html(tmp_path / "standins.html")
+        viewer.set_visible(False)
+        viewer.save_html(tmp_path / "empty.html")
+    with pytest.warns(StandInWarning):
+        Viewer(chain, serve=False).close()
+    pixels = open_page(driver, tmp_path / "standins.html")
+    magenta = chroma(np.array(STAND_IN_RGBA[:3]) * 255)
+    near = np.linalg.norm(chroma(pixels) - magenta, axis=-1) < 0.05
+    empty = open_page(driver, tmp_path / "empty.html")
+    assert near.sum() > 200, near.sum()
+    assert (np.linalg.norm(chroma(empty) - magenta, axis=-1) < 0.05).sum() < near.sum() / 20
+    driver.get((tmp_path / "standins.html").as_uri())
+    lines = driver.execute_script(
+        "return Array.from(document.querySelectorAll('#robokin-legend .robokin-legend-entry'))"
+        ".map(function (e) { return e.textContent; });"
+    )
+    assert sum("stand-in" in line for line in lines) == 3
+    assert any("package://absent_description/meshes/base.stl" in line for line in lines)
+    assert severe_console_entries(driver) == []
+
+
+def test_vendor_ur5_ghosts_share_one_copy_of_each_mesh_in_the_page(driver, tmp_path):
+    arm = erd_arm("ur5")
+    ur5 = Chain.from_urdf(erd_path(arm.urdf), arm.base, arm.tip, package_dirs=erd_package_dirs())
+    rng = np.random.default_rng(8)
+    with Viewer(ur5, serve=False, max_triangles=1500) as viewer:
+        viewer.show_solutions(rng.uniform(-2.0, 2.0, size=(2, 6)))
+        viewer.save_html(tmp_path / "ur5.html")
+        meshes = sum(1 for _, _, shape in viewer._rig.shapes if shape.shared)
+    driver.get((tmp_path / "ur5.html").as_uri())
+    counts = driver.execute_script(
+        """
+        var shared = new Set(), users = 0;
+        viewer.scene.traverse(function (o) {
+          if (o.isMesh && o.geometry.uuid in viewer.robokinLibrary) { shared.add(o.geometry); users++; }
+        });
+        viewer.render();
+        return [Object.keys(viewer.robokinLibrary).length, shared.size, users,
+                viewer.renderer.info.memory.geometries];
+        """
+    )
+    library, distinct, users, _ = counts
+    assert library == distinct == meshes
+    assert users == 3 * meshes  # robot and two ghosts draw the same geometry objects
+    assert severe_console_entries(driver) == []
+
+
+def test_ellipsoid_voxels_segment_and_obstacle_are_drawn(driver, tmp_path):
+    puma = robokin.robots.load("puma560")
+    with Viewer(puma, serve=False) as viewer:
+        viewer.set_visible(False)
+        viewer.save_html(tmp_path / "empty.html")
+        rng = np.random.default_rng(1)
+        centers = rng.uniform([-0.6, 0.3, 0.0], [-0.2, 0.7, 0.4], size=(20_000, 3))
+        viewer.show_voxels("reach", centers, 0.02, rng.uniform(0, 1, size=20_000), colormap="red_green")
+        viewer.save_html(tmp_path / "voxels.html")
+        viewer.clear("voxels")
+        e = puma.ellipsoids(np.array([0.3, -0.5, 0.4, 0.2, 0.6, -0.1])).linear
+        viewer.show_ellipsoid(
+            "tip", e.center, e.axes, e.radii / e.radii.max() * 0.3, rgba=(0.1, 0.4, 1.0, 0.8)
+        )
+        viewer.save_html(tmp_path / "ellipsoid.html")
+    empty = open_page(driver, tmp_path / "empty.html")
+    for name in ("voxels", "ellipsoid"):
+        pixels = open_page(driver, tmp_path / f"{name}.html")
+        assert background_mask(pixels, empty).mean() > 0.01, name
+        assert severe_console_entries(driver) == []
+    lines = driver.execute_script("return document.getElementById('robokin-legend').textContent;")
+    assert "reach" not in lines  # cleared with the voxels
