@@ -1,20 +1,29 @@
 """A tool frame on the UR5, the world-aligned Jacobian, manipulability and its ellipsoids (MR §5.4).
 
-Run: ``python examples/tool_and_manipulability.py``
+Run: ``python examples/tool_and_manipulability.py [--html OUT.html]``
 
 ``with_tool`` adds a 12 cm tool centre point below the flange without losing the URDF's names,
 limits, visuals or the closed-form solver. ``jacobian(q, "world")`` gives the tool point's
 velocity and the angular velocity in base axes, rows (ω, v): roboticstoolbox's ``jacob0`` and
 pinocchio's ``LOCAL_WORLD_ALIGNED`` Jacobian with the two row blocks swapped. As the elbow
 stretches out the Jacobian loses a direction: the smallest singular value and the Yoshikawa
-measure √det(J Jᵀ) drop to zero and the condition number blows up.
+measure √det(J Jᵀ) drop to zero and the condition number blows up. With ``--html`` the linear
+velocity ellipsoids (radii in m/s per rad/s of joint speed, drawn as metres) of the stretched and
+the bent arm are drawn with ``Viewer.show_ellipsoid`` into a self-contained HTML file.
 """
 
 from __future__ import annotations
 
+import argparse
+from pathlib import Path
+
 import numpy as np
 
 import robokin as rk
+
+parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+parser.add_argument("--html", type=Path, help="also draw the velocity ellipsoids into this HTML file")
+args = parser.parse_args()
 
 ur5 = rk.robots.load("ur5")
 T_flange_tcp = np.eye(4)
@@ -52,3 +61,17 @@ force = tool.ellipsoids(q, "force")
 print(f"velocity ellipsoid at q: centre {np.round(ellipsoids.linear.center, 4)} m")
 print(f"  axes (columns):\n{np.round(ellipsoids.linear.axes, 4)}")
 print(f"  radii {np.round(ellipsoids.linear.radii, 4)}, force radii {np.round(force.linear.radii, 4)}")
+
+if args.html is not None:
+    from robokin.viz import Viewer
+
+    with Viewer(tool, q, serve=False) as viewer:  # serve=False: record the scene, serve nothing
+        for name, elbow, rgba in (
+            ("bent", 1.4, (0.2, 0.5, 1.0, 0.35)),
+            ("stretched", 0.05, (1.0, 0.4, 0.1, 0.35)),
+        ):
+            qe = q.copy()
+            qe[2] = elbow
+            e = tool.ellipsoids(qe).linear
+            viewer.show_ellipsoid(name, e.center, e.axes, 0.2 * e.radii, rgba=rgba)  # 0.2 s of motion
+        print(f"wrote {viewer.save_html(args.html)}")

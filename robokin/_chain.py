@@ -950,9 +950,11 @@ class Chain:
         """
         from .ik._dispatch import resolve_solver, solve_all
 
-        if np.ndim(T_base_target) != 3:
+        if np.ndim(T_base_target) < 3:
             return solve_all(self, T_base_target, solver, options)
         targets = transform_batch(T_base_target, "T_base_target")
+        if targets.ndim != 3:
+            raise ShapeError("T_base_target", targets.shape, "(4, 4) or (N, 4, 4): one target or a stack")
         prepared = resolve_solver(self, solver, options)
         solve_all_batch = getattr(prepared, "solve_all_batch", None)
         if solve_all_batch is None:

@@ -217,6 +217,8 @@ def test_ik_all_on_a_stack_of_targets() -> None:
         assert int(batch.valid[i].sum()) == len(single)
         for q in batch.q[i][batch.valid[i]]:
             np.testing.assert_allclose(chain.fk(q), targets[i], atol=1e-8)
+    with pytest.raises(rk.ShapeError, match=r"\(N, 4, 4\)"):
+        chain.ik_all(targets.reshape(5, 1, 4, 4))
     numeric = rk.Chain.from_screws(chain.screws_space, chain.home)
     with pytest.raises(rk.ik.NotApplicable, match="analytic solver"):
         numeric.ik_all(targets, solver="robust")

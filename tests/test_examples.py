@@ -254,6 +254,8 @@ def check_tool_and_manipulability(out: Output) -> None:
     radii = _floats(_line(out.stdout, "radii").split("force")[0])
     force = _floats(_line(out.stdout, "radii").split("force radii")[1])
     np.testing.assert_allclose(sorted(force), sorted(1 / np.array(radii)), rtol=1e-3)
+    drawn = _scene_paths(out.folder / "ellipsoids.html")
+    assert {"/meshcat/ellipsoids/bent", "/meshcat/ellipsoids/stretched"} <= drawn
 
 
 def check_timed_line(out: Output) -> None:
@@ -287,7 +289,10 @@ EXAMPLE_CHECKS: dict[str, tuple[Callable[[Path], list[str]], Callable[[Output], 
     "panda_null_space": (lambda tmp: [], check_panda_null_space),
     "cartesian_path": (lambda tmp: ["--html", str(tmp / "path.html")], check_cartesian_path),
     "urdf_tool_frame": (lambda tmp: [], check_urdf_tool_frame),
-    "tool_and_manipulability": (lambda tmp: [], check_tool_and_manipulability),
+    "tool_and_manipulability": (
+        lambda tmp: ["--html", str(tmp / "ellipsoids.html")],
+        check_tool_and_manipulability,
+    ),
     "timed_line": (lambda tmp: [], check_timed_line),
     "view_ik_solutions": (
         lambda tmp: ["--html", str(tmp / "view.html"), "--seconds", "0"],
