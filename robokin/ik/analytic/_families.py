@@ -41,7 +41,7 @@ from ._options import AnalyticSettings
 from ._solver import ClosedFormSolver, Emit
 from ._subproblems import Ops, Vectorised, _cross, rotate, sp1, sp2, three_joint_position
 
-__all__ = ["SphericalShoulder", "SphericalWrist", "orient_three", "rotation_about"]
+__all__ = ["SphericalShoulder", "SphericalWrist", "orient_three", "rotation_about", "self_test"]
 
 _WRIST = ("wrist-noflip", "wrist-flip")
 _BRANCHES = tuple((f"position-{r + 1}", w) for r in range(4) for w in _WRIST)
@@ -100,6 +100,28 @@ def _tilt(k: FloatArray, q: FloatArray) -> FloatArray:
     return out
 
 
+def self_test(solver: ClosedFormSolver, samples: int = _SELF_TEST, allowed: int = 1) -> None:
+    """Refuse geometry a solver's subproblems degenerate on: solve random poses, find their q.
+
+    Raises:
+        NotApplicable: More than ``allowed`` of ``samples`` random configurations are not recovered.
+    """
+    rng = np.random.default_rng(7)
+    q = rng.uniform(-np.pi, np.pi, (samples, solver.chain.dof))
+    T = np.asarray(solver.chain.fk(q), dtype=np.float64)
+    found = solver._block(T, None)
+    missed = 0
+    for i in range(samples):
+        rows = found.q[i][found.ok[i]]
+        gap = np.abs((rows - q[i] + np.pi) % (2.0 * np.pi) - np.pi).max(axis=1) if len(rows) else [np.inf]
+        missed += bool(np.min(gap) > 1e-6)
+    if missed > allowed:
+        raise NotApplicable(
+            solver.name,
+            f"the subproblems degenerate on these axes ({missed} of {samples} random poses not recovered)",
+        )
+
+
 def _matrices(target: Target) -> tuple[FloatArray, FloatArray]:
     """``(R (N, 3, 3), p (N, 3))`` of the target poses (floats give N = 1)."""
     t = target
@@ -141,26 +163,8 @@ class _Decoupled(ClosedFormSolver):
         a, b, _ = cls._moving
         matcher.not_parallel(a, b, "the positioning axes must not all be parallel")
         solver = cls(chain, matcher.finish(), settings, centre)
-        solver._self_test(matcher)
+        self_test(solver)
         return solver
-
-    def _self_test(self, matcher: AxisMatcher) -> None:
-        """Refuse geometry on which subproblem 5 degenerates: solve random poses, find their q."""
-        rng = np.random.default_rng(7)
-        q = rng.uniform(-np.pi, np.pi, (_SELF_TEST, 6))
-        T = self.chain.fk(q)
-        found = self._block(np.asarray(T, dtype=np.float64), None)
-        missed = 0
-        for i in range(_SELF_TEST):
-            rows = found.q[i][found.ok[i]]
-            d = np.abs((rows - q[i] + np.pi) % (2.0 * np.pi) - np.pi).max(axis=1) if len(rows) else [np.inf]
-            missed += bool(np.min(d) > 1e-6)
-        if missed > 1:
-            raise NotApplicable(
-                self.name,
-                f"subproblem 5 degenerates on these axes ({missed} of {_SELF_TEST} random poses not "
-                "recovered)",
-            )
 
     @abstractmethod
     def _position(self, R: FloatArray, p: FloatArray) -> tuple[FloatArray, FloatArray]:

@@ -552,6 +552,13 @@ def sp4(h: FloatArray, k: FloatArray, p: FloatArray, d: FloatArray) -> tuple[Flo
     return theta, ok
 
 
+def _apply2(M: FloatArray, x: FloatArray) -> FloatArray:
+    """``(..., r, 2)``: the ``(..., 2, 2)`` matrices M applied to r vectors ``(..., r, 2)`` each."""
+    m = M[..., None, :, :]
+    x0, x1 = x[..., 0], x[..., 1]
+    return np.stack((m[..., 0, 0] * x0 + m[..., 0, 1] * x1, m[..., 1, 0] * x0 + m[..., 1, 1] * x1), axis=-1)
+
+
 def trig_pair(
     A: FloatArray, C: FloatArray, g: FloatArray, tol: FloatArray | float = 1e-9
 ) -> tuple[FloatArray, np.ndarray, np.ndarray]:
@@ -627,18 +634,16 @@ def trig_pair(
         step = np.where(np.abs(df) > 1e-8 * big[..., None], f / np.where(df == 0.0, 1.0, df), 0.0)
         t1 = t1 - np.clip(step, -0.1, 0.1)
     x1 = np.stack((np.cos(t1), np.sin(t1)), axis=-1)
-    x2 = u[..., None, :] + np.einsum("...ij,...rj->...ri", U, x1)
+    x2 = u[..., None, :] + _apply2(U, x1)
     t2 = np.arctan2(x2[..., 1], x2[..., 0])
     # Newton steps on both original equations at once: quadratic convergence also where two
     # roots of the quartic lie close (where steps on one eliminated equation crawl).
     for _ in range(_NEWTON):
         x1 = np.stack((np.cos(t1), np.sin(t1)), axis=-1)
         x2 = np.stack((np.cos(t2), np.sin(t2)), axis=-1)
-        res = (
-            np.einsum("...ij,...rj->...ri", F, x1) + np.einsum("...ij,...rj->...ri", E, x2) - g[..., None, :]
-        )
-        j1 = np.einsum("...ij,...rj->...ri", F, np.stack((-x1[..., 1], x1[..., 0]), axis=-1))
-        j2 = np.einsum("...ij,...rj->...ri", E, np.stack((-x2[..., 1], x2[..., 0]), axis=-1))
+        res = _apply2(F, x1) + _apply2(E, x2) - g[..., None, :]
+        j1 = _apply2(F, np.stack((-x1[..., 1], x1[..., 0]), axis=-1))
+        j2 = _apply2(E, np.stack((-x2[..., 1], x2[..., 0]), axis=-1))
         jdet = j1[..., 0] * j2[..., 1] - j2[..., 0] * j1[..., 1]
         good = np.abs(jdet) > 1e-10 * size[..., None] * size[..., None]
         jdet = np.where(good, jdet, 1.0)
@@ -647,9 +652,7 @@ def trig_pair(
         t1, t2 = t1 - np.clip(d1, -0.1, 0.1), t2 - np.clip(d2, -0.1, 0.1)
     x1 = np.stack((np.cos(t1), np.sin(t1)), axis=-1)
     x2 = np.stack((np.cos(t2), np.sin(t2)), axis=-1)
-    residual = np.abs(
-        np.einsum("...ij,...rj->...ri", F, x1) + np.einsum("...ij,...rj->...ri", E, x2) - g[..., None, :]
-    ).max(axis=-1)
+    residual = np.abs(_apply2(F, x1) + _apply2(E, x2) - g[..., None, :]).max(axis=-1)
     ok = real & (residual <= np.asarray(tol)[..., None] if np.ndim(tol) else residual <= tol)
     ok &= solvable[..., None]
     if not np.all(solvable):  # both blocks of rank ≤ 1: the equations decouple
@@ -713,7 +716,7 @@ def _decoupled_pair(
     wF = np.einsum("...i,...ij->...j", w, F)
     roots1, ok1 = _trig_roots(wF[..., 0], wF[..., 1], _dot(w, g))
     x1 = np.stack((np.cos(roots1), np.sin(roots1)), axis=-1)  # (..., 2, 2)
-    h = g[..., None, :] - np.einsum("...ij,...rj->...ri", F, x1)  # (..., 2 roots, 2 equations)
+    h = g[..., None, :] - _apply2(F, x1)  # (..., 2 roots, 2 equations)
     hb = np.take_along_axis(h, big[..., None, None].repeat(2, axis=-2), axis=-1)[..., 0]
     roots2, ok2 = _trig_roots(r[..., None, 0], r[..., None, 1], hb)  # (..., 2, 2)
     t1 = np.repeat(roots1, 2, axis=-1)
@@ -721,9 +724,7 @@ def _decoupled_pair(
     ok = (ok1[..., :, None] & ok2).reshape(*ok2.shape[:-2], 4)
     x1 = np.stack((np.cos(t1), np.sin(t1)), axis=-1)
     x2 = np.stack((np.cos(t2), np.sin(t2)), axis=-1)
-    residual = np.abs(
-        np.einsum("...ij,...rj->...ri", F, x1) + np.einsum("...ij,...rj->...ri", E, x2) - g[..., None, :]
-    ).max(axis=-1)
+    residual = np.abs(_apply2(F, x1) + _apply2(E, x2) - g[..., None, :]).max(axis=-1)
     ok &= residual <= (np.asarray(tol)[..., None] if np.ndim(tol) else tol)
     ok &= (rows.max(axis=-1) > 1e-12 * size)[..., None]
     return t1, t2, ok

@@ -1,0 +1,177 @@
+"""The general 6R families and the 7-DOF free-joint solver, side by side with EAIK.
+
+Run (EAIK is a peer, never a dependency; it lives in the peers' venv with robokin editable):
+``/tmp/peers-venv/bin/python benchmarks/bench_families.py`` (``--quick`` for a smoke run,
+``--samples N`` configurations per completeness row, ``--batch N`` poses per batched call).
+Without EAIK installed the robokin columns are still measured.
+
+* Timings are medians of repeated runs on a shared machine: read the ratios, measured in the same
+  run. ``single`` is one pose, every solution (robokin ``solve_all``; EAIK ``IK``); ``batched`` is
+  the time per pose of one call on N poses (robokin ``solve_all_batch``; EAIK ``IK_batched``).
+  The UR5 (``ur-type``, robokin's fastest closed form) is timed as a baseline of this machine.
+* Arms: a random 6R with a spherical wrist on general positioning axes (robokin
+  ``spherical-wrist``), the Panda with q7 locked (robokin ``free-joint`` → ``spherical-shoulder``;
+  EAIK ``fixed_axes=[(6, q7)]``).
+* Completeness: for N random in-limit configurations q, the share of poses fk(q) whose
+  solutions (at q's own free value for 7-DOF arms) include q to 1e-9 rad and to 1e-6 rad, and the
+  largest pose error of any returned solution (measured with ``Chain.fk``).
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+import robokin
+import robokin.robots
+from benchmarks._common import median_seconds, table
+from robokin.ik import get_solver
+from robokin.ik.analytic._families import SphericalWrist
+from robokin.ik.analytic._redundant import FreeJointSolver
+
+try:  # a peer, for the side-by-side columns only
+    from eaik.IK_HP import HPRobot
+except ImportError:  # pragma: no cover - robokin's own venv
+    HPRobot = None
+
+
+def random_wrist_arm(rng: np.random.Generator) -> robokin.Chain:
+    """A 6R arm: three general positioning axes, then three axes through one wrist centre."""
+    centre = rng.normal(size=3) * 0.3
+    rows = []
+    for j in range(6):
+        w = rng.normal(size=3)
+        w /= np.linalg.norm(w)
+        point = centre if j >= 3 else rng.normal(size=3) * 0.5
+        rows.append(np.r_[w, -np.cross(w, point)])
+    home = np.eye(4)
+    home[:3, 3] = rng.normal(size=3)
+    return robokin.Chain.from_screws(np.array(rows), home)
+
+
+def eaik_model(chain: robokin.Chain, fixed: list[tuple[int, float]] | None = None):  # -> HPRobot
+    """EAIK's (H, P) form of the chain (joint axes and offsets between points on them)."""
+    screws = np.asarray(chain.screws_space)
+    w = screws[:, :3]
+    points = np.cross(w, screws[:, 3:])
+    P = np.diff(np.vstack((np.zeros(3), points, chain.home[:3, 3])), axis=0)
+    return HPRobot(w.copy(), P.copy(), fixed_axes=fixed)
+
+
+def eaik_target(chain: robokin.Chain, T: np.ndarray) -> np.ndarray:
+    """EAIK's end-effector frame has the base orientation at home: T with M's rotation removed."""
+    out = np.array(T, dtype=np.float64)
+    out[..., :3, :3] = out[..., :3, :3] @ chain.home[:3, :3].T
+    return out
+
+
+def completeness(chain, solve_batch, rng, samples: int, free: int | None = None):
+    lo, hi = np.maximum(chain.lower, -np.pi), np.minimum(chain.upper, np.pi)
+    q = rng.uniform(lo, hi, (samples, chain.dof))
+    T = chain.fk(q)
+    batch = solve_batch(T, q[:, free]) if free is not None else solve_batch(T)
+    strict = loose = 0
+    worst = 0.0
+    for i in range(samples):
+        rows = batch.q[i][batch.valid[i]]
+        if len(rows):
+            gap = np.abs((rows - q[i] + np.pi) % (2 * np.pi) - np.pi).max(axis=1).min()
+            strict += gap <= 1e-9
+            loose += gap <= 1e-6
+            worst = max(worst, float(np.abs(chain.fk(rows) - T[i]).max()))
+    return 100.0 * strict / samples, 100.0 * loose / samples, worst
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="a smoke run: few samples and repeats")
+    parser.add_argument("--samples", type=int, default=2000, help="configurations per completeness row")
+    parser.add_argument("--batch", type=int, default=1000, help="poses per batched call")
+    args = parser.parse_args()
+    samples, n_batch, repeat = (200, 100, 3) if args.quick else (args.samples, args.batch, 7)
+    rng = np.random.default_rng(0)
+
+    arm = random_wrist_arm(rng)
+    panda = robokin.robots.load("panda")
+    ur5 = robokin.robots.load("ur5")
+    wrist = SphericalWrist.for_chain(arm)
+    free = FreeJointSolver.for_chain(panda)
+    ur = get_solver("ur-type").for_chain(ur5)
+
+    rows = []
+    for name, chain, solver, q_free in (
+        ("ur5 (baseline)", ur5, ur, None),
+        ("random 6R, spherical wrist", arm, wrist, None),
+        ("panda, q7 fixed", panda, free, 6),
+    ):
+        lo, hi = np.maximum(chain.lower, -np.pi), np.minimum(chain.upper, np.pi)
+        q = rng.uniform(lo, hi, (n_batch, chain.dof))
+        T = chain.fk(q)
+        if q_free is None:
+            one = median_seconds(lambda s=solver, t=T[0]: s.solve_all(t), number=20, repeat=repeat)
+            many = median_seconds(lambda s=solver, t=T: s.solve_all_batch(t), number=1, repeat=repeat)
+        else:
+            v = q[:, q_free]
+            one = median_seconds(
+                lambda s=solver, t=T[0], x=v[0]: s.solve_all(t, free=x), number=20, repeat=repeat
+            )
+            many = median_seconds(lambda s=solver, t=T, x=v: s.solve_all_batch(t, x), number=1, repeat=repeat)
+        peer_one = peer_many = float("nan")
+        if HPRobot is not None and name != "ur5 (baseline)":
+            fixed = None if q_free is None else [(q_free, float(q[0, q_free]))]
+            model = eaik_model(chain, fixed)
+            target = eaik_target(chain, T)
+            peer_one = median_seconds(lambda m=model, t=target[0]: m.IK(t), number=20, repeat=repeat)
+            if q_free is None:
+                peer_many = (
+                    median_seconds(lambda m=model, t=list(target): m.IK_batched(t), number=1, repeat=repeat)
+                    / n_batch
+                )
+        rows.append(
+            (
+                name,
+                f"{one * 1e6:.0f}",
+                f"{peer_one * 1e6:.0f}",
+                f"{one / peer_one:.1f}" if peer_one == peer_one else "-",
+                f"{many / n_batch * 1e6:.1f}",
+                f"{peer_many * 1e6:.1f}",
+                f"{many / n_batch / peer_many:.2f}" if peer_many == peer_many else "-",
+            )
+        )
+    print(
+        table(
+            f"Every solution of one pose / per pose of a batch of {n_batch} [µs] (medians)",
+            ("arm", "robokin single", "EAIK single", "ratio", "robokin batched", "EAIK batched", "ratio"),
+            rows,
+        )
+    )
+    print()
+
+    rows = []
+    arms = [("random 6R, spherical wrist", arm, wrist.solve_all_batch, None)]
+    for name in ("panda", "wam"):
+        chain = robokin.robots.load(name)
+        solver = FreeJointSolver.for_chain(chain)
+        arms.append(
+            (
+                f"{name} (bundled), q{solver.free_joint + 1} at drawn value",
+                chain,
+                solver.solve_all_batch,
+                solver.free_joint,
+            )
+        )
+    for name, chain, solve, j in arms:
+        strict, loose, worst = completeness(chain, solve, rng, samples, j)
+        rows.append((name, f"{strict:.2f}", f"{loose:.2f}", f"{worst:.1e}"))
+    print(
+        table(
+            f"Completeness over {samples} random in-limit configurations",
+            ("arm", "q found to 1e-9 rad [%]", "to 1e-6 rad [%]", "worst pose error"),
+            rows,
+        )
+    )
+
+
+if __name__ == "__main__":
+    main()

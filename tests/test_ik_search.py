@@ -1,0 +1,86 @@
+"""The 1-D search family: 6R arms with only two intersecting axes at one end."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+import robokin
+import robokin.robots
+from robokin.ik import NotApplicable
+from robokin.ik.analytic._search import SAMPLES, SearchReport, ShoulderPairSearch, WristPairSearch
+from tests.strategies import poe_fk
+
+
+def _unit(v):
+    return v / np.linalg.norm(v)
+
+
+def pair_arm(seed: int, end: str):
+    """A random 6R arm whose last (``end="wrist"``) or first two axes meet; all others general."""
+    rng = np.random.default_rng(seed)
+    point = rng.normal(size=3) * 0.3
+    rows = []
+    for j in range(6):
+        w = _unit(rng.normal(size=3))
+        meets = j >= 4 if end == "wrist" else j < 2
+        on = point if meets else rng.normal(size=3) * 0.5
+        rows.append(np.r_[w, -np.cross(w, on)])
+    home = np.eye(4)
+    home[:3, :3] = Rotation.from_rotvec(rng.normal(size=3)).as_matrix()
+    home[:3, 3] = rng.normal(size=3)
+    return np.array(rows), home, rng
+
+
+@pytest.mark.parametrize(
+    ("cls", "end", "seed"), [(WristPairSearch, "wrist", 1), (ShoulderPairSearch, "shoulder", 2)]
+)
+def test_search_finds_most_drawn_configurations_and_only_true_solutions(cls, end, seed):
+    screws, home, rng = pair_arm(seed, end)
+    chain = robokin.Chain.from_screws(screws, home)
+    solver = cls.for_chain(chain)
+    assert "1-D search" in solver.match_note
+    q = rng.uniform(-np.pi, np.pi, (40, 6))
+    T = np.array([poe_fk(screws, home, row) for row in q])
+    batch = solver.solve_all_batch(T)
+    found = 0
+    for i in range(40):
+        rows = batch.q[i][batch.valid[i]]
+        for row in rows:  # never a false solution
+            np.testing.assert_allclose(poe_fk(screws, home, row), T[i], atol=1e-9)
+        if len(rows):
+            found += np.abs((rows - q[i] + np.pi) % (2 * np.pi) - np.pi).max(axis=1).min() <= 1e-9
+    # Measured completeness is ~80-97 % by arm (zeros next to the folds of subproblem 5's branches are
+    # missed; see docs/families.md); this guards against regressions below that.
+    assert found >= 0.75 * 40
+
+
+def test_single_pose_agrees_with_the_batch_and_reports_its_search():
+    screws, home, rng = pair_arm(3, "wrist")
+    chain = robokin.Chain.from_screws(screws, home)
+    solver = WristPairSearch.for_chain(chain)
+    q = rng.uniform(-np.pi, np.pi, (3, 6))
+    T = chain.fk(q)
+    batch = solver.solve_all_batch(T)
+    for i in range(3):
+        one = solver.solve_all(T[i])
+        assert len(one) == int(batch.valid[i].sum())
+        report = solver.search_report(T[i])
+        assert isinstance(report, SearchReport)
+        assert report.samples == SAMPLES
+        assert report.brackets >= len(one)
+
+
+def test_out_of_reach_has_no_solution_and_closed_form_arms_use_their_own_solver():
+    screws, home, _ = pair_arm(4, "wrist")
+    chain = robokin.Chain.from_screws(screws, home)
+    solver = WristPairSearch.for_chain(chain)
+    far = np.eye(4)
+    far[:3, 3] = 40.0
+    assert len(solver.solve_all(far)) == 0
+    with pytest.raises(NotApplicable, match="RRRRRR"):
+        WristPairSearch.for_chain(robokin.robots.load("stanford"))
+    screws[5, 3:] -= np.cross(screws[5, :3], 0.4 * _unit(np.cross(screws[5, :3], [1.0, 0.0, 0.0])))
+    with pytest.raises(NotApplicable, match="do not meet"):
+        WristPairSearch.for_chain(robokin.Chain.from_screws(screws, home))
