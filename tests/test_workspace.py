@@ -539,3 +539,13 @@ def test_manipulability_can_be_skipped(ur5: Chain) -> None:
     assert not bare.orientation_manipulability.any()
     assert full.orientation_manipulability[full.reached].min() > 0.0
     assert bare.info["manipulability"] is False
+
+
+def test_progress_bar_only_when_asked_or_on_a_terminal(
+    ur5: Chain, capsys: pytest.CaptureFixture[str]
+) -> None:
+    pytest.importorskip("tqdm")
+    reachability_map(ur5, 0.4, 2, client="process", progress=True)
+    assert "reachability map" in capsys.readouterr().err
+    reachability_map(ur5, 0.4, 2, client="process")  # stderr is not a terminal here
+    assert capsys.readouterr().err == ""
