@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import io
 import math
+import re
 import time
 from pathlib import Path
 
@@ -1059,3 +1060,48 @@ def test_base_below_the_tip_suggests_swapping_them():
         Chain.from_urdf(GRIPPER, base="link3", tip="link1")
     with pytest.raises(URDFError, match="going up from the tip reaches the root"):
         Chain.from_urdf(GRIPPER, base="link3", tip="camera_link")
+
+
+_PREFIX = st.sampled_from(["drake", "gz", "sensor", "controller", "x1", "ns.a-b", "ドレイク"])
+_LOCAL = st.sampled_from(["acceleration", "plugin", "proximity_properties", "joint", "link", "mu"])
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    st.lists(st.tuples(_PREFIX, _LOCAL, st.booleans(), st.integers(0, 10**6)), min_size=1, max_size=6),
+    st.booleans(),
+)
+def test_prefixed_markup_never_changes_the_chain(insertions, declared):
+    """Prefixed elements and attributes anywhere change nothing but the one warning naming them."""
+    text = GRIPPER.read_text()
+    # Where a start tag's attributes end (before its '>' or '/>').
+    openings = [m.end() for m in re.finditer(r"<(link|joint|visual|limit|origin)\b[^>]*?(?=/?>)", text)]
+    names = set()
+    # From the back, so that each insertion leaves the positions before it valid.
+    # An attribute twice on one element would be malformed XML: one insertion per kind and place.
+    unique = {(p, n, a, openings[w % len(openings)]) for p, n, a, w in insertions}
+    for prefix, local, attribute, at in sorted(unique, key=lambda i: -i[3]):
+        if attribute:
+            text = f'{text[:at]} {prefix}:{local}="1"{text[at:]}'
+            names.add(f"attribute {prefix}:{local}")
+        else:  # after the start tag: its first child, or the next sibling of an empty element
+            end = text.index(">", at) + 1
+            text = f'{text[:end]}<{prefix}:{local} value="2"><{prefix}:inner/></{prefix}:{local}>{text[end:]}'
+            names.add(f"<{prefix}:{local}>")
+    if declared:
+        prefixes = sorted({p for p, *_ in insertions})
+        xmlns = "".join(f' xmlns:{p}="urn:test:{k}"' for k, p in enumerate(prefixes))
+        text = text.replace('<robot name="gripper_arm"', f'<robot name="gripper_arm"{xmlns}', 1)
+    plain = Chain.from_urdf(GRIPPER, tip="tcp")
+    with pytest.warns(robokin.URDFWarning, match="vendor-extension markup ignored") as caught:
+        marked = Chain.from_urdf(text, tip="tcp")
+    (message,) = marked.warnings
+    assert len(caught) == 1
+    for name in names:
+        assert name in message
+    assert ":inner" not in message
+    assert marked.link_names == plain.link_names
+    q = np.random.default_rng(len(text)).uniform(-1, 1, plain.dof)
+    for link in plain.link_names:
+        np.testing.assert_array_equal(marked.fk(q, link=link), plain.fk(q, link=link))
+    assert [(v.link, v.kind) for v in marked.visuals] == [(v.link, v.kind) for v in plain.visuals]

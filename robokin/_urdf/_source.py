@@ -64,7 +64,7 @@ _DECLARED = re.compile(rb"""\A\s*<\?xml[^>]*?\sencoding\s*=\s*["']([A-Za-z0-9._:
 _UNDECLARED_PREFIX = re.compile(r"Namespace prefix ([^\W\d][\w.-]*) (?:for \S+ )?on \S+ is not defined")
 #: The root element's opening up to its name, after the prolog (declaration, comments, PIs).
 _ROOT_OPENING = re.compile(rb"(?:\s|<\?.*?\?>|<!--.*?-->)*<[^\s/>!?]+", re.DOTALL)
-#: Namespace URI given to undeclared prefixes (followed by the prefix).
+#: Namespace URI given to undeclared prefixes (followed by a number: prefixes need not be ASCII).
 _PLACEHOLDER = b"urn:robokin:undeclared-prefix:"
 #: Elements nest at most this deep in libxml2 without its "huge" option (which robokin never sets).
 _MAX_DEPTH = 256
@@ -229,7 +229,9 @@ def _parse(source: Source, parser: etree.XMLParser) -> etree._Element:
     opening = _ROOT_OPENING.match(source.data)
     if not prefixes or opening is None:
         raise URDFError(_syntax_message(strict), source=source.name) from None
-    declarations = b"".join(b' xmlns:%s="%s%s"' % (p.encode(), _PLACEHOLDER, p.encode()) for p in prefixes)
+    declarations = b"".join(
+        b' xmlns:%s="%s%d"' % (p.encode(), _PLACEHOLDER, k) for k, p in enumerate(prefixes)
+    )
     at = opening.end()
     try:
         return etree.fromstring(source.data[:at] + declarations + source.data[at:], parser)
@@ -282,6 +284,9 @@ def _strip_extensions(root: etree._Element, source_text: bytes, findings: Findin
             continue  # removed with the enclosing element
         elements.setdefault(_qualified(element.tag, element), []).append(element.sourceline or 0)
         element.getparent().remove(element)
+    # Drop the declarations no element uses any more (also the placeholders of _parse): a
+    # non-ASCII prefix would not survive serialisation for yourdfpy.
+    etree.cleanup_namespaces(root)
     if elements or attributes:
         parts = [f"<{n}> ({_where(lines)})" for n, lines in elements.items()]
         parts += [f"attribute {n} ({_where(lines)})" for n, lines in attributes.items()]
