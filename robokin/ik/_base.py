@@ -235,6 +235,11 @@ class IKSolutions:
     ) -> IKSolutions:
         """Wrap arrays that are already final, without copying or checks.
 
+        Kept for the closed-form solvers' single-pose path: the checked constructor copies and
+        freezes every array, about 10× the cost of this one: 6–12 % of one UR5 ``ik_all``
+        (timeit beside ``benchmarks/bench_analytic.py``'s single-pose case, on a loaded machine;
+        below the 10 % bar in some runs, so re-measure before relying on it).
+
         For solvers' hot paths only: ``q`` must be ``(k, n)`` float64, the flags ``(k,)`` bool and
         the errors ``(k,)`` float64, all of them already read-only (they may be shared between
         results).

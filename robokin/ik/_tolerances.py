@@ -7,6 +7,8 @@ of re-typing the numbers. Lengths are in metres, angles in radians, joint values
 
 from __future__ import annotations
 
+from .._lie import _SMALL_ANGLE
+
 __all__ = [
     "EPS_OMEGA",
     "EPS_V",
@@ -41,8 +43,9 @@ EPS_V = 1e-4
 NEWTON_MAX_ITERATIONS = 20
 
 #: Below this rotation angle θ [rad], θ / sin θ is evaluated by its Taylor series 1 + θ²/6
-#: (the truncation error, θ⁴·7/360 < 2e-14 at 1e-3, is below rounding in the quotient).
-SMALL_ANGLE = 1e-3
+#: (the truncation error, θ⁴·7/360 < 2e-14 at 1e-3, is below rounding in the quotient). The same
+#: threshold as the Lie-group layer's series branches (``robokin._lie``), taken from there.
+SMALL_ANGLE: float = _SMALL_ANGLE
 #: Where sin θ of a rotation error is below this and θ > π/2, the rotation axis is read from the
 #: symmetric part of the rotation: the antisymmetric part, used elsewhere, vanishes at θ = π.
 TINY_SIN = 1e-9
