@@ -14,7 +14,6 @@ import numpy as np
 from scipy.linalg.lapack import dpotrf, dpotrs
 
 from ..typing import FloatArray
-from ._joints import length_scale_of as length_scale_of  # its home is ._joints; kept for old imports
 
 __all__ = [
     "damped_step",
