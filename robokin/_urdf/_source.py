@@ -242,7 +242,8 @@ def _parse(source: Source, parser: etree.XMLParser) -> etree._Element:
 def _qualified(name: str, element: etree._Element) -> str:
     """``prefix:local`` for a namespaced tag or attribute name of ``element``.
 
-    lxml spells a declared namespace as ``{uri}local``; an undeclared prefix stays in the name.
+    lxml spells a namespace as ``{uri}local``; the prefix is the one the element's scope binds
+    to that URI (the file's own, or the one :func:`_parse` declared for it).
     """
     if name.startswith("{"):
         uri, _, local = name[1:].partition("}")
@@ -259,8 +260,8 @@ def _strip_extensions(root: etree._Element, source_text: bytes, findings: Findin
     """
     if not _PREFIXED.search(source_text):
         return  # the common case, decided by one scan of the text
-    # XPath finds them in C.
-    marked = "namespace-uri() != '' or contains(name(), ':')"
+    # XPath finds them in C. (Every prefix is declared by now, so a namespace URI marks them.)
+    marked = "namespace-uri() != ''"
     found = root.xpath(f"//*[{marked}]")
     named = root.xpath(f"//@*[{marked}]")
     if not found and not named:
