@@ -88,6 +88,36 @@ class ReachabilityMap:
             object.__setattr__(self, "solutions", _readonly(np.asarray(self.solutions, dtype=np.float64)))
         object.__setattr__(self, "info", dict(self.info))
 
+    @classmethod
+    def _owned(
+        cls,
+        grid: VoxelGrid,
+        rotations: FloatArray,
+        reached: NDArray[np.bool_],
+        manipulability: NDArray[np.float32],
+        solutions: FloatArray | None,
+        info: Mapping[str, Any],
+    ) -> ReachabilityMap:
+        """Wrap arrays built for this map (right shapes and dtypes, referenced nowhere else).
+
+        They are made read-only in place instead of copied, so that assembling a map never
+        holds its result arrays twice.
+        """
+        for array in (rotations, reached, manipulability, solutions):
+            if array is not None:
+                array.setflags(write=False)
+        self = object.__new__(cls)
+        for name, value in (
+            ("grid", grid),
+            ("rotations", rotations),
+            ("reached", reached),
+            ("orientation_manipulability", manipulability),
+            ("solutions", solutions),
+            ("info", dict(info)),
+        ):
+            object.__setattr__(self, name, value)
+        return self
+
     # ------------------------------------------------------------------ grid values
 
     @property

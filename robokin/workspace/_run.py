@@ -244,7 +244,7 @@ def reachability_map(
         "executor": where,
         "workers": count,
     }
-    return ReachabilityMap(grid, rotations, reached, manip, solutions, info)
+    return ReachabilityMap._owned(grid, rotations, reached, manip, solutions, info)
 
 
 def reach_sphere_or_none(chain: Chain) -> tuple[np.ndarray, float]:
