@@ -154,8 +154,16 @@ def test_free_joint_option_and_refusals():
         FreeJointSolver.for_chain(chain, bogus=1)
     with pytest.raises(NotApplicable, match="7 revolute"):
         FreeJointSolver.for_chain(robokin.robots.load("ur5"))
-    with pytest.raises(NotApplicable, match="locking joint 1"):  # the Panda's q1 leaves no closed form
-        FreeJointSolver.for_chain(robokin.robots.load("panda"), free_joint=0)
+    # the Panda's q1 leaves no closed form, only the 1-D search (axes 2 and 3 meet)
+    assert FreeJointSolver.for_chain(robokin.robots.load("panda"), free_joint=0).inner.name.startswith(
+        "search-"
+    )
+    rng = np.random.default_rng(12)  # a 7R arm on general axes: no end joint leaves a solvable 6R arm
+    w = rng.normal(size=(7, 3))
+    w /= np.linalg.norm(w, axis=1, keepdims=True)
+    general = robokin.Chain.from_screws(np.hstack((w, -np.cross(w, rng.normal(size=(7, 3))))), np.eye(4))
+    with pytest.raises(NotApplicable, match="locking joint 7"):
+        FreeJointSolver.for_chain(general)
     solver = FreeJointSolver.for_chain(chain)
     with pytest.raises(InputError):
         solver.solve_all(T[0], free=float("nan"))
@@ -169,3 +177,30 @@ def test_middle_joint_is_rebuilt_per_value():
     T = chain.fk(q)
     hits = sum(_gap(solver.solve_all(T[i], free=q[i, 2]).q, q[i]) <= 1e-6 for i in range(10))
     assert hits >= 9
+
+
+@pytest.mark.parametrize(
+    ("relative", "base", "tip", "family", "needed"),
+    [
+        (
+            "tiago_description/robots/tiago_no_hand.urdf",
+            "torso_lift_link",
+            "arm_tool_link",
+            "puma-type",
+            0.999,
+        ),
+        (
+            "baxter_description/urdf/baxter.urdf",
+            "left_arm_mount",
+            "left_hand_link",
+            "search-wrist-pair",
+            0.97,
+        ),
+    ],
+)
+def test_more_vendor_7dof_arms(relative, base, tip, family, needed):
+    chain = robokin.Chain.from_urdf(erd_path(relative), base, tip, package_dirs=erd_package_dirs())
+    solver = FreeJointSolver.for_chain(chain)
+    assert solver.inner.name == family  # a closed form is preferred to a search (TIAGo: lock q1)
+    _strict, loose = _completeness(chain, solver, np.random.default_rng(9), 100)
+    assert loose >= needed

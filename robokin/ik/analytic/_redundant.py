@@ -48,7 +48,7 @@ from .._base import (
     register_solver,
     solver_names,
 )
-from . import _families  # noqa: F401  (registers the families the locked arms may need)
+from . import _families, _search  # noqa: F401  (register the families the locked arms may need)
 
 __all__ = ["FreeJointSolver", "SelfMotion", "locked_target"]
 
@@ -208,7 +208,8 @@ class FreeJointSolver(AnalyticSolver):
         Args:
             chain: A chain of 7 revolute joints.
             **options: ``free_joint`` (0-based index; default: the last joint, else the first,
-                whichever leaves an arm an analytic solver covers).
+                whichever leaves an arm a closed form covers; a 1-D search only when neither
+                end leaves a closed form).
 
         Raises:
             NotApplicable: Not a 7R chain, or no end joint leaves a solvable 6R arm (the reason
@@ -230,11 +231,17 @@ class FreeJointSolver(AnalyticSolver):
         else:
             candidates = (n - 1, 0)
         notes = []
+        searched: tuple[int, _Locked] | None = None
         for joint in candidates:
             locked = _Locked(chain, joint, 0.0, cls.name)
-            if locked.solver is not None:
+            if locked.solver is None:
+                notes.append(f"locking joint {joint + 1}: " + "; ".join(locked.reasons))
+            elif locked.solver.name.startswith("search-"):  # prefer a closed form at the other end
+                searched = searched or (joint, locked)
+            else:
                 return cls(chain, joint, locked)
-            notes.append(f"locking joint {joint + 1}: " + "; ".join(locked.reasons))
+        if searched is not None:
+            return cls(chain, *searched)
         raise NotApplicable(
             cls.name, "no locked joint leaves a 6R arm with a closed form (" + " | ".join(notes) + ")"
         )
