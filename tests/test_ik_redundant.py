@@ -7,7 +7,7 @@ import pytest
 
 import robokin
 import robokin.robots
-from robokin.errors import InputError
+from robokin.errors import InputError, UnknownNameError
 from robokin.ik import NotApplicable
 from robokin.ik.analytic._redundant import FreeJointSolver, locked_target
 from tests.strategies import poe_fk
@@ -150,7 +150,7 @@ def test_free_joint_option_and_refusals():
     assert hits >= 49
     with pytest.raises(InputError):
         FreeJointSolver.for_chain(chain, free_joint=9)
-    with pytest.raises(InputError):
+    with pytest.raises(UnknownNameError, match="free-joint"):
         FreeJointSolver.for_chain(chain, bogus=1)
     with pytest.raises(NotApplicable, match="7 revolute"):
         FreeJointSolver.for_chain(robokin.robots.load("ur5"))

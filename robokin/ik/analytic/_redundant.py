@@ -49,6 +49,7 @@ from .._base import (
     solver_names,
 )
 from . import _families, _search  # noqa: F401  (register the families the locked arms may need)
+from ._options import AnalyticSettings
 
 __all__ = ["FreeJointSolver", "SelfMotion", "locked_target"]
 
@@ -148,7 +149,9 @@ class SelfMotion:
 class _Locked:
     """The 6R arm left by locking one joint, and its analytic solver."""
 
-    def __init__(self, chain: Chain, joint: int, value: float, exclude: str) -> None:
+    def __init__(
+        self, chain: Chain, joint: int, value: float, exclude: str, options: dict[str, Any] | None = None
+    ) -> None:
         screws = np.asarray(chain.screws_space, dtype=np.float64)
         home = np.asarray(chain.home, dtype=np.float64)
         keep = [k for k in range(chain.dof) if k != joint]
@@ -165,11 +168,12 @@ class _Locked:
             if name == exclude:
                 continue
             try:
-                self.solver = get_solver(name).for_chain(self.chain)
+                self.solver = get_solver(name).for_chain(self.chain, **(options or {}))
                 break
             except NotApplicable as exc:
                 reasons.append(f"{name}: {exc.reason}")
         self.reasons = reasons
+        self.options = dict(options or {})
 
 
 @register_solver
@@ -209,21 +213,26 @@ class FreeJointSolver(AnalyticSolver):
             chain: A chain of 7 revolute joints.
             **options: ``free_joint`` (0-based index; default: the last joint, else the first,
                 whichever leaves an arm a closed form covers; a 1-D search only when neither
-                end leaves a closed form).
+                end leaves a closed form); any other option goes to the 6R arm's solver (see
+                :class:`~robokin.ik.analytic.AnalyticSettings`).
 
         Raises:
             NotApplicable: Not a 7R chain, or no end joint leaves a solvable 6R arm (the reason
                 lists each solver's refusal), or ``free_joint`` does not.
-            InputError: Unknown options or a bad ``free_joint``.
+            UnknownNameError: An unknown option (the message lists the accepted ones).
+            InputError: A bad ``free_joint`` or option value.
         """
         free = options.pop("free_joint", None)
-        if options:
-            raise InputError(f"free-joint solver options: free_joint; got {sorted(options)}")
+        AnalyticSettings.from_options(cls.name, options)  # unknown options are named as ours
         n = chain.dof
+        if chain.screws_space.shape[0] != n:
+            raise NotApplicable(
+                cls.name,
+                f"the chain has {chain.screws_space.shape[0]} moving joints for {n} variables (mimic "
+                "joints); needs one independent joint per variable",
+            )
         if n != 7 or any(t is not JointType.REVOLUTE for t in chain.joint_types):
             raise NotApplicable(cls.name, f"needs 7 revolute joints; the chain has {n} DOF")
-        if chain.screws_space.shape[0] != n:
-            raise NotApplicable(cls.name, "mimic joints: needs one independent joint per variable")
         if free is not None:
             if isinstance(free, bool) or not isinstance(free, (int, np.integer)) or not 0 <= free < n:
                 raise InputError(f"free_joint must be a joint index 0…{n - 1}; got {free!r}")
@@ -233,7 +242,7 @@ class FreeJointSolver(AnalyticSolver):
         notes = []
         searched: tuple[int, _Locked] | None = None
         for joint in candidates:
-            locked = _Locked(chain, joint, 0.0, cls.name)
+            locked = _Locked(chain, joint, 0.0, cls.name, options)
             if locked.solver is None:
                 notes.append(f"locking joint {joint + 1}: " + "; ".join(locked.reasons))
             elif locked.solver.name.startswith("search-"):  # prefer a closed form at the other end
@@ -257,7 +266,7 @@ class FreeJointSolver(AnalyticSolver):
     def _inner_for(self, value: float) -> IKSolver:
         if self._end:
             return self.inner
-        locked = _Locked(self.chain, self.free_joint, value, self.name)
+        locked = _Locked(self.chain, self.free_joint, value, self.name, self._locked.options)
         if locked.solver is None:
             raise NotApplicable(
                 self.name,
