@@ -22,8 +22,9 @@ from ._grid import VoxelGrid
 
 __all__ = ["ChunkResult", "CollisionTest", "MapJob", "manipulability", "solve_bundle", "solve_chunk"]
 
-#: Voxels per solver call. The random restarts of a numerical solver are seeded per tile of
-#: this many voxels (numbered from voxel 0), so a map does not depend on the chunk size.
+#: Voxels per numerical solver call. Its random restarts are seeded per tile of this many
+#: voxels (numbered from voxel 0), so a map does not depend on the chunk size; chunks are
+#: whole tiles. Closed-form solvers take a whole chunk per call.
 TILE = 16
 # Slack [m] on the reach ball beyond which voxels are skipped as surely unreachable.
 _REACH_SLACK = 1e-6
@@ -182,7 +183,7 @@ def _solve_tile(
 
 
 def solve_chunk(chain: Chain, job: MapJob, start: int, stop: int) -> ChunkResult:
-    """Compute voxels ``start … stop − 1`` of a map, tile by tile.
+    """Compute voxels ``start … stop − 1`` of a map (tile by tile for a numerical solver).
 
     Voxels outside the reach ball are not solved (nothing there can be reached).
 
@@ -206,8 +207,11 @@ def solve_chunk(chain: Chain, job: MapJob, start: int, stop: int) -> ChunkResult
     manip = np.zeros((c, m), dtype=np.float32)
     solutions = np.full((c, m, chain.dof), np.nan) if job.keep_solutions else None
     solves = 0
-    for t0 in range(start, stop, TILE):
-        t1 = min(t0 + TILE, stop)
+    # A closed-form solver's answers do not depend on the batch: one call per chunk keeps its
+    # batches large. A numerical solver's restarts are seeded per tile.
+    step = max(stop - start, 1) if job.analytic else TILE
+    for t0 in range(start, stop, step):
+        t1 = min(t0 + step, stop)
         centers = job.grid.centers(t0, t1)
         near = np.linalg.norm(centers - job.centre, axis=1) <= job.radius + _REACH_SLACK
         if not near.any():

@@ -114,7 +114,7 @@ def _triple(values: FloatArray) -> tuple[float, float, float]:
 
 
 def reach_sphere(chain: Chain) -> tuple[FloatArray, float]:
-    """A ball that holds every position the tip can reach: its centre and radius.
+    """A ball that holds every position the tip can reach: its centre and radius (cached per chain).
 
     Take a point a_k on the axis of each revolute joint k, fixed in the link before it. Joint
     k turns everything after it about a line through a_k, so the distance between a_k and
@@ -131,6 +131,12 @@ def reach_sphere(chain: Chain) -> tuple[FloatArray, float]:
         InputError: A prismatic joint has an unbounded range, or a prismatic joint follows
             another joint (mimic): give ``bounds`` instead.
     """
+    centre, radius = chain._cached("workspace.reach_sphere", lambda: _reach_sphere(chain))
+    return np.array(centre), float(radius)
+
+
+def _reach_sphere(chain: Chain) -> tuple[FloatArray, float]:
+    """Compute :func:`reach_sphere` (uncached)."""
     from scipy.optimize import minimize
 
     q0 = np.clip(np.zeros(chain.dof), chain.lower, chain.upper)
@@ -167,7 +173,7 @@ def reach_sphere(chain: Chain) -> tuple[FloatArray, float]:
 
     best = np.zeros(free.size)
     if free.size:
-        found = minimize(length, best, method="Powell", options={"xtol": 1e-9, "ftol": 1e-12})
+        found = minimize(length, best, method="Powell", options={"xtol": 1e-6, "ftol": 1e-10, "maxfev": 4000})
         if length(found.x) < length(best):
             best = found.x
     centre = pivots(best)[0]
