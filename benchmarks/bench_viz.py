@@ -1,6 +1,7 @@
 """Viewer scenes: HTML size and headless-Chromium render time for 0, 2, 8 and 16 IK-style ghosts.
 
-Run: ``python benchmarks/bench_viz.py`` (``--quick``: the vendor UR5 only, 0 and 8 ghosts).
+Run: ``python benchmarks/bench_viz.py`` (``--quick``: the vendor UR5 only, 0 and 8 ghosts;
+``--robots ur5-vendor puma560 --ghosts 0 16``: a selection; ``--max-triangles N``: simplified).
 Robots: the UR5 and Panda of ``example-robot-data`` with their vendor meshes, and the bundled
 robots. For each ghost count the scene is saved with ``Viewer.save_html`` and opened from
 ``file://`` in Debian's headless Chromium (flags of ``tests/browser.py``, SwiftShader WebGL);
@@ -35,20 +36,23 @@ from third_party import ERD_ARMS, erd_package_dirs, erd_root  # noqa: E402
 GHOSTS = (0, 2, 8, 16)
 
 
-def _robots(quick: bool) -> dict[str, Chain]:
+def _robots(quick: bool, only: list[str] | None) -> dict[str, Chain]:
     chains: dict[str, Chain] = {}
     root = erd_root()
     vendor = ("ur5",) if quick else ("ur5", "panda")
     if root is not None:
         for name in vendor:
+            if only and f"{name}-vendor" not in only:
+                continue
             arm = ERD_ARMS[name]
             path = root / "robots" / arm.urdf
-            chains[f"{name} (vendor meshes)"] = Chain.from_urdf(
+            chains[f"{name}-vendor"] = Chain.from_urdf(
                 path, arm.base, arm.tip, package_dirs=erd_package_dirs()
             )
     if not quick:
         for name in robokin.robots.names():
-            chains[name] = robokin.robots.load(name)
+            if not only or name in only:
+                chains[name] = robokin.robots.load(name)
     return chains
 
 
@@ -67,14 +71,16 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--quick", action="store_true", help="the vendor UR5 only, 0 and 8 ghosts, one load")
     parser.add_argument("--repeat", type=int, default=3, help="page loads per scene (median)")
     parser.add_argument("--max-triangles", type=int, default=None, help="display simplification budget")
+    parser.add_argument("--robots", nargs="+", help="only these (ur5-vendor, panda-vendor, bundled names)")
+    parser.add_argument("--ghosts", nargs="+", type=int, help=f"ghost counts (default {GHOSTS})")
     args = parser.parse_args(argv)
-    ghost_counts = (0, 8) if args.quick else GHOSTS
+    ghost_counts = tuple(args.ghosts) if args.ghosts else ((0, 8) if args.quick else GHOSTS)
     repeat = 1 if args.quick else args.repeat
     rows = []
     with tempfile.TemporaryDirectory() as folder, chromium() as driver:
         driver.set_page_load_timeout(600)
         driver.set_script_timeout(600)
-        for name, chain in _robots(args.quick).items():
+        for name, chain in _robots(args.quick, args.robots).items():
             rng = np.random.default_rng(0)
             lower = np.where(np.isfinite(chain.lower), chain.lower, -np.pi)
             upper = np.where(np.isfinite(chain.upper), chain.upper, np.pi)
@@ -85,7 +91,7 @@ def main(argv: list[str] | None = None) -> None:
                     with Viewer(chain, serve=False, max_triangles=args.max_triangles) as viewer:
                         if k:
                             viewer.show_solutions(rng.uniform(lower, upper, size=(k, chain.dof)))
-                        page = viewer.save_html(Path(folder) / f"{name.split()[0]}_{k}.html")
+                        page = viewer.save_html(Path(folder) / f"{name}_{k}.html")
                 size = page.stat().st_size
                 seconds = _render_seconds(driver, page, repeat)
                 base_size = base_size or size

@@ -309,6 +309,8 @@ def test_the_image_has_the_robot_colours_where_its_parts_are(driver, viewer, pum
             link_matrices(driver, viewer, puma)["tool0"], puma.fk(Q0), atol=1e-9
         )
     )
+    # the floor grid's grey lines behind a grey part would look like the part: hide the grid
+    driver.execute_script("viewer.set_property(['Grid'], 'visible', false);")
     bright = [(v, k) for v, k in _visual_indices(puma) if max(v.rgba[:3]) >= 0.5]
     paths = {f"{viewer.link_path(v.link)}/visual_{k}": v.rgba for v, k in bright}
     visible = driver.execute_script(JS_VISIBLE_PIXELS, list(paths))
@@ -319,6 +321,7 @@ def test_the_image_has_the_robot_colours_where_its_parts_are(driver, viewer, pum
     time.sleep(0.5)
     background = png_pixels(driver.execute_script("return viewer.capture_image();"))
     viewer.set_visible(True, "robot")
+    driver.execute_script("viewer.set_property(['Grid'], 'visible', true);")
     for path, c, r in visible:
         expected = chroma(np.array(paths[path][:3]) * 255)
         window = image[r - 1 : r + 2, c - 1 : c + 2]

@@ -63,23 +63,25 @@ def test_the_robot_fills_a_sensible_share_and_two_cameras_differ(driver, tmp_pat
     puma = robokin.robots.load("puma560")
     with Viewer(puma, serve=False) as viewer:
         viewer.save_html(tmp_path / "fit.html")
+        opening = viewer.camera
         viewer.set_visible(False)
         viewer.save_html(tmp_path / "empty.html")
         viewer.set_visible(True)
         viewer.look_at(direction=[0.0, -1.0, 0.2], distance=0.6 * np.linalg.norm(np.subtract(*viewer.camera)))
         viewer.save_html(tmp_path / "near.html")
     fit = open_page(driver, tmp_path / "fit.html")
-    placed = driver.execute_script(
-        "return [viewer.camera.position.toArray(), viewer.controls.target.toArray()];"
-    )
-    np.testing.assert_allclose(placed[0], viewer.camera[0], atol=1e-9)
-    np.testing.assert_allclose(placed[1], viewer.camera[1], atol=1e-9)
+    position, target, _ = camera_in_base_frame(driver)
+    np.testing.assert_allclose(position, opening[0], atol=1e-9)
+    np.testing.assert_allclose(target, opening[1], atol=1e-9)
     empty = open_page(driver, tmp_path / "empty.html")
     near = open_page(driver, tmp_path / "near.html")
     share = background_mask(fit, empty).mean()
-    assert 0.03 < share < 0.6, share
+    assert 0.005 < share < 0.6, share  # a slender arm covers few pixels, but not none
     rows, cols = np.nonzero(background_mask(fit, empty))
-    # the robot is in the middle of the frame, not cut off at an edge
+    # it stands tall in the frame (at least a quarter of its height), in the middle, not cut off
+    assert (rows.max() - rows.min()) / fit.shape[0] > 0.25
+    assert rows.min() > 0
+    assert rows.max() < fit.shape[0] - 1
     assert 0.2 < cols.mean() / fit.shape[1] < 0.8
     assert 0.15 < rows.mean() / fit.shape[0] < 0.85
     assert background_mask(near, empty).mean() > share  # closer: bigger
@@ -93,18 +95,38 @@ def test_the_saved_camera_is_the_one_set(driver, tmp_path):
         viewer.set_camera([1.5, -1.0, 0.8], [0.1, 0.0, 0.4])
         viewer.save_html(tmp_path / "camera.html")
     driver.get((tmp_path / "camera.html").as_uri())
-    _position, target, world = driver.execute_script(
-        "viewer.camera.updateMatrixWorld(true);"
-        "var w = new MeshCat.THREE.Vector3(); viewer.camera.getWorldPosition(w);"
-        "return [viewer.camera.position.toArray(), viewer.controls.target.toArray(), w.toArray()];"
-    )
-    np.testing.assert_allclose(world, [1.5, -1.0, 0.8], atol=1e-9)
+    position, target, forward = camera_in_base_frame(driver)
+    np.testing.assert_allclose(position, [1.5, -1.0, 0.8], atol=1e-9)
     np.testing.assert_allclose(target, [0.1, 0.0, 0.4], atol=1e-9)
-    forward = driver.execute_script(
-        "var d = new MeshCat.THREE.Vector3(); viewer.camera.getWorldDirection(d); return d.toArray();"
+    np.testing.assert_allclose(forward, _unit(np.subtract([0.1, 0.0, 0.4], [1.5, -1.0, 0.8])), atol=1e-6)
+    up = driver.execute_script(
+        "var q = viewer.camera.getWorldQuaternion(new MeshCat.THREE.Quaternion());"
+        "var u = new MeshCat.THREE.Vector3(0, 1, 0).applyQuaternion(q);"
+        "return u.applyQuaternion(viewer.scene.quaternion.clone().invert()).toArray();"
     )
-    expected = np.subtract([0.1, 0.0, 0.4], [1.5, -1.0, 0.8])
-    np.testing.assert_allclose(forward, expected / np.linalg.norm(expected), atol=1e-6)
+    assert up[2] > 0.5  # the base's z axis points up on screen
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return np.asarray(v, dtype=float) / np.linalg.norm(v)
+
+
+def camera_in_base_frame(driver: Any) -> np.ndarray:
+    """Camera position, orbit target and viewing direction in the base frame, as the page has them."""
+    return np.array(
+        driver.execute_script(
+            """
+            var THREE = MeshCat.THREE;
+            viewer.scene.updateMatrixWorld(true);
+            var toBase = viewer.scene.quaternion.clone().invert();
+            var p = new THREE.Vector3(); viewer.camera.getWorldPosition(p);
+            var d = new THREE.Vector3(); viewer.camera.getWorldDirection(d);
+            var t = viewer.controls.target.clone();  // three.js world frame, as the camera's
+            return [viewer.scene.worldToLocal(p).toArray(), viewer.scene.worldToLocal(t).toArray(),
+                    d.applyQuaternion(toBase).toArray()];
+            """
+        )
+    )
 
 
 def test_stand_ins_are_drawn_and_the_legend_names_them(driver, tmp_path):

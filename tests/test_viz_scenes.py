@@ -23,7 +23,7 @@ import robokin.robots
 from robokin import Chain, JointType, Visual
 from robokin.errors import InputError, MeshWarning, NonFiniteError, OptionError, ShapeError, UnknownNameError
 from robokin.viz import StandInWarning, Viewer
-from robokin.viz._camera import default_q, fit_distance, grid_transform, nice_step, reach_sphere, sample_q
+from robokin.viz._camera import default_q, fit_view, grid_transform, nice_step, sample_q
 from robokin.viz._mesh import TriangleSoup, simplified
 from robokin.viz._rig import STAND_IN_RGBA
 from robokin.viz._scene import COLORMAPS, Shape, colormap
@@ -204,19 +204,23 @@ def test_the_opening_view_frames_the_reach_and_the_grid_is_sized_to_the_robot(pu
     (view,) = views(commands)
     np.testing.assert_allclose(view["position"], position)
     np.testing.assert_allclose(view["target"], target)
-    # every link origin, at every sampled configuration, lies inside the vertical field of view
+    # every link origin, at every sampled configuration, lies inside the 75° x 4:3 view ...
     samples = sample_q(puma, viewer.q, viewer.size)
     origins = puma.link_frames(samples)[..., :3, 3].reshape(-1, 3)
-    axis = (target - position) / np.linalg.norm(target - position)
+    forward = (target - position) / np.linalg.norm(target - position)
+    right = np.cross(forward, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
     rays = origins - position
-    angle = np.arccos(np.clip(rays @ axis / np.linalg.norm(rays, axis=1), -1, 1))
-    assert angle.max() < math.radians(37.5)
-    # and the robot is not a speck: the reach sphere spans most of the view's height
-    centre, radius = reach_sphere(viewer._rig, samples)
-    assert math.degrees(math.asin(radius / np.linalg.norm(position - centre))) > 0.8 * 37.5
+    depth = rays @ forward
+    tan_v = math.tan(math.radians(37.5))
+    horizontal, vertical = np.abs(rays @ right) / depth / (tan_v * 4 / 3), np.abs(rays @ up) / depth / tan_v
+    assert max(horizontal.max(), vertical.max()) < 1.0
+    # ... and the robot is not a speck: it spans most of the view in one direction
+    assert max(horizontal.max(), vertical.max()) > 0.6
     grid = transforms(commands)["/Grid"]
     cell = 0.5 * grid[0, 0]  # meshcat's grid has 0.5 m cells before scaling
-    assert viewer.size / 10 <= cell <= viewer.size / 5 + 1e-12
+    assert viewer.size / 16 <= cell <= viewer.size / 8 + 1e-12
 
 
 def test_set_camera_and_look_at_are_recorded_and_checked(puma):
@@ -239,13 +243,15 @@ def test_set_camera_and_look_at_are_recorded_and_checked(puma):
             viewer.look_at(distance=-1.0)
 
 
-def test_nice_steps_and_fit_distance():
+def test_nice_steps_and_fit_view():
     assert nice_step(0.37) == pytest.approx(0.2)
     assert nice_step(1.0) == pytest.approx(1.0)
     assert nice_step(7.0) == pytest.approx(5.0)
-    np.testing.assert_allclose(np.diag(grid_transform(1.0))[:3], 2 * 0.2)
-    assert fit_distance(1.0) == pytest.approx(1 / math.sin(math.radians(37.5)))
-    assert fit_distance(1.0, aspect=0.5) > fit_distance(1.0)
+    np.testing.assert_allclose(np.diag(grid_transform(1.0))[:3], 2 * 0.1)
+    # a ball of radius 1 at the target fits a 4:3 view from 1/sin(37.5°) away (vertical limit)
+    position, target = fit_view(np.zeros((1, 3)), np.ones(1), np.array([1.0, 0.0, 0.0]))
+    np.testing.assert_allclose(target, 0.0)
+    assert np.linalg.norm(position) == pytest.approx(1.05 * (1 / math.tan(math.radians(37.5)) + 1))
 
 
 def test_robots_are_shown_within_their_limits_by_default():

@@ -3,8 +3,8 @@
 The robot's reach is bounded from the chain's link frames over a few configurations (the one
 shown, the middle of the joint limits and some seeded samples within them), each node's origin
 widened by the extent of the shapes it carries. The camera looks at the centre of that bound
-from :data:`~robokin.viz._commands.CAMERA_DIRECTION`, far enough for the bounding sphere to fit
-meshcat's 75° vertical field of view.
+from :data:`~robokin.viz._commands.CAMERA_DIRECTION`, just far enough for all of it to fit
+meshcat's 75° vertical field of view in a 4:3 window (see :func:`fit_view`).
 """
 
 from __future__ import annotations
@@ -17,13 +17,24 @@ from .._chain import Chain, JointType
 from ..typing import FloatArray
 from ._rig import Rig
 
-__all__ = ["FIELD_OF_VIEW", "default_q", "fit_distance", "grid_transform", "reach_sphere", "sample_q"]
+__all__ = [
+    "FIELD_OF_VIEW",
+    "default_q",
+    "fit_view",
+    "grid_transform",
+    "reach_points",
+    "sample_q",
+]
 
 #: meshcat's vertical field of view [rad].
 FIELD_OF_VIEW = math.radians(75.0)
 
 #: Configurations sampled within the limits (besides the shown one and the middle of the limits).
-REACH_SAMPLES = 8
+REACH_SAMPLES = 4
+
+#: Width / height of the view the camera is fitted to, and the margin around the fitted robot.
+ASPECT = 4.0 / 3.0
+MARGIN = 1.05
 
 #: Stand-in range of joints without finite limits: revolute ±π [rad], prismatic ± the size [m].
 _OPEN_REVOLUTE = math.pi
@@ -52,23 +63,37 @@ def sample_q(chain: Chain, q: FloatArray, size: float, count: int = REACH_SAMPLE
     return np.vstack([q[None], 0.5 * (lower + upper)[None], samples])
 
 
-def reach_sphere(rig: Rig, q_samples: FloatArray) -> tuple[FloatArray, float]:
-    """Centre ``(3,)`` and radius [m] of a sphere holding the drawn robot at every sample."""
+def reach_points(rig: Rig, q_samples: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """``(M, 3)`` node origins at every sample and ``(M,)`` the extent of each node's shapes [m]."""
     origins = rig.poses(q_samples)[..., :3, 3]  # (N, K, 3)
     k = origins.shape[1]
     extent = np.asarray(rig.radius, dtype=float) if len(rig.radius) == k else np.full(k, 0.05 * rig.size)
-    low = (origins - extent[None, :, None]).reshape(-1, 3).min(axis=0)
-    high = (origins + extent[None, :, None]).reshape(-1, 3).max(axis=0)
+    return origins.reshape(-1, 3), np.broadcast_to(extent, origins.shape[:2]).ravel()
+
+
+def fit_view(
+    points: FloatArray, extent: FloatArray, direction: FloatArray, aspect: float = ASPECT
+) -> tuple[FloatArray, FloatArray]:
+    """Camera ``(position, target)`` looking along ``-direction`` at points widened by ``extent``.
+
+    The target is the centre of the points' bounding box; the distance is the smallest at which
+    every point's ball lies within the vertical and horizontal fields of view (times
+    :data:`MARGIN`), which frames the robot more tightly than its bounding sphere would.
+    """
+    u = np.asarray(direction, dtype=float) / np.linalg.norm(direction)
+    right = np.cross(u, [0.0, 0.0, 1.0])
+    right = right / np.linalg.norm(right) if np.linalg.norm(right) > 1e-9 else np.array([1.0, 0.0, 0.0])
+    up = np.cross(right, u)
+    low = (points - extent[:, None]).min(axis=0)
+    high = (points + extent[:, None]).max(axis=0)
     centre = 0.5 * (low + high)
-    radius = float((np.linalg.norm(origins - centre, axis=-1) + extent[None]).max())
-    return centre, max(radius, 1e-3)
-
-
-def fit_distance(radius: float, aspect: float = 4.0 / 3.0) -> float:
-    """Camera distance at which a sphere of ``radius`` just fits the view (``aspect`` = width/height)."""
-    vertical = 0.5 * FIELD_OF_VIEW
-    horizontal = math.atan(math.tan(vertical) * min(aspect, 1.0))
-    return radius / math.sin(min(vertical, horizontal))
+    rel = points - centre
+    tan_v = math.tan(0.5 * FIELD_OF_VIEW)
+    tan_h = tan_v * aspect
+    depth = rel @ u + extent
+    need = np.maximum((np.abs(rel @ right) + extent) / tan_h, (np.abs(rel @ up) + extent) / tan_v) + depth
+    distance = MARGIN * max(float(need.max()), float(extent.max()) * 2.0, 1e-3)
+    return centre + distance * u, centre
 
 
 def nice_step(length: float) -> float:
@@ -79,7 +104,11 @@ def nice_step(length: float) -> float:
 
 
 def grid_transform(size: float) -> FloatArray:
-    """``(4, 4)`` scaling of meshcat's grid so that its cells are a round length near ``size / 5``."""
-    cell = nice_step(size / 5.0)
+    """``(4, 4)`` scaling of meshcat's grid so that its cells are a round length near ``size / 8``.
+
+    Its 40 cells then span about 5 robot sizes: the floor around the robot, in front of the
+    camera (lines that pass behind the camera are dropped by some software renderers).
+    """
+    cell = nice_step(size / 8.0)
     factor = cell * GRID_CELLS / GRID_WIDTH
     return np.diag([factor, factor, factor, 1.0])

@@ -107,17 +107,13 @@ HOOK = """(function (viewer) {
     });
   }
   function placeCamera(view) {
-    var THREE = MeshCat.THREE;
-    // The camera hangs below /Cameras/default/rotated, turned by meshcat so that three.js's
-    // y axis points up; undo that turn and make z the camera's up, so that its position and
-    // the orbit target are both in the (z-up) base frame.
-    viewer.set_transform(["Cameras", "default", "rotated"], new THREE.Matrix4().toArray());
+    // meshcat turns its scene so that the base frame's z axis points up on screen, and turns
+    // the camera's parent node back, so the camera and its orbit controls work in three.js's
+    // y-up world frame, where a base-frame point (x, y, z) is (x, z, -y).
     var camera = viewer.camera;
-    if (viewer.controls) { viewer.controls.dispose(); }
-    camera.up.set(0, 0, 1);
-    camera.position.set(view.position[0], view.position[1], view.position[2]);
-    viewer.set_camera(camera);
-    viewer.controls.target.set(view.target[0], view.target[1], view.target[2]);
+    var p = view.position, t = view.target;
+    camera.position.set(p[0], p[2], -p[1]);
+    viewer.controls.target.set(t[0], t[2], -t[1]);
     var reach = camera.position.distanceTo(viewer.controls.target);
     camera.near = Math.max(1e-4, reach / 1000);
     camera.far = Math.max(100, reach * 100);

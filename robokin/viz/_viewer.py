@@ -401,9 +401,9 @@ class Viewer:
     def _frame_camera(self, q: FloatArray) -> None:
         """Fit the view to the robot's reach; put the grid (and axes) at the base, sized to it."""
         size = self._rig.size
-        centre, radius = _camera.reach_sphere(self._rig, _camera.sample_q(self._chain, q, size))
-        self._reach = (centre, radius)
-        position = centre + cmd.CAMERA_DIRECTION * _camera.fit_distance(radius)
+        samples = _camera.sample_q(self._chain, q, size)
+        self._reach = _camera.reach_points(self._rig, samples)
+        position, centre = _camera.fit_view(*self._reach, cmd.CAMERA_DIRECTION)
         axes = np.diag([AXES_LENGTH * size / 0.5] * 3 + [1.0])
         self._send(
             [cmd.set_transform("/Grid", _camera.grid_transform(size)), cmd.set_transform("/Axes", axes)]
@@ -445,7 +445,7 @@ class Viewer:
             direction: ``(3,)`` direction from the target towards the camera (any length;
                 default: the opening view's, from the front right and above).
             distance: Camera distance from the target [m] (default: the distance at which the
-                robot's reach fits the view).
+                robot's reach, seen from ``direction``, fits the view).
 
         Returns:
             The camera's ``(position, target)``.
@@ -454,7 +454,6 @@ class Viewer:
             ShapeError, NonFiniteError: Bad points.
             InputError: A zero ``direction`` or a non-positive ``distance``.
         """
-        centre = self._reach[0] if target is None else _drawing.point(target, "target")
         if direction is None:
             unit = cmd.CAMERA_DIRECTION
         else:
@@ -462,7 +461,9 @@ class Viewer:
             if np.linalg.norm(d) == 0:
                 raise InputError("direction must be a non-zero (3,) vector")
             unit = d / np.linalg.norm(d)
-        far = _camera.fit_distance(self._reach[1]) if distance is None else float(distance)
+        position, fitted = _camera.fit_view(*self._reach, unit)
+        centre = fitted if target is None else _drawing.point(target, "target")
+        far = float(np.linalg.norm(position - fitted)) if distance is None else float(distance)
         if not (math.isfinite(far) and far > 0):
             raise InputError(f"distance must be a positive length [m]; got {distance}")
         self.set_camera(centre + far * unit, centre)
