@@ -11,6 +11,12 @@ the batch size). Figures are medians of repeated runs on a shared machine: compa
 * Completeness: for N random configurations q within the limits, the share of poses fk(q) whose
   solutions include q (revolute joints modulo 2π, to 1e-9), and the largest pose error of any
   returned solution, measured with ``Chain.fk`` (not with the solver's own check).
+* Approximate geometry (issue 12): vendor-style files with rounded constants
+  (``tests/fixtures/industrial/``: rpy written as 1.57076 or 1.5708, π as 3.1416, a wrist offset of
+  0.18 mm or 0.02 mm) against the same file with the constants written exactly, in the same run:
+  ``ik_all`` of one pose (median over targets), ``ik_all`` of N poses per pose, their ratios to the
+  exact twin (target ≤ 2), ``ik`` through ``solver="robust"`` from q = 0 for comparison, completeness
+  (share of q found to 1e-9; target ≥ 99.9 %) and the largest pose error of a returned solution.
 * Singular wrists: configurations with θ5 at (0, π) or within 1e-7 / 1e-6 rad of the wrist
   singularity: the share of targets with solutions, of in-limit targets that ``solve_batch``
   solves within the limits, of targets whose solutions include q to 1e-7 (near a singularity
@@ -20,6 +26,11 @@ the batch size). Figures are medians of repeated runs on a shared machine: compa
 from __future__ import annotations
 
 import argparse
+import math
+import re
+import time
+import warnings
+from pathlib import Path
 
 import numpy as np
 
@@ -31,6 +42,15 @@ TIMED = ("puma560", "ur5")
 COMPLETE = ("puma560", "stanford", "ur5", "planar2r", "planar3r")
 SINGULAR = ("puma560", "stanford", "ur5")
 TARGETS = {"single": 50.0, "batched": 5.0, "complete": 99.99, "error": 1e-9}
+FIXTURES = Path(__file__).resolve().parents[1] / "tests" / "fixtures" / "industrial"
+# Vendor-style fixtures with rounded constants, and how to write them exactly.
+APPROXIMATE = ("abb_irb4600_like", "abb_irb2400_like", "kinova_gen3_6dof_like", "puma560_rounded")
+_EXACT = (
+    (re.compile(r"(?<![\d.])-?1\.57(?:08|076)(?!\d)"), None),  # quarter turns
+    (re.compile(r"(?<![\d.])3\.1416(?!\d)"), repr(math.pi)),
+    (re.compile(r"(?<![\d.])0\.00017505(?!\d)"), "0"),
+    (re.compile(r"(?<![\d.])0\.00002(?!\d)"), "0"),
+)
 
 
 def random_q(chain: robokin.Chain, rng: np.random.Generator, n: int) -> np.ndarray:
@@ -103,6 +123,69 @@ def singular_rows(n: int, rng: np.random.Generator) -> list[list[str]]:
                     f"{dw:.1e}",
                 ]
             )
+    return rows
+
+
+def _exactly(text: str) -> str:
+    """The fixture with its rounded constants written exactly (the idealised arm)."""
+    for pattern, value in _EXACT:
+        if value is None:
+            text = pattern.sub(lambda m: repr(math.copysign(math.pi / 2, float(m.group(0)))), text)
+        else:
+            text = pattern.sub(value, text)
+    return text
+
+
+def _per_target(fn, targets: np.ndarray, repeat: int) -> float:
+    """Median over targets of the best of ``repeat`` calls [s]."""
+    times = []
+    for t in targets:
+        fn(t)
+        best = math.inf
+        for _ in range(repeat):
+            start = time.perf_counter()
+            fn(t)
+            best = min(best, time.perf_counter() - start)
+        times.append(best)
+    return float(np.median(times))
+
+
+def approximate_rows(n: int, repeat: int, rng: np.random.Generator) -> list[list[str]]:
+    """Rounded vendor files against their exact twins, measured side by side."""
+    rows = []
+    for name in APPROXIMATE:
+        text = (FIXTURES / f"{name}.urdf").read_text()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # the fixtures' missing meshes
+            rounded, exact = robokin.Chain.from_urdf(text), robokin.Chain.from_urdf(_exactly(text))
+        solvers = [get_solver(c.analytic_solver).for_chain(c) for c in (rounded, exact)]
+        q = random_q(rounded, rng, n)
+        T = rounded.fk(q)
+        single = [_per_target(c.ik_all, T[:40], repeat) for c in (rounded, exact)]
+        batched = []
+        for s in solvers:
+            s.solve_all_batch(T[:10])
+            start = time.perf_counter()
+            found = s.solve_all_batch(T)
+            batched.append((time.perf_counter() - start) / n)
+            if s is solvers[0]:
+                share = 100.0 * float(np.mean(joint_gaps(rounded, found, q) <= 1e-9))
+                dp, dw = worst_errors(rounded, found, T, False)
+        robust = _per_target(lambda t, c=rounded: c.ik(t, solver="robust"), T[:20], 1)
+        rows.append(
+            [
+                f"{name} ({solvers[0].name}, {'approximate' if solvers[0].approximate else 'exact'})",
+                f"{single[0] * 1e6:.0f}",
+                f"{single[1] * 1e6:.0f}",
+                f"{single[0] / single[1]:.2f}",
+                f"{batched[0] * 1e6:.1f}",
+                f"{batched[1] * 1e6:.1f}",
+                f"{batched[0] / batched[1]:.2f}",
+                f"{robust * 1e6:.0f}",
+                f"{share:.2f}",
+                f"{max(dp, dw):.1e}",
+            ]
+        )
     return rows
 
 
@@ -179,6 +262,26 @@ def main(argv: list[str] | None = None) -> None:
                 "target",
             ],
             rows,
+        )
+    )
+    print()
+    n_approx = min(args.batch, 1000)
+    print(
+        table(
+            f"approximate geometry (rounded vendor files) against the exact twin, N = {n_approx}",
+            [
+                "robot",
+                "ik_all [µs]",
+                "exact [µs]",
+                "ratio (≤ 2)",
+                "batched [µs/pose]",
+                "exact [µs/pose]",
+                "ratio (≤ 2)",
+                "robust ik [µs]",
+                "q found [%] (≥ 99.9)",
+                "max error",
+            ],
+            approximate_rows(n_approx, 1 if args.quick else 3, rng),
         )
     )
     print()

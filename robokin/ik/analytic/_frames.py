@@ -83,8 +83,11 @@ class _RigidMap:
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         # CPython specialises attribute reads per code object, for one type: a method shared by
-        # Affine and Target would see both and fall back to slow reads (about 7 % of a UR5
-        # solve on CPython 3.11). Each subclass gets its own copy of the code, seeing one type only.
+        # Affine and Target would see both and fall back to slow reads. Each subclass gets its
+        # own copy of the code, seeing one type only. Measured (UR5 solve_all, CPython 3.11,
+        # medians of interleaved runs): 9.5 % slower with shared methods. That is under the
+        # 10 % bar of issue 13.7 for keeping a micro-optimisation, but over the 5 % by which
+        # issue 13 lets a benchmark figure move, so it stays until a redesign of the hot path.
         super().__init_subclass__(**kwargs)
         for name in _RigidMap._PER_CLASS:
             f = getattr(_RigidMap, name)

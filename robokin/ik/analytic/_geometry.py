@@ -26,6 +26,7 @@ import numpy as np
 from ..._chain import Chain, JointType
 from ...typing import FloatArray
 from .._base import NotApplicable
+from .._joints import periodic_joints
 
 __all__ = ["AxisMatcher", "GeometryTolerances", "IdealAxes", "JointAxes", "line_distance"]
 
@@ -188,7 +189,7 @@ class AxisMatcher:
         got = "".join("R" if t is JointType.REVOLUTE else "P" for t in chain.joint_types)
         if got != kinds:
             raise self.fail(f"needs joints {kinds} ({len(kinds)} DOF); the chain has {got} ({chain.dof} DOF)")
-        periodic = chain._periodic()
+        periodic = periodic_joints(chain)
         screw = (np.abs(self.axes.pitch) > self.tol.pitch) | (self.axes.revolute & ~periodic)
         for i in np.flatnonzero(screw):
             raise self.fail(

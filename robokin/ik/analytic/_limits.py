@@ -4,6 +4,11 @@ Revolute values are reported in (−π, π] when that value is within the joint'
 the 2π-equivalent counted from the lower limit (so a range such as −45°…225° is used in full); a
 value with no equivalent in range keeps its (−π, π] form and the solution is flagged as outside
 the limits. Prismatic values are never changed.
+
+The joint-space layer shared by every solver (:mod:`robokin.ik._joints`) provides the 2π
+arithmetic and the "same solution" test used here; what stays in this module is the closed-form
+solvers' own reporting convention above (a principal value first, then the equivalent counted
+from the lower limit), which the numerical solvers' wrap windows do not follow.
 """
 
 from __future__ import annotations
@@ -14,10 +19,11 @@ import numpy as np
 
 from ..._chain import Chain, JointType
 from ...typing import FloatArray
+from .._joints import TWO_PI, same_solution
 
 __all__ = ["JointLimits"]
 
-_TWO_PI = 2.0 * math.pi
+_TWO_PI = TWO_PI
 
 
 class JointLimits:
@@ -173,6 +179,4 @@ class JointLimits:
 
     def same(self, a: FloatArray, b: FloatArray, tolerance: float = 1e-9) -> bool:
         """Whether two configurations agree (revolute joints modulo 2π) within ``tolerance``."""
-        d = a - b
-        d = np.where(self.revolute, np.mod(d + math.pi, _TWO_PI) - math.pi, d)
-        return bool(np.max(np.abs(d)) <= tolerance)
+        return bool(same_solution(a, b, self.revolute, tolerance))

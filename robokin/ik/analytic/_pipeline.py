@@ -250,8 +250,10 @@ class Pipeline(AnalyticSolver):
 
     def _angles(self, values: FloatArray) -> FloatArray:
         """Stage 1: joint values ``(..., n)`` from the leaves' ``(..., 2n)`` (cos, sin) pairs."""
-        # Adding 0.0 turns a sine of −0.0 into +0.0, so that atan2 gives (−π, π], never −π.
+        # Adding 0.0 turns a sine of −0.0 into +0.0; a sine of −1e-17 with a cosine of −1 still
+        # rounds to −π, which is moved to π: atan2 then gives (−π, π], never −π.
         q = np.arctan2(values[..., 1::2] + 0.0, values[..., 0::2])
+        np.copyto(q, math.pi, where=q == -math.pi)
         if self._prismatic.size:
             q[..., self._prismatic] = values[..., 2 * self._prismatic]
         return q

@@ -92,6 +92,8 @@ class Repair:
         self._revolute = np.asarray(model.revolute)
         self._first = np.ascontiguousarray(model.first_frame[:3])
         self._prismatic = np.flatnonzero(~self._revolute)
+        self._turns = np.where(limits.revolute, 2.0 * math.pi, 0.0)  # 2π per revolute joint
+        self._pairs: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self._coefficients = model.coefficients
         self._sqrt_singular = math.sqrt(settings.singularity_tolerance)
 
@@ -198,6 +200,9 @@ class Repair:
                 pinv[slow], ratio[slow] = self._pseudoinverse(J_slow)
                 fresh[slow] = True
         converged = error <= POLISHED
+        lost = np.flatnonzero(~converged)
+        if lost.size:
+            self._plain_newton(T, q0, lost, q, converged, steps)
         moved = np.abs(q - q0).max(axis=1, initial=0.0)
         singular = np.zeros(q.shape[0], dtype=bool)
         # The σ ratio changes by about the distance moved (J is Lipschitz in θ at unit rate
@@ -209,6 +214,40 @@ class Repair:
             sigma = np.linalg.svd(J_end, compute_uv=False)
             singular[unsure] = sigma[:, -1] <= self._sqrt_singular * sigma[:, 0]
         return q, converged, steps, singular
+
+    def _plain_newton(
+        self,
+        T: FloatArray,
+        q0: FloatArray,
+        rows: np.ndarray,
+        q: FloatArray,
+        converged: np.ndarray,
+        steps: np.ndarray,
+    ) -> None:
+        """Newton–Raphson proper from the leaves ``rows`` of ``q0`` that the masked steps lost.
+
+        A leaf of the idealised tree near one of its singularities may lie where no step that
+        lowers the error exists (its root moved by ~√deviation); full steps with a fresh
+        Jacobian each iteration, accepted whatever the error does (the book's iteration, MR
+        §6.2), usually still reach a solution — possibly another leaf's, removed later as a
+        duplicate. Converged leaves are written into ``q``, ``converged``, ``steps``.
+        """
+        x = q0[rows].copy()
+        targets = T[rows]
+        pending = np.arange(rows.size)
+        for step in range(1, self.settings.refine_max_iterations + 1):
+            tips, J = self._tip_jacobian(x)
+            residual, error = self._residual(tips, targets)
+            done = error <= POLISHED
+            if done.any():
+                won = rows[pending[done]]
+                q[won], converged[won], steps[won] = x[done], True, step - 1
+            keep = ~done & np.isfinite(error)
+            if not keep.any():
+                return
+            pending, x, targets = pending[keep], x[keep], targets[keep]
+            pinv, _ = self._pseudoinverse(J[keep])
+            x = x + np.matmul(pinv, residual[keep][:, :, None])[..., 0]
 
     def fallback(self, T: FloatArray, q: FloatArray) -> tuple[FloatArray, int] | None:
         """One leaf the vectorised refinement did not converge: local Newton, then the book's.
@@ -324,7 +363,7 @@ class Repair:
         angle = np.sqrt(np.einsum("ijk,ijk->i", dr, dr)) * (INV_SQRT2 / s.orientation_tolerance)
         return residual, np.maximum(error, angle)
 
-    def _pseudoinverse(self, J: FloatArray) -> tuple[FloatArray, FloatArray]:
+    def _pseudoinverse(self, J: FloatArray, rcond: float = RCOND) -> tuple[FloatArray, FloatArray]:
         """``(M, n, r)`` inverses (truncated pseudoinverses where ill-conditioned) and σ ratios.
 
         The ratio is a lower bound of σ_min / σ_max (exact where the SVD was taken): 1 / the
@@ -341,22 +380,22 @@ class Repair:
             except np.linalg.LinAlgError:  # an exactly singular leaf: every row through the SVD
                 inv = None
             if inv is not None:
-                with np.errstate(over="ignore", invalid="ignore"):
-                    inverse_norms = np.sqrt(np.einsum("ijk,ijk->i", inv, inv))
-                    condition = norms * inverse_norms
-                direct = np.isfinite(condition) & (condition < 1.0 / RCOND)
+                # ‖J⁻¹‖_F may overflow for a nearly singular leaf: bounded entries keep it finite.
+                clipped = np.clip(inv, -1e100, 1e100)
+                condition = norms * np.sqrt(np.einsum("ijk,ijk->i", clipped, clipped))
+                direct = np.isfinite(inv).all(axis=(1, 2)) & (condition < 1.0 / rcond)
                 pinv[direct] = inv[direct]
                 ratio[direct] = 1.0 / condition[direct]
                 svd = ~direct
         if svd.any():
             u, sigma, vt = np.linalg.svd(J[svd], full_matrices=False)
             top = sigma[:, :1]
-            keep = sigma > RCOND * top
-            with np.errstate(divide="ignore", invalid="ignore"):
-                inverse_sigma = np.where(keep, 1.0 / np.where(keep, sigma, 1.0), 0.0)
+            keep = sigma > rcond * top
+            inverse_sigma = np.where(keep, 1.0 / np.where(keep, sigma, 1.0), 0.0)
             pinv[svd] = np.swapaxes(vt, -1, -2) @ (inverse_sigma[..., None] * np.swapaxes(u, -1, -2))
-            with np.errstate(divide="ignore", invalid="ignore"):
-                ratio[svd] = np.where(top[:, 0] > 0.0, sigma[:, -1] / top[:, 0], 0.0)
+            ratio[svd] = np.where(
+                top[:, 0] > 0.0, sigma[:, -1] / np.where(top[:, 0] > 0.0, top[:, 0], 1.0), 0.0
+            )
         return pinv, ratio
 
     def _tips(self, q: FloatArray) -> FloatArray:
@@ -554,14 +593,15 @@ class Repair:
         b = q.shape[1]
         if b < 2 or not ok.any():
             return
-        later, earlier = np.tril_indices(b, -1)  # pairs (k, j) with j < k
+        pairs = self._pairs.get(b)
+        if pairs is None:
+            pairs = self._pairs[b] = np.tril_indices(b, -1)  # pairs (k, j) with j < k
+        later, earlier = pairs
         d = q[:, later] - q[:, earlier]  # (N, pairs, n)
-        revolute = self._limits.revolute
-        d[..., revolute] -= (2.0 * math.pi) * np.rint(d[..., revolute] * (0.5 / math.pi))
-        with np.errstate(invalid="ignore"):
-            same = np.abs(d).max(axis=-1) <= SAME_LEAF
+        d -= self._turns * np.rint(d * (0.5 / math.pi))  # revolute joints modulo 2π
+        same = np.abs(d).max(axis=-1) <= SAME_LEAF  # False for NaN (slots without a root)
         same &= ok[:, earlier] & ok[:, later]
         if not same.any():
             return
-        rows, pairs = np.nonzero(same)
-        ok[rows, later[pairs]] = False
+        rows, which = np.nonzero(same)
+        ok[rows, later[which]] = False
