@@ -8,8 +8,13 @@ nav:
   - Home: index.md
   - Getting started: getting-started.md
   - Concepts and conventions: concepts.md
+  - Robot descriptions (URDF): urdf.md
   - Inverse kinematics: ik.md
   - Analytic derivations: analytic.md
+  - More closed-form families: families.md
+  - Paths and time scaling: paths.md
+  - Collisions: collision.md
+  - Reachability maps: workspace.md
   - Viewer: viewer.md
   - Command line: cli.md
   - Examples: examples.md
@@ -18,7 +23,12 @@ nav:
   - API reference:
       - robokin: api/robokin.md
       - robokin.robots: api/robots.md
+      - robokin (URDF): api/urdf.md
+      - robokin.paths: api/paths.md
       - robokin.ik: api/ik.md
+      - robokin.ik.analytic: api/analytic.md
+      - robokin.collision: api/collision.md
+      - robokin.workspace: api/workspace.md
       - robokin.viz: api/viz.md
 markdown_extensions:
   - admonition

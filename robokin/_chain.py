@@ -21,6 +21,7 @@ from .errors import InputError, InvalidScrewError, ShapeError, UnknownNameError
 from .typing import ArrayLike, FloatArray, Frame, FrameLike, JacobianFrame, JacobianFrameLike
 
 if TYPE_CHECKING:
+    from .collision import CollisionChecker
     from .ik._base import IKBatchResult, IKResult, IKSolutions, IKSolutionsBatch, IKSolver
     from .ik._dispatch import SolverMatch
 
@@ -723,6 +724,18 @@ class Chain:
         try:
             return self._links[link]
         except (KeyError, TypeError):
+            in_file = self._metadata.get("urdf_links")  # every link of the URDF (from_urdf)
+            if isinstance(link, str) and isinstance(in_file, tuple) and link in in_file:
+                raise UnknownNameError(
+                    "link",
+                    link,
+                    self._link_names,
+                    reason=(
+                        f"link {link!r} is not between base {self._base!r} and tip {self._tip!r}: it is "
+                        "in the URDF, but neither on this chain nor fixed to it; load a chain whose "
+                        "path includes it (Chain.from_urdf(source, base, tip))."
+                    ),
+                ) from None
             raise UnknownNameError("link", str(link), self._link_names) from None
 
     def fk(self, q: ArrayLike, link: str | None = None) -> FloatArray:
@@ -882,6 +895,7 @@ class Chain:
         q0: ArrayLike | None = None,
         *,
         solver: str | IKSolver = "auto",
+        collision: CollisionChecker | None = None,
         **options: Any,
     ) -> IKResult:
         """Inverse kinematics for one target pose of the tip.
@@ -894,6 +908,11 @@ class Chain:
             q0: ``(n,)`` initial guess / preferred configuration.
             solver: ``"auto"``, a registered solver name (see ``robokin.ik.solver_names()``), or
                 a prepared solver instance.
+            collision: A :class:`robokin.collision.CollisionChecker` of this chain: the answer is
+                then collision-free (the nearest collision-free branch of an analytic solver, or
+                restarts and null-space steps of a numerical one); a target reached only in
+                collision gives ``success=False`` (see :func:`robokin.collision.collision_free_ik`
+                for its options ``collision_restarts``, ``collision_seed``, ``nullspace_steps``).
             **options: Settings passed to the solver (tolerances, iteration caps, …).
 
         Returns:
@@ -905,6 +924,10 @@ class Chain:
             UnknownNameError: Unknown solver name.
             NotApplicable: The named solver does not apply to this chain.
         """
+        if collision is not None:
+            from .collision import collision_free_ik
+
+            return collision_free_ik(self, T_base_target, q0, collision, solver=solver, **options)
         from .ik._dispatch import solve_one
 
         return solve_one(self, T_base_target, q0, solver, options)
@@ -927,7 +950,13 @@ class Chain:
         return solve_batch(self, T_base_target, q0, solver, options)
 
     def ik_all(
-        self, T_base_target: ArrayLike, *, solver: str | IKSolver = "auto", **options: Any
+        self,
+        T_base_target: ArrayLike,
+        *,
+        solver: str | IKSolver = "auto",
+        collision: CollisionChecker | None = None,
+        collision_free_only: bool = False,
+        **options: Any,
     ) -> IKSolutions | IKSolutionsBatch:
         """Every IK solution of one target, or of a stack of targets (all branches).
 
@@ -935,6 +964,10 @@ class Chain:
             T_base_target: ``(4, 4)`` target pose of the tip, or ``(N, 4, 4)`` targets.
             solver: As for :meth:`ik`; a stack of targets needs an analytic solver (every
                 branch of every target in one vectorised call).
+            collision: A :class:`robokin.collision.CollisionChecker` of this chain: every
+                solution's ``in_collision`` flag is filled.
+            collision_free_only: With ``collision``, drop the colliding solutions (for a stack,
+                their slots become empty).
             **options: Settings passed to the solver.
 
         Returns:
@@ -947,10 +980,26 @@ class Chain:
             UnknownNameError: Unknown solver name.
             NotApplicable: A stack of targets with a solver that has no batched form of
                 ``ik_all`` (the numerical solvers: call :meth:`ik_all` per target instead).
+            InputError: ``collision_free_only`` without ``collision``.
         """
+        if collision is None:
+            if collision_free_only is not False:
+                raise InputError("collision_free_only=True needs collision=CollisionChecker(chain, ...)")
+            return self._ik_all(T_base_target, solver, options)
+        from .collision import flag_solutions
+
+        solutions = self._ik_all(T_base_target, solver, options)
+        result: IKSolutions | IKSolutionsBatch = flag_solutions(
+            collision, solutions, collision_free_only=collision_free_only
+        )
+        return result
+
+    def _ik_all(
+        self, T_base_target: ArrayLike, solver: str | IKSolver, options: dict[str, Any]
+    ) -> IKSolutions | IKSolutionsBatch:
         from .ik._dispatch import resolve_solver, solve_all
 
-        if np.ndim(T_base_target) < 3:
+        if as_float_array(T_base_target, "T_base_target").ndim < 3:
             return solve_all(self, T_base_target, solver, options)
         targets = transform_batch(T_base_target, "T_base_target")
         if targets.ndim != 3:

@@ -18,6 +18,7 @@ __all__ = [
     "InvalidScrewError",
     "MeshWarning",
     "NonFiniteError",
+    "NotApplicable",
     "NotSE3Error",
     "OptionError",
     "RobokinError",
@@ -137,7 +138,7 @@ class UnknownNameError(RobokinError, LookupError):
         available: The names that exist.
     """
 
-    def __init__(self, kind: str, name: str, available: Iterable[str]) -> None:
+    def __init__(self, kind: str, name: str, available: Iterable[str], *, reason: str | None = None) -> None:
         self.kind = kind
         self.name = name
         self.available = tuple(available)
@@ -149,7 +150,8 @@ class UnknownNameError(RobokinError, LookupError):
         shown = ", ".join(repr(a) for a in self.available[:_MAX_LISTED]) or "none"
         if len(self.available) > _MAX_LISTED:
             shown += f", … ({len(self.available) - _MAX_LISTED} more)"
-        super().__init__(f"unknown {kind} {name!r}.{hint} Available {kind} names: {shown}")
+        head = f"unknown {kind} {name!r}." if reason is None else reason
+        super().__init__(f"{head}{hint} Available {kind} names: {shown}")
 
     def __str__(self) -> str:
         # LookupError would otherwise show the repr of the message.
@@ -181,6 +183,20 @@ class XacroError(URDFError):
 
 class SolverError(RobokinError):
     """An IK solver cannot be used as asked (for example it does not apply to the chain)."""
+
+
+class NotApplicable(SolverError):
+    """A solver does not apply to a chain; ``reason`` says why.
+
+    Attributes:
+        solver: Name of the solver.
+        reason: What in the chain's geometry rules it out.
+    """
+
+    def __init__(self, solver: str, reason: str) -> None:
+        self.solver = solver
+        self.reason = reason
+        super().__init__(f"solver {solver!r} does not apply: {reason}")
 
 
 class RobokinWarning(UserWarning):

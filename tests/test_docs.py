@@ -13,7 +13,15 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 API = ROOT / "docs" / "api"
-PUBLIC = ("robokin", "robokin.ik", "robokin.paths", "robokin.robots", "robokin.viz")
+PUBLIC = (
+    "robokin",
+    "robokin.collision",
+    "robokin.ik",
+    "robokin.paths",
+    "robokin.robots",
+    "robokin.viz",
+    "robokin.workspace",
+)
 
 
 def _documented() -> set[str]:
@@ -26,6 +34,8 @@ def _documented() -> set[str]:
 def test_every_public_name_exists_and_is_in_the_api_reference(module: str) -> None:
     if module == "robokin.viz":
         pytest.importorskip("meshcat", reason="robokin.viz needs the viz extra")
+    if module == "robokin.collision":
+        pytest.importorskip("coal", reason="robokin.collision needs the collision extra")
     package = importlib.import_module(module)
     documented = _documented()
     api_text = "\n".join(page.read_text(encoding="utf-8") for page in API.glob("*.md"))

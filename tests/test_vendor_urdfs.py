@@ -190,9 +190,6 @@ def test_link_off_the_chain_is_recorded():
     assert "panda_rightfinger" not in chain.link_names
 
 
-@pytest.mark.xfail(
-    strict=True, reason="needs the Chain._link message change requested from the lead (remove this mark then)"
-)
 def test_link_off_the_chain_is_named_with_the_chain_ends():
     chain, _ = load_arm("panda")
     message = "link 'panda_rightfinger' is not between base 'panda_link0' and tip 'panda_link8'"

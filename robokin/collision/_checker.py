@@ -97,6 +97,7 @@ class DistanceBatch:
 
 
 _NO_POINT = np.full(3, np.nan)
+_NO_POINT.setflags(write=False)
 
 
 def _disabled_pairs(srdf: SrdfLike | None) -> tuple[DisabledPair, ...]:

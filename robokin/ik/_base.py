@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 
 from .._chain import Chain, JointType
 from ..errors import InputError, SolverError, UnknownNameError
+from ..errors import NotApplicable as NotApplicable
 from ..typing import FloatArray, Frame
 from ._joints import wrap_difference
 from ._pose import pose_errors
@@ -357,20 +358,6 @@ class IKBatchResult:
 
     def __len__(self) -> int:
         return int(self.success.shape[0]) if self.success.ndim else 1
-
-
-class NotApplicable(SolverError):
-    """A solver does not apply to a chain; ``reason`` says why.
-
-    Attributes:
-        solver: Name of the solver.
-        reason: What in the chain's geometry rules it out.
-    """
-
-    def __init__(self, solver: str, reason: str) -> None:
-        self.solver = solver
-        self.reason = reason
-        super().__init__(f"solver {solver!r} does not apply: {reason}")
 
 
 class UnknownOptionError(UnknownNameError, InputError):

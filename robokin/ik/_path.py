@@ -18,7 +18,7 @@ return to their start (modulo 2π). :func:`loop_closure_error` measures the gap.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -29,6 +29,9 @@ from ..errors import InputError, ShapeError
 from ..paths import PosePath, TimeScaling
 from ..typing import ArrayLike, FloatArray
 from ._base import IKResult, pose_errors
+
+if TYPE_CHECKING:
+    from ..collision import CollisionChecker
 from ._robust import RobustSolver
 
 __all__ = ["LoopClosure", "PathResult", "loop_closure_error", "solve_path"]
@@ -70,6 +73,9 @@ class PathResult:
             retimed or not needed): the path then takes c times as long.
         joint_velocity: ``(K − 1, n)`` joint velocity on each segment between consecutive rows,
             (q[k+1] − q[k]) / (t[k+1] − t[k]) [rad/s or m/s], when times were given, else None.
+        collision: The :class:`robokin.collision.PathCollision` of the rows of ``q`` (every
+            waypoint and sub-steps between consecutive rows) when a collision checker was
+            given, else None.
     """
 
     q: FloatArray
@@ -84,6 +90,7 @@ class PathResult:
     times: FloatArray | None = None
     time_scale: float = 1.0
     joint_velocity: FloatArray | None = None
+    collision: Any = None
 
     def __post_init__(self) -> None:
         for name in ("times", "joint_velocity"):
@@ -136,6 +143,8 @@ def solve_path(
     max_subdivisions: int = MAX_SUBDIVISIONS,
     times: ArrayLike | TimeScaling | None = None,
     retime: bool = False,
+    collision: CollisionChecker | None = None,
+    collision_substeps: int = 8,
     **options: Any,
 ) -> PathResult:
     """Solve a sequence of target poses continuously, warm-starting each from the previous one.
@@ -165,6 +174,12 @@ def solve_path(
         times: ``(K,)`` increasing instants of the waypoints [s], or a
             :class:`~robokin.paths.TimeScaling` with K samples.
         retime: Stretch the times so that the joint velocity limits hold (needs times).
+        collision: A :class:`robokin.collision.CollisionChecker` of the chain: the joint path
+            (its waypoints and ``collision_substeps`` configurations on each straight joint-space
+            segment between consecutive rows of ``q``) is checked, and the first collision is
+            reported in ``PathResult.collision`` (the move from ``q0`` to the first row is not
+            part of the path).
+        collision_substeps: Configurations checked between consecutive waypoints, ≥ 0.
         **options: Options of :class:`~robokin.ik.RobustSolver` (tolerances, ``mask``,
             ``secondary``, ``max_iterations``, …); ``max_restarts`` applies to the first
             waypoint's fallback only.
@@ -193,7 +208,7 @@ def solve_path(
     if isinstance(max_subdivisions, bool) or not isinstance(max_subdivisions, int) or max_subdivisions < 0:
         raise InputError(f"max_subdivisions must be an integer ≥ 0; got {max_subdivisions!r}")
     solver = RobustSolver.for_chain(chain, **options)
-    tracker = solver._for_tracking(float(max_joint_step))
+    tracker = solver.for_tracking(float(max_joint_step))
     tracking = _Tracker(tracker, float(max_joint_step), max_subdivisions)
 
     count, n = targets.shape[0], chain.dof
@@ -201,7 +216,7 @@ def solve_path(
     ok = np.zeros(count, dtype=bool)
     steps = np.zeros(count)
     substeps = np.zeros(count, dtype=np.int64)
-    q_prev = tracker._plan.admit_continuous(start)
+    q_prev = tracker.joints.admit_continuous(start)
     T_prev = chain.fk(q_prev)
     for k in range(count):
         result, used, reached = tracking.reach(q_prev, T_prev, targets[k])
@@ -228,7 +243,13 @@ def solve_path(
                 scale *= extra
                 clock = given * scale
         velocity = np.diff(q_out, axis=0) / np.diff(clock)[:, None]
+    checked = None
+    if collision is not None:
+        from ..collision import check_path
+
+        checked = check_path(collision, q_out, substeps=collision_substeps)
     return PathResult(
+        collision=checked,
         q=q_out,
         success=ok,
         position_error=position_error,
