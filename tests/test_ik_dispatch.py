@@ -274,3 +274,13 @@ def test_a_user_solver_without_declared_options_gets_them_unchecked(user_solver:
     # The toy solver ignores options; the dispatch cannot check names it was not told about.
     result = chain.ik(target_of(chain, 7), solver=user_solver.name, anything=1)
     assert result.solver == user_solver.name
+
+
+def test_a_seed_of_the_wrong_length_names_one_accepted_shape_once():
+    chain = robokin.robots.load("panda")
+    target = chain.fk(np.full(7, 0.1))
+    with pytest.raises(robokin.ShapeError) as info:
+        chain.ik(target, np.zeros(6))
+    assert str(info.value) == "q0 has shape (6,); expected (7,) initial joint values"
+    with pytest.raises(robokin.ShapeError, match=r"expected \(7,\) or \(2, 7\)"):
+        chain.ik_batch(np.stack([target, target]), np.zeros((2, 6)))

@@ -236,7 +236,8 @@ def _q0(chain: Chain, q0: ArrayLike | None, batch: tuple[int, ...]) -> FloatArra
     if arr.shape == (n,):
         arr = np.broadcast_to(arr, (*batch, n))
     elif arr.shape != (*batch, n):
-        raise ShapeError("q0", arr.shape, f"({n},) or {(*batch, n)} initial joint values")
+        shapes = f"({n},)" if not batch else f"({n},) or {(*batch, n)}"
+        raise ShapeError("q0", arr.shape, f"{shapes} initial joint values")
     require_finite(arr, "q0")
     return np.array(arr, dtype=np.float64)
 
