@@ -39,7 +39,7 @@ LOCAL_CLUSTER_MIN_SOLVES = 200_000
 #: reach, and each costs every restart the solver is allowed.
 MAP_MAX_RESTARTS = 3
 #: Default chunk size, in targets (voxels × orientations) per task.
-TARGETS_PER_CHUNK = 4096
+TARGETS_PER_CHUNK = 16384
 # Chunks in flight per worker: enough to keep workers busy, few enough to keep memory flat.
 _IN_FLIGHT_PER_WORKER = 3
 
