@@ -570,6 +570,39 @@ def test_view_html_shows_the_robot_at_q(tmp_path: Path, capsys: pytest.CaptureFi
     assert not any(str(c.get("path", "")).startswith("/meshcat/solutions/") for c in commands)
 
 
+def test_view_package_folder_that_does_not_exist_is_a_usage_error(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    missing = tmp_path / "nowhere"
+    run = _main(
+        ["view", "ur5", "--package", f"ur_description={missing}", "--html", str(tmp_path / "v.html")], capsys
+    )
+    assert run.returncode == 2
+    assert f"--package ur_description={missing}: the folder does not exist" in run.stderr
+    assert not (tmp_path / "v.html").exists()
+
+
+def test_view_camera_geometry_and_default_pose_within_limits(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    pytest.importorskip("meshcat", reason="robokin view needs the viz extra")
+    near, far = tmp_path / "near.html", tmp_path / "far.html"
+    _ok(
+        _main(
+            ["view", "panda", "--html", str(near), "--camera", "1", "1", "1", "--target", "0", "0", "0.4"],
+            capsys,
+        )
+    )
+    _ok(_main(["view", "panda", "--html", str(far), "--geometry", "both", "--camera", "3", "3", "3"], capsys))
+    assert near.read_bytes() != far.read_bytes()
+    from robokin.viz import Viewer
+
+    chain = robokin.robots.load("panda")
+    with Viewer(chain, serve=False) as viewer:
+        assert np.all(viewer.q >= chain.lower)
+        assert np.all(viewer.q <= chain.upper)
+
+
 def test_view_serves_on_loopback_with_a_token_and_leaves_nothing_running(runs: dict[str, Run]) -> None:
     run = _ok(runs["view_serve"])
     url = urlparse(re.search(r"viewer: (\S+)", run.stdout).group(1))  # type: ignore[union-attr]

@@ -104,6 +104,8 @@ def package(text: str) -> tuple[str, str]:
     name, sep, folder = text.partition("=")
     if not sep or not name or not folder:
         raise argparse.ArgumentTypeError(f"expected NAME=DIR (the folder of a ROS package); got {text!r}")
+    if not os.path.isdir(os.path.expanduser(folder)):
+        raise argparse.ArgumentTypeError(f"--package {name}={folder}: the folder does not exist")
     return name, folder
 
 

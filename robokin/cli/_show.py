@@ -22,6 +22,22 @@ def viewer_arguments(p: Parser) -> None:
     p.add_argument("--html", metavar="OUT.html", help="write a self-contained HTML file instead of serving")
     p.add_argument("--no-browser", action="store_true", help="do not open a web browser")
     p.add_argument("--seconds", type=number, metavar="S", help="serve for S seconds (default: until Ctrl-C)")
+    p.add_argument(
+        "--geometry",
+        choices=("visual", "collision", "both"),
+        default="visual",
+        help="draw the visual geometry, the collision geometry, or both (default: visual)",
+    )
+    p.add_argument("--camera", nargs=3, type=number, metavar=("X", "Y", "Z"), help="camera position [m]")
+    p.add_argument(
+        "--target", nargs=3, type=number, metavar=("X", "Y", "Z"), help="point the camera looks at [m]"
+    )
+    p.add_argument(
+        "--max-triangles",
+        type=int,
+        metavar="N",
+        help="simplify meshes above N triangles for display (the legend states the reduction)",
+    )
 
 
 def browser_available() -> bool:
@@ -40,7 +56,7 @@ def browser_available() -> bool:
 
 def show(
     chain: Chain,
-    q: FloatArray,
+    q: FloatArray | None,
     target: FloatArray | None,
     solutions: IKSolutions | None,
     args: argparse.Namespace,
@@ -61,7 +77,13 @@ def show(
 
     browser = not args.no_browser and browser_available()
     html = args.html if args.html is not None else (None if browser else fallback_html)
-    with Viewer(chain, q, serve=html is None) as viewer:
+    with Viewer(
+        chain, q, serve=html is None, geometry=args.geometry, max_triangles=args.max_triangles
+    ) as viewer:
+        if args.camera is not None:
+            viewer.set_camera(args.camera, args.target if args.target is not None else viewer.camera[1])
+        elif args.target is not None:
+            viewer.look_at(args.target)
         if target is not None:
             viewer.show_target(target)
         if solutions is not None and len(solutions):

@@ -5,8 +5,6 @@ from __future__ import annotations
 import argparse
 from typing import TextIO
 
-import numpy as np
-
 from ._common import (
     CommandError,
     Parser,
@@ -24,7 +22,13 @@ from ._show import show, viewer_arguments
 def configure(p: Parser) -> None:
     """Add the options of ``robokin view``."""
     robot_arguments(p)
-    p.add_argument("--q", nargs="+", type=number, metavar="Q", help="joint values to show (default: zeros)")
+    p.add_argument(
+        "--q",
+        nargs="+",
+        type=number,
+        metavar="Q",
+        help="joint values to show (default: zeros, or the middle of the limits where 0 is outside them)",
+    )
     p.add_argument(
         "--ik",
         nargs="+",
@@ -39,7 +43,7 @@ def configure(p: Parser) -> None:
 def run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     """Show the robot at ``--q`` (and the solutions of ``--ik``)."""
     chain = load(args)
-    q = np.zeros(chain.dof) if args.q is None else joint_values(args.q, args.deg, chain, "--q")
+    q = None if args.q is None else joint_values(args.q, args.deg, chain, "--q")
     target = None
     solutions = None
     if args.ik is not None:
