@@ -444,20 +444,34 @@ def test_ik_snaps_a_rounded_rotation_and_says_so(capsys: pytest.CaptureFixture[s
     assert np.abs(q - np.array(Q_PUMA)).max(axis=1).min() < 5e-3  # the configuration it came from
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="regression since fec825f (closed-form pipeline, _planar.py): the planar 2R's closed form calls "
-    "MR Example 6.1's T_sd, printed to 3 decimals (position off by 2.5e-5 m), out of reach",
-)
 def test_ik_of_the_books_rounded_planar_target(capsys: pytest.CaptureFixture[str]) -> None:
-    # MR Example 6.1's T_sd, to the book's three decimals.
+    # MR Example 6.1's T_sd, to the book's three decimals: a 2R arm meets its position exactly but
+    # its orientation only to ~2e-5 rad, so the full pose is not reached within the tolerances
+    # (one success contract: a 4x4 target is the full pose); the position alone has both branches.
     rounded = [str(x) for x in (-0.5, -0.866, 0, 0.366, 0.866, -0.5, 0, 1.366, 0, 0, 1, 0, 0, 0, 0, 1)]
-    run = _ok(_main(["ik", "planar2r", "--matrix", *rounded, "--all", "--digits", "10"], capsys))
+    run = _main(["ik", "planar2r", "--matrix", *rounded, "--all", "--digits", "10"], capsys)
+    assert run.returncode == 2
     assert "not exactly a rotation" in run.stderr
+    miss = re.search(r"no IK solution within the tolerances: .* misses by (\S+) m, (\S+) rad", run.stderr)
+    assert miss is not None, run.stderr
+    assert float(miss.group(1)) < 1e-9
+    assert 1e-6 < float(miss.group(2)) < 1e-4
+    run = _ok(
+        _main(["ik", "planar2r", "--position", "0.366", "1.366", "0", "--all", "--digits", "10"], capsys)
+    )
     chain = robokin.robots.load("planar2r")
     _, q, _ = _solution_rows(run.stdout, chain)
+    assert len(q) == 2
     # MR Example 6.1's goal, (30°, 90°), is one of the two solutions (to the matrix's 3 decimals).
     assert np.abs(np.degrees(q) - [30.0, 90.0]).max(axis=1).min() < 0.05
+
+
+def test_all_with_a_position_needs_a_finite_solution_set(capsys: pytest.CaptureFixture[str]) -> None:
+    run = _main(
+        ["ik", "puma560", "--position", "0.3", "0.2", "0.4", "--all", "--solver", "puma-type"], capsys
+    )
+    assert run.returncode == 2
+    assert "--all with --position needs a finite set of solutions" in run.stderr
 
 
 def _targets_from_rows(rows: list[tuple[float, ...]]) -> np.ndarray:

@@ -321,11 +321,11 @@ def as_solutions(chain: Chain, result: IKResult) -> IKSolutions:
     )
 
 
-def all_solutions(chain: Chain, target: FloatArray, solver: str = "auto") -> IKSolutions:
-    """Every IK solution of one ``(4, 4)`` target."""
+def all_solutions(chain: Chain, target: FloatArray, solver: str = "auto", **options: Any) -> IKSolutions:
+    """Every IK solution of one ``(4, 4)`` target (or ``(3,)`` position with ``task="position"``)."""
     from ..ik import IKSolutions
 
-    solutions = chain.ik_all(target, solver=solver)
+    solutions = chain.ik_all(target, solver=solver, **options)
     if not isinstance(solutions, IKSolutions):  # (only a stack of targets gives a batch)
         raise CommandError(f"expected one target, got an array of shape {np.shape(target)}")
     return solutions

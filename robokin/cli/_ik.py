@@ -122,22 +122,45 @@ def run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
             raise CommandError(
                 "--position asks for any orientation; drop --rpy/--quat, or use --xyz with them"
             )
-        if args.all:
-            raise CommandError("--all lists the branches of a full pose; use --xyz with --all")
-        return _solve_one(
-            chain, np.array(args.position, dtype=np.float64), q0, solver, args, out, position=True
-        )
-    target = _target(args, err)
-    if args.all:
-        solutions = all_solutions(chain, target, solver)
+        position = np.array(args.position, dtype=np.float64)
+        if not args.all:
+            return _solve_one(chain, position, q0, solver, args, out, position=True)
+        from ..errors import NotApplicable
+
+        try:
+            solutions = all_solutions(chain, position, solver, task="position")
+        except NotApplicable as exc:
+            raise CommandError(
+                f"--all with --position needs a finite set of solutions, and {exc.reason}; "
+                "drop --all for one solution"
+            ) from None
         if len(solutions) == 0:
             raise CommandError(
-                f"the target is out of reach: solver {solutions.solver!r} finds no IK solution"
+                f"the position is out of reach: solver {solutions.solver!r} finds no IK solution"
             )
-        out.write(f"{len(solutions)} solution(s) from solver {solutions.solver!r}\n")
-        out.write(solutions_table(chain, solutions, args.digits, args.deg) + "\n")
-        return 0
-    return _solve_one(chain, target, q0, solver, args, out, position=False)
+    else:
+        target = _target(args, err)
+        if not args.all:
+            return _solve_one(chain, target, q0, solver, args, out, position=False)
+        solutions = all_solutions(chain, target, solver)
+        if len(solutions) == 0:
+            raise CommandError(_no_solution(chain, target, q0, solver))
+    out.write(f"{len(solutions)} solution(s) from solver {solutions.solver!r}\n")
+    out.write(solutions_table(chain, solutions, args.digits, args.deg) + "\n")
+    return 0
+
+
+def _no_solution(chain: Chain, target: FloatArray, q0: FloatArray | None, solver: str) -> str:
+    """Why ``--all`` lists nothing, with the best attempt's errors.
+
+    The target is out of reach, or reached only outside the tolerances (a full pose typed to a
+    few decimals for an arm of fewer than 6 joints).
+    """
+    best = chain.ik(target, q0, solver=solver)
+    return (
+        f"no IK solution within the tolerances: solver {best.solver!r} finds none, and its best "
+        f"attempt misses by {best.position_error:.1e} m, {best.orientation_error:.1e} rad"
+    )
 
 
 def _solve_one(
