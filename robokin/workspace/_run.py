@@ -391,7 +391,7 @@ def _local_cluster(workers: int | None) -> Iterator[Any]:
         n_workers=int(count),
         threads_per_worker=1,
         processes=True,
-        dashboard_address=None,
+        dashboard_address=":0",  # a free port: the default 8787 may be taken
         silence_logs=logging.ERROR,
     )
     try:
