@@ -44,7 +44,6 @@ from .._base import (
     IKSolver,
     NotApplicable,
     get_solver,
-    pose_errors,
     register_solver,
     solver_names,
 )
@@ -53,6 +52,8 @@ from ._options import AnalyticSettings
 
 __all__ = ["FreeJointSolver", "SelfMotion", "locked_target"]
 
+# The solver solve() falls back to when no in-limit solution exists near the seed's free value.
+_FALLBACK = "robust"
 # Seed-value offsets [rad] tried by solve() when no in-limit solution exists at the seed's value.
 _STEPS = (0.0, 0.02, -0.02, 0.05, -0.05, 0.1, -0.1, 0.2, -0.2, 0.4, -0.4, 0.8, -0.8, 1.6, -1.6)
 
@@ -350,7 +351,8 @@ class FreeJointSolver(AnalyticSolver):
 
         The free joint first takes ``q0``'s value (the reference without a seed); when no
         solution within the limits exists there, values up to 1.6 rad away are tried, nearest
-        first, and the first that has one is used.
+        first, and the first that has one is used. When none has, the numerical ``robust``
+        solver (which keeps the joints within their limits) answers instead.
         """
         T = np.asarray(T_base_target, dtype=np.float64)
         seed = None if q0 is None else np.asarray(q0, dtype=np.float64)
@@ -368,19 +370,12 @@ class FreeJointSolver(AnalyticSolver):
             if result.success:
                 return result
             best = best or result
-        if best is not None:
-            return best
-        ref = np.zeros(self.chain.dof) if seed is None else seed
-        dp, dw = pose_errors(self.chain.fk(ref), T)
-        return IKResult(
-            q=ref,
-            success=False,
-            position_error=float(dp),
-            orientation_error=float(dw),
-            iterations=0,
-            solver=self.name,
-            message="no solution with the free joint near the seed's value: the target is out of reach",
-        )
+        # No in-limit solution with the free joint near the seed's value: the numerical solver,
+        # which keeps every joint within its limits, searches the whole self-motion.
+        fallback = get_solver(_FALLBACK).for_chain(self.chain).solve(T, seed)
+        if fallback.success or best is None:
+            return fallback
+        return best
 
     def _nearest(self, found: IKSolutions, seed: FloatArray | None, value: float) -> IKResult:
         ref = np.zeros(self.chain.dof) if seed is None else seed
