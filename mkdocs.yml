@@ -27,6 +27,7 @@ nav:
       - robokin.paths: api/paths.md
       - robokin.ik: api/ik.md
       - robokin.ik.analytic: api/analytic.md
+      - More closed-form families: api/families.md
       - robokin.collision: api/collision.md
       - robokin.workspace: api/workspace.md
       - robokin.viz: api/viz.md

@@ -956,6 +956,8 @@ class Chain:
         solver: str | IKSolver = "auto",
         collision: CollisionChecker | None = None,
         collision_free_only: bool = False,
+        free: ArrayLike | None = None,
+        free_joint: int | None = None,
         **options: Any,
     ) -> IKSolutions | IKSolutionsBatch:
         """Every IK solution of one target, or of a stack of targets (all branches).
@@ -968,6 +970,13 @@ class Chain:
                 solution's ``in_collision`` flag is filled.
             collision_free_only: With ``collision``, drop the colliding solutions (for a stack,
                 their slots become empty).
+            free: For a 7R arm: the value of the free parameter, the locked joint's angle [rad]
+                (one value, or ``(N,)`` for a stack of targets); every solution with that joint
+                at that value is returned, by the ``free-joint`` solver
+                (:class:`~robokin.ik.analytic.FreeJointSolver`). Default with ``free_joint``:
+                the joint's reference value (0, or the limit nearest it).
+            free_joint: 0-based index of the joint used as the free parameter (default: chosen
+                automatically, stated in :meth:`solver_report` of the ``free-joint`` solver).
             **options: Settings passed to the solver.
 
         Returns:
@@ -982,17 +991,85 @@ class Chain:
                 ``ik_all`` (the numerical solvers: call :meth:`ik_all` per target instead).
             InputError: ``collision_free_only`` without ``collision``.
         """
+        if free is not None or free_joint is not None:
+            solutions = self._ik_all_free(T_base_target, solver, free, free_joint, options)
+        else:
+            solutions = self._ik_all(T_base_target, solver, options)
         if collision is None:
             if collision_free_only is not False:
                 raise InputError("collision_free_only=True needs collision=CollisionChecker(chain, ...)")
-            return self._ik_all(T_base_target, solver, options)
+            return solutions
         from .collision import flag_solutions
 
-        solutions = self._ik_all(T_base_target, solver, options)
         result: IKSolutions | IKSolutionsBatch = flag_solutions(
             collision, solutions, collision_free_only=collision_free_only
         )
         return result
+
+    def _free_joint_solver(
+        self, solver: str | IKSolver, free_joint: int | None, options: dict[str, Any]
+    ) -> Any:
+        """The prepared ``free-joint`` solver (``solver`` must be "auto" or "free-joint")."""
+        from .ik._dispatch import resolve_solver
+
+        if isinstance(solver, str) and solver not in ("auto", "free-joint"):
+            raise InputError(
+                f"free= and free_joint= need solver='free-joint' (or 'auto'); got solver={solver!r}"
+            )
+        if not isinstance(solver, str) and solver.name != "free-joint":
+            raise InputError(f"free= and free_joint= need the 'free-joint' solver; got {solver.name!r}")
+        if isinstance(solver, str):
+            settings = dict(options) if free_joint is None else {**options, "free_joint": free_joint}
+            return resolve_solver(self, "free-joint", settings)
+        return solver
+
+    def _ik_all_free(
+        self,
+        T_base_target: ArrayLike,
+        solver: str | IKSolver,
+        free: ArrayLike | None,
+        free_joint: int | None,
+        options: dict[str, Any],
+    ) -> IKSolutions | IKSolutionsBatch:
+        prepared = self._free_joint_solver(solver, free_joint, options)
+        targets = transform_batch(T_base_target, "T_base_target")
+        if targets.ndim == 2:
+            single: IKSolutions = prepared.solve_all(targets, free=free)
+            return single
+        if targets.ndim != 3:
+            raise ShapeError("T_base_target", targets.shape, "(4, 4) or (N, 4, 4): one target or a stack")
+        stacked: IKSolutionsBatch = prepared.solve_all_batch(targets, free)
+        return stacked
+
+    def self_motion(
+        self,
+        T_base_target: ArrayLike,
+        samples: int = 64,
+        *,
+        free_joint: int | None = None,
+        **options: Any,
+    ) -> Any:
+        """Self-motion of a 7R arm: the solutions of one target as the free parameter sweeps its range.
+
+        Args:
+            T_base_target: ``(4, 4)`` target pose of the tip.
+            samples: Number of free-parameter values, evenly over the free joint's range.
+            free_joint: 0-based index of the joint used as the free parameter (default: chosen
+                automatically, as for :meth:`ik_all` with ``free=``).
+            **options: Settings of the ``free-joint`` solver and its 6R solver.
+
+        Returns:
+            A :class:`robokin.ik.analytic.SelfMotion`: the sampled parameter values and the
+            solution curves continued across them (drawable as an animation in the viewer).
+
+        Raises:
+            NotApplicable: The chain is not a 7R arm that a locked joint reduces to a solvable 6R arm.
+            ShapeError, NonFiniteError, NotSE3Error: Bad target.
+        """
+        from ._validate import transform_single
+
+        prepared = self._free_joint_solver("free-joint", free_joint, options)
+        return prepared.self_motion(transform_single(T_base_target, "T_base_target"), samples)
 
     def _ik_all(
         self, T_base_target: ArrayLike, solver: str | IKSolver, options: dict[str, Any]

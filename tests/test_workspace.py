@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 import zipfile
@@ -25,7 +24,6 @@ from robokin.workspace import (
     reachability_map,
     so3_grid,
 )
-from robokin.workspace._cli import add_reach_parser, run_reach
 from robokin.workspace._compute import tile_seed
 from robokin.workspace._placement import best_base_placements
 from robokin.workspace._view import show_map
@@ -491,23 +489,23 @@ def test_inputs_are_not_modified(ur5: Chain) -> None:
 # ---------------------------------------------------------------------------- CLI
 
 
-def _parse(argv: list[str]) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(prog="robokin")
-    add_reach_parser(parser.add_subparsers(dest="command"))
-    return parser.parse_args(argv)
+def _reach(argv: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]:
+    from robokin.cli import main
+
+    try:
+        status = main(["reach", *argv])
+    except SystemExit as exc:  # argparse's usage errors
+        status = int(exc.code or 0)
+    captured = capsys.readouterr()
+    return status, captured.out, captured.err
 
 
-def test_cli_reach_end_to_end(tmp_path: Path) -> None:
-    import io
-
-    out = io.StringIO()
-    args = _parse(
-        ["reach", "ur5", "--resolution", "0.3", "--orientations", "4", "--workers", "0", "--out",
-         str(tmp_path / "map.npz"), "--png", str(tmp_path / "z.png"), "--no-progress"]
+def test_cli_reach_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    status, text, _ = _reach(
+        ["ur5", "--resolution", "0.3", "--orientations", "4", "--workers", "0", "--out",
+         str(tmp_path / "map.npz"), "--png", str(tmp_path / "z.png"), "--no-progress"], capsys
     )  # fmt: skip
-    assert args.run is run_reach
-    assert run_reach(args, out) == 0
-    text = out.getvalue()
+    assert status == 0
     assert "wrote" in text
     assert "ur-type" in text
     rmap = ReachabilityMap.load(tmp_path / "map.npz")
@@ -516,20 +514,35 @@ def test_cli_reach_end_to_end(tmp_path: Path) -> None:
     assert (tmp_path / "z.png").exists()
 
 
-def test_cli_reach_urdf_path_and_errors(tmp_path: Path) -> None:
-    import io
-
+def test_cli_reach_urdf_path_and_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     urdf = robots.path("planar2r")
-    args = _parse(
-        ["reach", str(urdf), "--resolution", "0.5", "--orientations", "2", "--workers", "0",
-         "--bounds", "-2", "2", "-2", "2", "0", "0", "--out", str(tmp_path / "p.npz")]
+    status, _, _ = _reach(
+        [str(urdf), "--resolution", "0.5", "--orientations", "2", "--workers", "0",
+         "--bounds", "-2", "2", "-2", "2", "0", "0", "--out", str(tmp_path / "p.npz")], capsys
     )  # fmt: skip
-    assert run_reach(args, io.StringIO()) == 0
+    assert status == 0
     assert ReachabilityMap.load(tmp_path / "p.npz").shape == (8, 8, 1)
-    with pytest.raises(InputError, match="robot"):
-        run_reach(_parse(["reach", "no-such-robot", "--workers", "0"]), io.StringIO())
-    with pytest.raises(SystemExit):
-        _parse(["reach", "ur5", "--resolution", "-1"])
+    status, _, err = _reach(["no-such-robot", "--workers", "0"], capsys)
+    assert status == 2
+    assert "robokin reach: error:" in err
+    assert "robot" in err
+    status, _, err = _reach(["ur5", "--resolution", "-1"], capsys)
+    assert status == 2
+    assert "must be positive" in err
+
+
+def test_view_shows_a_saved_map(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    pytest.importorskip("meshcat", reason="robokin view needs the viz extra")
+    from robokin.cli import main
+
+    reachability_map(
+        robots.load("planar2r"), 0.5, 2, bounds=[(-2, 2), (-2, 2), (0, 0)], client="process"
+    ).save(tmp_path / "p.npz")
+    html = tmp_path / "view.html"
+    assert main(["view", "planar2r", "--reach", str(tmp_path / "p.npz"), "--html", str(html)]) == 0
+    plain = tmp_path / "plain.html"
+    assert main(["view", "planar2r", "--html", str(plain)]) == 0
+    assert html.stat().st_size > plain.stat().st_size
 
 
 def test_manipulability_can_be_skipped(ur5: Chain) -> None:

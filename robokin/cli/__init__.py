@@ -68,6 +68,11 @@ COMMANDS: tuple[Command, ...] = (
         "view", "robokin.cli._view", "show a robot (and the IK solutions of a target) in the browser viewer"
     ),
     Command(
+        "reach",
+        "robokin.cli._reach",
+        "compute a reachability map (voxels x orientations) of a robot and save it as .npz",
+    ),
+    Command(
         "demo",
         "robokin.cli._demo",
         "the PUMA 560's eight IK solutions of a target, printed and shown in the browser viewer",

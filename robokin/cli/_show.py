@@ -23,6 +23,9 @@ def viewer_arguments(p: Parser) -> None:
     p.add_argument("--no-browser", action="store_true", help="do not open a web browser")
     p.add_argument("--seconds", type=number, metavar="S", help="serve for S seconds (default: until Ctrl-C)")
     p.add_argument(
+        "--reach", metavar="MAP.npz", help="show a reachability map's voxels (written by robokin reach)"
+    )
+    p.add_argument(
         "--geometry",
         choices=("visual", "collision", "both"),
         default="visual",
@@ -88,6 +91,10 @@ def show(
             viewer.show_target(target)
         if solutions is not None and len(solutions):
             viewer.show_solutions(solutions)
+        if args.reach is not None:
+            from ..workspace import ReachabilityMap, show_map
+
+            show_map(viewer, ReachabilityMap.load(args.reach))
         if html is not None:
             path = viewer.save_html(html).resolve()
             why = "" if args.html is not None else " (no web browser can be opened here)"

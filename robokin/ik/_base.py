@@ -409,6 +409,9 @@ class IKSolver(ABC):
 
     name: ClassVar[str]
     analytic: ClassVar[bool] = False
+    #: Whether ``solver="auto"`` tries this solver; False for solvers one opts in to by name
+    #: (slower or not yet complete enough to be chosen silently).
+    auto: ClassVar[bool] = True
 
     def __init__(self, chain: Chain) -> None:
         self.chain = chain

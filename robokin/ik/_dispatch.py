@@ -60,6 +60,11 @@ def analytic_matches(chain: Chain) -> tuple[tuple[SolverMatch, ...], IKSolver | 
         report = []
         chosen: IKSolver | None = None
         for name in solver_names(analytic=True):
+            if not get_solver(name).auto:
+                report.append(
+                    SolverMatch(name, False, f"not tried by solver='auto' (opt in with solver={name!r})")
+                )
+                continue
             try:
                 solver = get_solver(name).for_chain(chain)
             except NotApplicable as exc:

@@ -5,6 +5,12 @@ Importing this package registers, in this order (the order ``solver="auto"`` tri
 the directions and points of the joint axes alone (see :mod:`._geometry`), returns every branch
 at once (``Chain.ik_all``), and refines its answers by Newton–Raphson when the geometry matches
 only within tolerance.
+
+It also registers solvers that ``solver="auto"`` does not try (opt in by name; see
+``docs/families.md``): ``spherical-wrist`` and ``spherical-shoulder`` (any 6R arm with three
+intersecting axes at one end), the 1-D searches ``search-wrist-pair`` and ``search-shoulder-pair``
+(two intersecting axes at one end), and ``free-joint`` (7R arms with one joint as the free
+parameter: ``Chain.ik_all(T, free=…)``, ``Chain.self_motion``).
 """
 
 # isort: off
@@ -12,6 +18,9 @@ only within tolerance.
 from ._planar import Planar2R, Planar3R
 from ._ur import URType
 from ._spherical import PumaType, StanfordType
+from ._families import SphericalShoulder, SphericalWrist
+from ._search import SearchReport, ShoulderPairSearch, WristPairSearch
+from ._redundant import FreeJointSolver, SelfMotion
 
 # isort: on
 from .._base import IKSolutionsBatch
@@ -24,11 +33,18 @@ __all__ = [
     "AnalyticSettings",
     "AnalyticTask",
     "ClosedFormSolver",
+    "FreeJointSolver",
     "GeometryTolerances",
     "IKSolutionsBatch",
     "Planar2R",
     "Planar3R",
     "PumaType",
+    "SearchReport",
+    "SelfMotion",
+    "ShoulderPairSearch",
+    "SphericalShoulder",
+    "SphericalWrist",
     "StanfordType",
     "URType",
+    "WristPairSearch",
 ]

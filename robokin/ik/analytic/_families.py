@@ -215,6 +215,7 @@ class SphericalWrist(_Decoupled):
     """
 
     name: ClassVar[str] = "spherical-wrist"
+    auto: ClassVar[bool] = False  # opt in by name: slower than the families auto picks
     _meeting = (3, 4, 5)
     _moving = (0, 1, 2)
     _what = "the wrist centre"
@@ -242,6 +243,7 @@ class SphericalShoulder(_Decoupled):
     """
 
     name: ClassVar[str] = "spherical-shoulder"
+    auto: ClassVar[bool] = False  # opt in by name: slower than the families auto picks
     _meeting = (0, 1, 2)
     _moving = (3, 4, 5)
     _what = "the shoulder point"

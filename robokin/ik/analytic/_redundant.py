@@ -188,6 +188,7 @@ class FreeJointSolver(AnalyticSolver):
     """
 
     name: ClassVar[str] = "free-joint"
+    auto: ClassVar[bool] = False  # opt in by name: slower than the families auto picks
 
     def __init__(self, chain: Chain, joint: int, locked: _Locked) -> None:
         super().__init__(chain)

@@ -424,6 +424,7 @@ class WristPairSearch(_SearchFamily):
     """6R arms whose last two axes meet (and no closed form applies): 1-D search over θ4."""
 
     name: ClassVar[str] = "search-wrist-pair"
+    auto: ClassVar[bool] = False  # opt in by name: slower than the families auto picks
     _pair = (4, 5)
     _sp5 = (0, 1, 2)
     _searched = 3
@@ -458,6 +459,7 @@ class ShoulderPairSearch(_SearchFamily):
     """6R arms whose first two axes meet (and no closed form applies): 1-D search over θ6."""
 
     name: ClassVar[str] = "search-shoulder-pair"
+    auto: ClassVar[bool] = False  # opt in by name: slower than the families auto picks
     _pair = (0, 1)
     _sp5 = (2, 3, 4)
     _searched = 5

@@ -1,26 +1,14 @@
-"""The ``robokin reach`` command: compute a reachability map of a robot and save it.
-
-The ``robokin`` command line (``robokin.cli``) registers it with :func:`add_reach_parser`; the
-command runs :func:`run_reach`.
-"""
+"""``robokin reach``: compute a reachability map of a robot and save it (``robokin.workspace``)."""
 
 from __future__ import annotations
 
 import argparse
 import math
-import os
-import sys
-from collections.abc import Sequence
 from typing import Any, TextIO
 
-from .. import robots
-from .._chain import Chain
-from ..errors import InputError, UnknownNameError
-from ._run import reachability_map
+from ._common import Parser, load, robot_arguments
 
-__all__ = ["add_reach_parser", "run_reach"]
-
-HELP = "compute a reachability map (voxels x orientations) of a robot and save it as .npz"
+__all__ = ["configure", "run"]
 
 
 def _positive(kind: type) -> Any:
@@ -46,28 +34,9 @@ def _count(text: str) -> int:
     return value
 
 
-def add_reach_parser(
-    subparsers: Any, parents: Sequence[argparse.ArgumentParser] = ()
-) -> argparse.ArgumentParser:
-    """Add the ``reach`` command to the ``robokin`` command's subparsers.
-
-    Args:
-        subparsers: The object returned by ``ArgumentParser.add_subparsers``.
-        parents: Parsers whose options the command shares (``-v/--verbose``).
-
-    Returns:
-        The command's parser; its default ``run`` is :func:`run_reach`.
-    """
-    p: argparse.ArgumentParser = subparsers.add_parser(
-        "reach", help=HELP, description=HELP, parents=list(parents)
-    )
-    p.set_defaults(run=run_reach)
-    p.add_argument("robot", help=f"a bundled robot ({', '.join(robots.names())}) or the path of a URDF file")
-    p.add_argument("--base", metavar="LINK", help="base link (default: the URDF's root link)")
-    p.add_argument("--tip", metavar="LINK", help="tip link (default: the single leaf below the base)")
-    p.add_argument(
-        "--package", action="append", metavar="NAME=DIR", help="folder of a ROS package (repeatable)"
-    )
+def configure(p: Parser) -> None:
+    """Add the options of ``robokin reach``."""
+    robot_arguments(p)
     p.add_argument(
         "--resolution", type=_positive(float), default=0.05, metavar="M", help="voxel edge [m] (default 0.05)"
     )
@@ -94,43 +63,14 @@ def add_reach_parser(
         "--progress", dest="progress", action="store_true", default=None, help="show a progress bar"
     )
     bar.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
-    return p
 
 
-def _load(args: argparse.Namespace) -> Chain:
-    spec: str = args.robot
-    packages = None
-    if args.package:
-        packages = {}
-        for item in args.package:
-            name, sep, folder = item.partition("=")
-            if not sep or not name or not folder:
-                raise InputError(f"--package expects NAME=DIR; got {item!r}")
-            packages[name] = folder
-    if spec in robots.names():
-        return robots.load(spec, args.base, args.tip, package_dirs=packages)
-    if os.path.exists(spec) or spec.lower().endswith((".urdf", ".xml", ".xacro")) or os.sep in spec:
-        return Chain.from_urdf(spec, args.base, args.tip, package_dirs=packages)
-    unknown = UnknownNameError("robot", spec, robots.names())
-    raise InputError(f"{unknown}; or give the path of a URDF file")
+def run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    """Compute the map, save it and print a summary; errors are RobokinErrors (one line)."""
+    from ..workspace import reachability_map
 
-
-def run_reach(args: argparse.Namespace, out: TextIO | None = None, err: TextIO | None = None) -> int:
-    """Run ``robokin reach``: compute the map, save it, print a summary.
-
-    Args:
-        args: Parsed arguments of the ``reach`` parser.
-        out: Where the summary goes (default: standard output).
-        err: Where the progress bar goes when shown (default: standard error).
-
-    Returns:
-        Exit status 0.
-
-    Raises:
-        RobokinError: A bad robot, option or solver (the ``robokin`` command prints it in one line).
-    """
-    stream = sys.stdout if out is None else out
-    chain = _load(args)
+    stream = out
+    chain = load(args)
     client: Any
     if args.workers is None:
         client = None
