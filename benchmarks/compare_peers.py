@@ -79,7 +79,9 @@ class Lib:
 
     ``fk`` and ``jacobian`` are the library's native calls (timed as they are); ``fk_T`` and
     ``space_jacobian`` convert their results to a 4x4 array and robokin's space Jacobian with rows
-    (ω, v) for the agreement check. ``ik(T, q0)`` returns a configuration or None.
+    (ω, v) for the agreement check; ``world_jacobian`` gives the library's tip-point Jacobian in
+    base axes (rtb ``jacob0``, pinocchio ``LOCAL_WORLD_ALIGNED``) as robokin's
+    ``jacobian(q, frame="world")``, rows (ω, v). ``ik(T, q0)`` returns a configuration or None.
     """
 
     name: str
@@ -91,6 +93,7 @@ class Lib:
     jacobian_batch: Callable[[Array], Any] | None = None
     ik: Callable[[Array, Array], Array | None] | None = None
     ik_note: str = ""
+    world_jacobian: Callable[[Array], Array] | None = None
     notes: list[str] = field(default_factory=list)
 
 
@@ -139,6 +142,10 @@ def pinocchio_lib(path: str, chain: rk.Chain) -> Lib:
         j = np.asarray(jacobian(q))  # rows (v, ω) of the spatial velocity at the world origin
         return np.vstack((j[3:], j[:3]))
 
+    def world_jacobian(q: Array) -> Array:
+        j = np.asarray(pin.computeFrameJacobian(model, data, q, frame, pin.LOCAL_WORLD_ALIGNED))
+        return np.vstack((j[3:], j[:3]))  # rows (v, ω) → robokin's (ω, v)
+
     def ik(target: Array, q0: Array) -> Array | None:
         goal = pin.SE3(target[:3, :3].copy(), target[:3, 3].copy())
         q = q0.copy()
@@ -161,6 +168,7 @@ def pinocchio_lib(path: str, chain: rk.Chain) -> Lib:
         space_jacobian=space_jacobian,
         ik=ik,
         ik_note="DLS loop written here, no restarts",
+        world_jacobian=world_jacobian,
     )
 
 
@@ -190,6 +198,7 @@ def rtb_lib(path: str, chain: rk.Chain) -> Lib:
         fk_batch=ets.eval,
         ik=ik,
         ik_note="ETS.ik_LM",
+        world_jacobian=lambda q: np.vstack(np.split(np.asarray(ets.jacob0(q)), 2)[::-1]),
     )
 
 
@@ -283,6 +292,14 @@ def check_agreement(reference: Lib, lib: Lib, chain: rk.Chain, robot: str) -> No
                 worst = float(np.abs(got_j - expected_j).max())
                 raise SystemExit(
                     f"JACOBIAN DISAGREEMENT on {robot}: {lib.name} vs robokin at q = {q.tolist()} "
+                    f"(largest difference {worst:.3g})"
+                )
+        if lib.world_jacobian is not None:
+            got_w, expected_w = lib.world_jacobian(q), chain.jacobian(q, "world")
+            if not np.allclose(got_w, expected_w, rtol=0, atol=AGREE_TOL):
+                worst = float(np.abs(got_w - expected_w).max())
+                raise SystemExit(
+                    f"WORLD JACOBIAN DISAGREEMENT on {robot}: {lib.name} vs robokin at q = {q.tolist()} "
                     f"(largest difference {worst:.3g})"
                 )
 
