@@ -3,6 +3,8 @@
 Twists and screws are ordered (ω, v) everywhere; screw lists are ``(n, 6)``, one row per joint.
 """
 
+from typing import TYPE_CHECKING, Any
+
 from . import paths as paths
 from . import robots as robots
 from ._chain import Chain, Ellipsoid, Ellipsoids, JointType, Mimic
@@ -25,7 +27,6 @@ from ._lie import (
     so3_vee,
     transform_inverse,
 )
-from ._urdf import URDFJoint, URDFLink, URDFMimic, URDFStructure, urdf_structure
 from .errors import (
     InputError,
     InvalidScrewError,
@@ -45,6 +46,24 @@ from .errors import (
     URDFWarning,
     XacroError,
 )
+
+if TYPE_CHECKING:
+    from ._urdf import URDFJoint, URDFLink, URDFMimic, URDFStructure, urdf_structure
+
+#: Names served by :func:`__getattr__` on first use: the URDF reader stays unimported until a
+#: file is read (``robokin robots`` and ``import robokin`` start without it).
+_LAZY = frozenset({"URDFJoint", "URDFLink", "URDFMimic", "URDFStructure", "urdf_structure"})
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        from . import _urdf
+
+        value = getattr(_urdf, name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'robokin' has no attribute {name!r}")
+
 
 __version__ = "0.1.0"
 

@@ -2,8 +2,8 @@
 
 ``ci`` (the default, locally and in CI) is bounded so that the whole suite finishes in a few
 minutes on a 2-core machine; ``thorough`` (opt-in: HYPOTHESIS_PROFILE=thorough) explores more
-examples; ``fuzz`` (HYPOTHESIS_PROFILE=fuzz) is for long hunting sessions. All are derandomised so that every run
-tries the same examples. Tests that set their own ``max_examples`` scale it with
+examples; ``fuzz`` (HYPOTHESIS_PROFILE=fuzz) is for long hunting sessions. All are derandomised
+so that every run tries the same examples. Tests that set their own ``max_examples`` scale it with
 ``tests.strategies.scaled`` so that the profiles keep their proportions.
 """
 

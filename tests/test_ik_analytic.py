@@ -220,7 +220,11 @@ def test_mimic_chains_are_refused():
     assert chain.dof == 2
     assert chain.screws_space.shape[0] == 3
     assert chain.analytic_solver is None
-    assert all("mimic" in m.reason for m in chain.solver_report())
+    tried = [m for m in chain.solver_report() if get_solver(m.name).auto]
+    assert tried
+    assert all("mimic" in m.reason for m in tried)
+    # Solvers that auto does not try say so, and how to opt in.
+    assert all("opt in" in m.reason for m in chain.solver_report() if not get_solver(m.name).auto)
 
 
 def test_a_2r_arm_with_tilted_axes_is_refused_beyond_tolerance():

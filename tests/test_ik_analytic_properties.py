@@ -481,6 +481,10 @@ def check_solver_on(chain: rk.Chain, screws: np.ndarray, home: np.ndarray, types
     report = {m.name: m for m in chain.solver_report()}
     matched = 0
     for name in solver_names(analytic=True):
+        if not get_solver(name).auto:  # opt-in solvers (tests/test_ik_families.py and others)
+            assert not report[name].matched
+            assert "opt in" in report[name].reason
+            continue
         solver = prepared(name, chain)
         if isinstance(solver, NotApplicable):
             assert solver.solver == name
