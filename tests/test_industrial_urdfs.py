@@ -25,6 +25,7 @@ import pytest
 import yourdfpy
 
 from robokin import Chain, URDFError
+from robokin.ik import get_solver
 from tests.reference import UR5_HOME, UR5_SPACE
 from tests.strategies import poe_fk
 
@@ -450,6 +451,9 @@ def test_closed_form_detection(loaded: Loaded) -> None:
     if robot.solver is None:
         assert not any(m.matched for m in report.values())
         for m in report.values():
+            if not get_solver(m.name).auto:  # opt-in solvers are not tried by auto
+                assert "opt in" in m.reason, m
+                continue
             assert "7 DOF" in m.reason, m
         return
     match = report[robot.solver]

@@ -170,9 +170,11 @@ def _mesh_arrays(mesh: Any, what: str) -> tuple[FloatArray, Any] | None:
         return None
     loaded_mesh: Any = loaded
     arrays = (
-        np.asarray(loaded_mesh.vertices, dtype=np.float64),
-        np.asarray(loaded_mesh.faces, dtype=np.int64),
+        np.array(loaded_mesh.vertices, dtype=np.float64),
+        np.array(loaded_mesh.faces, dtype=np.int64),
     )
+    for array in arrays:  # shared by every checker of the process: read-only
+        array.setflags(write=False)
     with _MESH_LOCK:
         _MESHES[key] = arrays
     return arrays
