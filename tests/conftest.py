@@ -9,8 +9,10 @@ so that every run tries the same examples. Tests that set their own ``max_exampl
 
 from __future__ import annotations
 
+import importlib.util
 import os
 
+import pytest
 from hypothesis import HealthCheck, settings
 
 settings.register_profile(
@@ -31,3 +33,14 @@ settings.register_profile(
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
 )
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Tests marked ``viz`` skip, with the reason, when the viewer extra is not installed."""
+    if importlib.util.find_spec("meshcat") is not None:
+        return
+    reason = 'needs the viz extra (pip install "robokin[viz]"): meshcat is not installed'
+    skip = pytest.mark.skip(reason=reason)
+    for item in items:
+        if item.get_closest_marker("viz") is not None:
+            item.add_marker(skip)

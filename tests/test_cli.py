@@ -544,6 +544,7 @@ def _transform(commands: list[dict[str, object]], path: str) -> np.ndarray:
     return np.array(found[-1]["matrix"], dtype=float).reshape(4, 4).T  # sent column-major
 
 
+@pytest.mark.viz
 def test_demo_writes_the_scene_with_every_solution(runs: dict[str, Run]) -> None:
     run = _ok(runs["demo_html"])
     chain = robokin.robots.load("puma560")
@@ -563,6 +564,7 @@ def test_demo_writes_the_scene_with_every_solution(runs: dict[str, Run]) -> None
     np.testing.assert_allclose(_transform(commands, "/meshcat/targets/target"), target, atol=1e-6)
 
 
+@pytest.mark.viz
 def test_demo_without_a_browser_writes_html_and_says_where(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -576,6 +578,7 @@ def test_demo_without_a_browser_writes_html_and_says_where(
     assert len({c.get("path") for c in _scene(written)}) > 20
 
 
+@pytest.mark.viz
 def test_view_html_shows_the_robot_at_q(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "view.html"
     _ok(_main(["view", "ur5", "--q", "0", "-1", "1", "0", "1", "0", "--html", str(out)], capsys))
@@ -617,6 +620,7 @@ def test_view_camera_geometry_and_default_pose_within_limits(
         assert np.all(viewer.q <= chain.upper)
 
 
+@pytest.mark.viz
 def test_view_serves_on_loopback_with_a_token_and_leaves_nothing_running(runs: dict[str, Run]) -> None:
     run = _ok(runs["view_serve"])
     url = urlparse(re.search(r"viewer: (\S+)", run.stdout).group(1))  # type: ignore[union-attr]
