@@ -54,6 +54,9 @@ def test_api_directives_name_public_objects() -> None:
     """No directive documents a private or stale name."""
     for target in _documented():
         module, _, name = target.rpartition(".")
+        extra = {"robokin.viz": "meshcat", "robokin.collision": "coal"}.get(module)
+        if extra is not None and importlib.util.find_spec(extra) is None:
+            continue  # that extra is not installed (minimal-install run)
         package = importlib.import_module(module)
         assert not name.startswith("_"), target
         assert name in getattr(package, "__all__", ()), f"{target} is not public"

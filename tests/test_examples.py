@@ -325,7 +325,16 @@ def test_every_example_is_checked() -> None:
     assert sorted(p.stem for p in EXAMPLES.glob("*.py")) == sorted(EXAMPLE_CHECKS)
 
 
-@pytest.mark.parametrize("name", list(EXAMPLE_CHECKS))
+#: Examples that draw in the viewer (they need the viz extra).
+VIEWER_EXAMPLES = frozenset(
+    {"puma560_solutions", "cartesian_path", "tool_and_manipulability", "view_ik_solutions"}
+)
+
+
+@pytest.mark.parametrize(
+    "name",
+    [pytest.param(n, marks=pytest.mark.viz) if n in VIEWER_EXAMPLES else n for n in EXAMPLE_CHECKS],
+)
 def test_example(name: str, outputs: dict[str, Output]) -> None:
     out = outputs[name]
     assert out.returncode == 0, out.stderr

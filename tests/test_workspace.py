@@ -404,6 +404,7 @@ def test_show_map_sends_reachable_voxels(ur5_map: ReachabilityMap) -> None:
         show_map(object(), ur5_map)
 
 
+@pytest.mark.viz
 def test_show_map_in_the_real_viewer(ur5: Chain, ur5_map: ReachabilityMap) -> None:
     viz = pytest.importorskip("robokin.viz")
     if not hasattr(viz.Viewer, "show_voxels"):
@@ -501,6 +502,7 @@ def _reach(argv: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, st
 
 
 def test_cli_reach_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    pytest.importorskip("matplotlib", reason="--png plots need matplotlib")
     status, text, _ = _reach(
         ["ur5", "--resolution", "0.3", "--orientations", "4", "--workers", "0", "--out",
          str(tmp_path / "map.npz"), "--png", str(tmp_path / "z.png"), "--no-progress"], capsys
