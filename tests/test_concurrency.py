@@ -9,6 +9,7 @@ not touch numpy's or Python's global random state.
 from __future__ import annotations
 
 import importlib
+import importlib.util
 import pkgutil
 import random
 import threading
@@ -252,11 +253,14 @@ def _robokin_modules() -> list[Any]:
 
     ``__main__`` modules run the program when imported, so they are left out.
     """
-    names = [m.name for m in pkgutil.walk_packages(rk.__path__, "robokin.")]
+    skip = ["robokin.viz"]
+    if importlib.util.find_spec("coal") is None:  # the collision extra is not installed
+        skip.append("robokin.collision")
+    names = [m.name for m in pkgutil.walk_packages(rk.__path__, "robokin.", onerror=lambda _: None)]
     return [
         importlib.import_module(n)
         for n in names
-        if ".viz" not in n and not n.endswith(".cli") and not n.endswith(".__main__")
+        if not n.startswith(tuple(skip)) and not n.endswith(".cli") and not n.endswith(".__main__")
     ]
 
 
