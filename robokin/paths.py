@@ -106,6 +106,13 @@ def _duration(value: float) -> float:
     return float(value)
 
 
+def _sample_times(duration: float, steps: int) -> tuple[float, FloatArray, FloatArray]:
+    """``(T, t, τ)``: the validated duration, K instants equally spaced over it, and τ = t/T."""
+    total, count = _duration(duration), _count(steps)
+    t = np.linspace(0.0, total, count)
+    return total, t, t / total
+
+
 def _count(steps: int, what: str = "steps") -> int:
     if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 2:
         raise InputError(
@@ -129,9 +136,7 @@ def cubic(duration: float, steps: int) -> TimeScaling:
     Raises:
         InputError: Bad ``duration`` or ``steps``.
     """
-    total, count = _duration(duration), _count(steps)
-    t = np.linspace(0.0, total, count)
-    tau = t / total
+    total, t, tau = _sample_times(duration, steps)
     return TimeScaling(
         times=t,
         s=3 * tau**2 - 2 * tau**3,
@@ -157,9 +162,7 @@ def quintic(duration: float, steps: int) -> TimeScaling:
     Raises:
         InputError: Bad ``duration`` or ``steps``.
     """
-    total, count = _duration(duration), _count(steps)
-    t = np.linspace(0.0, total, count)
-    tau = t / total
+    total, t, tau = _sample_times(duration, steps)
     return TimeScaling(
         times=t,
         s=10 * tau**3 - 15 * tau**4 + 6 * tau**5,
