@@ -18,4 +18,4 @@ _OPTIONS: dict[str, Any] = {"cache": True, "nogil": True, "error_model": "numpy"
 
 def jit(fn: F) -> F:
     """Compile ``fn`` with robokin's kernel options (``numba.njit(cache=True, nogil=True)``)."""
-    return numba.njit(**_OPTIONS)(fn)  # type: ignore[no-any-return]
+    return numba.njit(**_OPTIONS)(fn)
