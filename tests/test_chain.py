@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
 import robokin as rk
@@ -91,62 +91,8 @@ def test_ur5_and_wam_reference_poses() -> None:
 
 
 # ---------------------------------------------------------------- properties over random chains
-
-
-@given(chains(), st.integers(0, 2**31))
-def test_fk_matches_naive_product_of_exponentials(chain_data, seed: int) -> None:
-    screws, home, _ = chain_data
-    rng = np.random.default_rng(seed)
-    chain = rk.Chain.from_screws(screws, home)
-    q = rng.uniform(-np.pi, np.pi, chain.dof)
-    np.testing.assert_allclose(chain.fk(q), poe_fk(screws, home, q), atol=1e-11)
-    np.testing.assert_allclose(chain.jacobian(q), poe_jacobian_space(screws, q), atol=1e-11)
-
-
-@given(chains(), st.integers(0, 2**31))
-def test_space_and_body_forms_agree(chain_data, seed: int) -> None:
-    screws, home, _ = chain_data
-    q = np.random.default_rng(seed).uniform(-3, 3, screws.shape[0])
-    space = rk.Chain.from_screws(screws, home, "space")
-    body = rk.Chain.from_screws(space.screws_body, home, "body")
-    np.testing.assert_allclose(body.fk(q), space.fk(q), atol=1e-11)
-    np.testing.assert_allclose(body.screws_space, screws, atol=1e-12)
-    t = space.fk(q)
-    # J_b = Ad(T⁻¹) J_s (MR eq. 5.22)
-    np.testing.assert_allclose(
-        space.jacobian(q, "body"), ad(np.linalg.inv(t)) @ space.jacobian(q, "space"), atol=1e-10
-    )
-
-
-@given(chains(max_dof=7), st.integers(0, 2**31))
-def test_jacobians_match_finite_differences(chain_data, seed: int) -> None:
-    screws, home, _ = chain_data
-    chain = rk.Chain.from_screws(screws, home)
-    q = np.random.default_rng(seed).uniform(-np.pi, np.pi, chain.dof)
-    js, jb = fd_jacobians(chain, q)
-    scale = 1.0 + np.abs(chain.fk(q)[:3, 3]).max()
-    np.testing.assert_allclose(chain.jacobian(q, "space"), js, atol=2e-7 * scale)
-    np.testing.assert_allclose(chain.jacobian(q, "body"), jb, atol=2e-7 * scale)
-
-
-@settings(max_examples=25)
-@given(chains(), st.sampled_from([(1,), (7,), (2, 3)]), st.integers(0, 2**31))
-def test_batched_equals_looped(chain_data, batch, seed: int) -> None:
-    screws, home, _ = chain_data
-    chain = rk.Chain.from_screws(screws, home)
-    q = np.random.default_rng(seed).uniform(-4, 4, (*batch, chain.dof))
-    t = chain.fk(q)
-    js = chain.jacobian(q)
-    jb = chain.jacobian(q, "body")
-    frames = chain.joint_frames(q)
-    assert t.shape == (*batch, 4, 4)
-    assert js.shape == jb.shape == (*batch, 6, chain.dof)
-    flat = q.reshape(-1, chain.dof)
-    for i, qi in enumerate(flat):
-        np.testing.assert_allclose(t.reshape(-1, 4, 4)[i], chain.fk(qi), atol=1e-12)
-        np.testing.assert_allclose(js.reshape(-1, 6, chain.dof)[i], chain.jacobian(qi), atol=1e-12)
-        np.testing.assert_allclose(jb.reshape(-1, 6, chain.dof)[i], chain.jacobian(qi, "body"), atol=1e-11)
-        np.testing.assert_allclose(frames.reshape(-1, chain.dof, 4, 4)[i], chain.joint_frames(qi), atol=1e-12)
+# FK against the naive product of exponentials, space vs body forms, finite-difference Jacobians
+# and batched == looped are tested once, over the wider random chains of tests/test_properties.py.
 
 
 @given(chains(), st.integers(0, 2**31))

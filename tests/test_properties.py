@@ -17,6 +17,7 @@ from hypothesis import strategies as st
 import robokin as rk
 import robokin.robots
 from robokin.ik import NotApplicable, get_solver, solver_names
+from tests.reference import fd_jacobians
 from tests.strategies import (
     ChainCase,
     ad,
@@ -37,19 +38,6 @@ TOL = 1e-6  # the solvers' default success tolerances [m], [rad]
 SLACK = 1.0 + 1e-6  # rounding differences between robokin's FK and the scipy reference
 SEEDS = st.integers(0, 2**31 - 1)
 BATCHES = st.sampled_from([(), (1,), (5,), (2, 3), (0,), (3, 0)])
-
-
-def fd_jacobians(chain: rk.Chain, q: np.ndarray, link: str | None = None, h: float = 1e-6):
-    """Central differences: [J_s,i] = (∂T/∂θi) T⁻¹ and [J_b,i] = T⁻¹ ∂T/∂θi (MR §5.1)."""
-    t_inv = np.linalg.inv(chain.fk(q, link))
-    js, jb = [], []
-    for i in range(chain.dof):
-        dq = np.zeros(chain.dof)
-        dq[i] = h
-        dt = (chain.fk(q + dq, link) - chain.fk(q - dq, link)) / (2 * h)
-        for mat, out in ((dt @ t_inv, js), (t_inv @ dt, jb)):
-            out.append([mat[2, 1], mat[0, 2], mat[1, 0], mat[0, 3], mat[1, 3], mat[2, 3]])
-    return np.array(js).T, np.array(jb).T
 
 
 def with_links(case: ChainCase, rng: np.random.Generator) -> tuple[rk.Chain, dict]:

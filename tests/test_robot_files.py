@@ -18,6 +18,7 @@ import pytest
 import yourdfpy
 
 from tests.reference import PUMA_DH, PUMA_LIMITS_DEG, UR5_HOME, UR5_SPACE, WAM_BODY, WAM_HOME
+from tests.strategies import ad, poe_fk, poe_fk_body
 
 ROBOTS_DIR = Path(__file__).resolve().parents[1] / "robots"
 N_SAMPLES = 20
@@ -57,47 +58,12 @@ def dh_modified(a: float, alpha: float, d: float, theta: float) -> np.ndarray:
     return rot_x(alpha) @ trans(a, 0, 0) @ rot_z(theta) @ trans(0, 0, d)
 
 
-def skew(w) -> np.ndarray:
-    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
-
-
-def exp_twist(screw, theta: float) -> np.ndarray:
-    """exp([S] theta) for a screw S = (w, v) with |w| = 1, or w = 0 and |v| = 1 (Rodrigues)."""
-    w = np.asarray(screw[:3], dtype=float)
-    v = np.asarray(screw[3:], dtype=float)
-    T = np.eye(4)
-    if np.linalg.norm(w) < 1e-12:
-        T[:3, 3] = v * theta
-        return T
-    W = skew(w)
-    s, c = math.sin(theta), math.cos(theta)
-    T[:3, :3] = np.eye(3) + s * W + (1.0 - c) * (W @ W)
-    G = np.eye(3) * theta + (1.0 - c) * W + (theta - s) * (W @ W)
-    T[:3, 3] = G @ v
-    return T
-
-
 def poe_space(M, screws, q) -> np.ndarray:
-    T = np.eye(4)
-    for S, th in zip(screws, q, strict=True):
-        T = T @ exp_twist(S, th)
-    return T @ M
+    return poe_fk(np.asarray(screws, float), np.asarray(M, float), np.asarray(q, float))
 
 
 def poe_body(M, screws, q) -> np.ndarray:
-    T = np.array(M, dtype=float)
-    for B, th in zip(screws, q, strict=True):
-        T = T @ exp_twist(B, th)
-    return T
-
-
-def adjoint(T) -> np.ndarray:
-    R, p = T[:3, :3], T[:3, 3]
-    Ad = np.zeros((6, 6))
-    Ad[:3, :3] = R
-    Ad[3:, 3:] = R
-    Ad[3:, :3] = skew(p) @ R
-    return Ad
+    return poe_fk_body(np.asarray(screws, float), np.asarray(M, float), np.asarray(q, float))
 
 
 # ----------------------------------------------------------------------------- published models
@@ -290,7 +256,7 @@ def test_ur5_space_screws_are_mr():
 
 
 def test_wam_space_screws_are_ad_M_of_body_screws():
-    expected = np.array([adjoint(WAM_HOME) @ B for B in WAM_BODY])
+    expected = np.array([ad(WAM_HOME) @ B for B in WAM_BODY])
     np.testing.assert_allclose(space_screws_from_urdf(load("wam"), 7), expected, atol=TOL, rtol=0)
 
 
