@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ._geometry import Inertial, Visual
-from ._kinematics import PoEModel
+from ._kinematics import PoEModel, kernels
 from ._lie import _adjoint, _inverse
 from ._validate import as_float_array, choice, require_finite, transform_batch
 from .errors import InputError, InvalidScrewError, ShapeError, UnknownNameError
@@ -34,6 +34,10 @@ _FRAMES: tuple[Frame, Frame] = ("space", "body")
 _JACOBIAN_FRAMES: tuple[JacobianFrame, ...] = ("space", "body", "world")
 _BOTTOM_ROW = np.array([0.0, 0.0, 0.0, 1.0])
 _BOTTOM_ROW.setflags(write=False)
+_IDENTITY = np.eye(4)
+_IDENTITY.setflags(write=False)
+# Codes of the Jacobian frames in the kernels (robokin._kernels._poe.SPACE, BODY, WORLD).
+_FORM_CODE: dict[str, int] = {"space": 0, "body": 1, "world": 2}
 # Mimic multipliers within this of an integer turn their follower by whole turns.
 _WHOLE_TURNS = 1e-12
 # Guards the first computation of memoised data (Chain._cached). One lock for all chains keeps
@@ -194,6 +198,8 @@ class Chain:
         "_joint_names",
         "_joint_types",
         "_link_index",
+        "_link_levels",
+        "_link_locals",
         "_link_names",
         "_links",
         "_lower",
@@ -297,7 +303,7 @@ class Chain:
         self._tip = tip
         # Each named frame is R_k · L, with R_k the running product after k moving joints.
         frames: dict[str, tuple[int, FloatArray | None]] = {
-            base: (0, _inverse(self._model.first_frame)),
+            base: (0, _readonly(_inverse(self._model.first_frame))),
             tip: (m, None),
         }
         for name, (k, pose) in (links or {}).items():
@@ -312,6 +318,16 @@ class Chain:
         middle = sorted((name for name in frames if name not in (base, tip)), key=lambda x: frames[x][0])
         self._link_names = (base, *middle, tip) if tip != base else (base, *middle)
         self._link_index = {name: i for i, name in enumerate(self._link_names)}
+        # The same frames as kernel input: joints before each frame, and its constant factor.
+        levels = np.array([frames[name][0] for name in self._link_names], dtype=np.intp)
+        locals_ = np.empty((len(self._link_names), 4, 4))
+        for i, name in enumerate(self._link_names):
+            fixed = frames[name][1]
+            locals_[i] = _IDENTITY if fixed is None else fixed
+        levels.setflags(write=False)
+        locals_.setflags(write=False)
+        self._link_levels: NDArray[np.intp] = levels
+        self._link_locals: FloatArray = locals_
         for link in [v.link for v in (*visuals, *collisions)] + [i.link for i in inertials]:
             if link not in self._link_index:
                 raise UnknownNameError("link", link, self._link_names)
@@ -715,7 +731,11 @@ class Chain:
             batch = arr.shape[:-1]
             arr = arr.reshape(-1, n)
         if self._mimic_matrix is not None:
-            arr = arr @ self._mimic_matrix.T + self._mimic_offset
+            return arr @ self._mimic_matrix.T + self._mimic_offset, batch
+        flags = arr.flags
+        if not (flags.c_contiguous and flags.writeable):
+            # The kernels are compiled for writable C-contiguous arrays only (one specialisation).
+            arr = arr.copy()
         return arr, batch
 
     def _link(self, link: str | None) -> tuple[int, FloatArray | None]:
@@ -755,14 +775,17 @@ class Chain:
         """
         k, local = self._link(link)
         qi, batch = self._internal(q)
+        packed = self._model.packed
         if qi.ndim == 1:
-            t = self._model.running(qi, k)
-            return t if local is None else t.dot(local)
-        if local is None:
-            t = self._model.tip_batch(qi.T)
-        else:
-            t = np.matmul(local.T, self._model.running_batch(qi.T)[k])
-        return _unpack(t, batch)
+            out = np.empty((4, 4))
+            if local is None:
+                kernels().packed_tip_pose(packed, qi, out)
+            else:
+                kernels().packed_frame_pose(packed, qi, k, local, out)
+            return out
+        poses = np.empty((qi.shape[0], 4, 4))
+        kernels().packed_frame_pose_batch(packed, qi, k, _IDENTITY if local is None else local, poses)
+        return poses.reshape(*batch, 4, 4)
 
     def link_frames(self, q: ArrayLike) -> FloatArray:
         """Poses ``T_base_link`` of every frame in :attr:`link_names`.
@@ -775,13 +798,10 @@ class Chain:
         """
         qi, batch = self._internal(q)
         qb = qi.reshape(-1, qi.shape[-1])
-        running = self._model.running_batch(qb.T)
-        out = np.empty((qb.shape[0], len(self._link_names), 4, 4))
-        for i, name in enumerate(self._link_names):
-            k, local = self._links[name]
-            t = running[k] if local is None else np.matmul(local.T, running[k])
-            out[:, i] = _unpack(t, (qb.shape[0],))
-        return out.reshape(*batch, len(self._link_names), 4, 4)
+        count = len(self._link_names)
+        out = np.empty((qb.shape[0], count, 4, 4))
+        kernels().packed_link_poses_batch(self._model.packed, qb, self._link_levels, self._link_locals, out)
+        return out.reshape(*batch, count, 4, 4)
 
     def joint_frames(self, q: ArrayLike) -> FloatArray:
         """Current frame of every moving joint: z along its axis, origin on the axis.
@@ -798,11 +818,9 @@ class Chain:
         """
         qi, batch = self._internal(q)
         qb = qi.reshape(-1, qi.shape[-1])
-        running = self._model.running_batch(qb.T)
         m = self._model.dof
         out = np.empty((qb.shape[0], m, 4, 4))
-        for k in range(m):
-            out[:, k] = _unpack(running[k], (qb.shape[0],))
+        kernels().packed_running_frames_batch(self._model.packed, qb, out)
         return out.reshape(*batch, m, 4, 4)
 
     def jacobian(
@@ -854,38 +872,28 @@ class Chain:
     def _pose_and_jacobian(
         self, q: ArrayLike, frame: JacobianFrameLike, link: str | None
     ) -> tuple[FloatArray, FloatArray]:
-        form = _frame(frame)
+        code = _FORM_CODE[_frame(frame)]
         k, local = self._link(link)
         qi, batch = self._internal(q)
-        model = self._model
-        m = model.dof
+        packed = self._model.packed
+        m = packed.shape[0] - 1
         if qi.ndim == 1:
-            frames, running = model.joint_frames(qi, k)
-            t = running if local is None else running.dot(local)
-            if form == "body":
-                frames = np.matmul(_inverse(t), frames)
-            elif form == "world":
-                frames = frames.copy()
-                frames[:, :3, 3] -= t[:3, 3]  # the same axes seen from the link origin
-            cols = model.space_columns(frames)
-            if k < m:
-                cols = np.concatenate((cols, np.zeros((6, m - k))), axis=1)
-            return t, cols if self._mimic_matrix is None else cols.dot(self._mimic_matrix)
-        running_all = np.empty((m + 1, 3, 4, qi.shape[0])) if k < m else None
-        tb, jac = model.jacobian_batch(qi.T, running_all)
-        if running_all is not None:
-            jac[:, k:] = 0.0
-            tb = running_all[k]
-        if local is not None:
-            tb = np.matmul(local.T, tb)
-        if form == "body":
-            jac = _to_body(tb, jac)
-        elif form == "world":
-            jac = _to_world(tb, jac)
-        out = np.ascontiguousarray(jac.transpose(2, 0, 1))
+            t = np.empty((4, 4))
+            jac = np.empty((6, m))
+            if local is None:
+                kernels().packed_tip_jacobian(packed, qi, code, t, jac)
+            else:
+                kernels().packed_frame_jacobian(packed, qi, k, local, code, t, jac)
+            return t, jac if self._mimic_matrix is None else jac.dot(self._mimic_matrix)
+        count = qi.shape[0]
+        t = np.empty((count, 4, 4))
+        jac = np.empty((count, 6, m))
+        kernels().packed_frame_jacobian_batch(
+            packed, qi, k, _IDENTITY if local is None else local, code, t, jac
+        )
         if self._mimic_matrix is not None:
-            out = out @ self._mimic_matrix
-        return _unpack(tb, batch), out.reshape(*batch, 6, self.dof)
+            jac = jac @ self._mimic_matrix
+        return t.reshape(*batch, 4, 4), jac.reshape(*batch, 6, self.dof)
 
     # ------------------------------------------------------------------ inverse kinematics
 
@@ -1248,51 +1256,11 @@ def _frame(frame: JacobianFrameLike) -> JacobianFrame:
     return choice(frame, "frame", _JACOBIAN_FRAMES)
 
 
-def _unpack(t: FloatArray, batch: tuple[int, ...]) -> FloatArray:
-    """``(3, 4, N)`` SoA rows → ``(*batch, 4, 4)`` transforms."""
-    n = t.shape[-1]
-    out = np.empty((n, 4, 4))
-    out[:, :3, :] = t.transpose(2, 0, 1)
-    out[:, 3, :] = _BOTTOM_ROW
-    return out.reshape(*batch, 4, 4)
-
-
-def _to_body(t: FloatArray, jac: FloatArray) -> FloatArray:
-    """Ad_{T⁻¹} applied to space Jacobians: ``(3, 4, N)`` poses, ``(6, m, N)`` columns."""
-    r = t[:, :3, :]  # [a, i, N]
-    p = t[:, 3, :]
-    w = jac[:3]
-    v = jac[3:]
-    # u = v − p × ω, then ω_b = Rᵀω, v_b = Rᵀu.
-    u = np.stack(
-        (
-            v[0] - (p[1, None] * w[2] - p[2, None] * w[1]),
-            v[1] - (p[2, None] * w[0] - p[0, None] * w[2]),
-            v[2] - (p[0, None] * w[1] - p[1, None] * w[0]),
-        )
-    )
-    out = np.empty_like(jac)
-    out[:3] = np.einsum("ain,akn->ikn", r, w)
-    out[3:] = np.einsum("ain,akn->ikn", r, u)
-    return out
-
-
 def _single_transform(value: ArrayLike, name: str) -> FloatArray:
     t = transform_batch(value, name)
     if t.shape != (4, 4):
         raise ShapeError(name, t.shape, "(4, 4): one homogeneous transform")
     return t
-
-
-def _to_world(t: FloatArray, jac: FloatArray) -> FloatArray:
-    """Space → world-aligned Jacobians, v_w = v_s + ω × p: ``(3, 4, N)`` poses, ``(6, m, N)``."""
-    p = t[:, 3, :]
-    w = jac[:3]
-    out = jac.copy()
-    out[3] += w[1] * p[2, None] - w[2] * p[1, None]
-    out[4] += w[2] * p[0, None] - w[0] * p[2, None]
-    out[5] += w[0] * p[1, None] - w[1] * p[0, None]
-    return out
 
 
 def _orthonormalised(t: FloatArray) -> FloatArray:
