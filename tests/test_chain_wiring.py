@@ -5,11 +5,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from third_party import ERD_ARMS, erd_arm, erd_package_dirs, erd_path
 
 import robokin
 import robokin.robots
 from robokin.ik import pose_errors, solve_path
+from tests.third_party import ERD_ARMS, erd_arm, erd_package_dirs, erd_path
 
 
 @pytest.fixture(scope="module")

@@ -682,6 +682,10 @@ ERRORS: list[tuple[list[str], str]] = [
     (["ik", "puma560"], "give the target"),
     (["view", "puma560", "--ik", "1", "2", "3"], "takes 6 numbers"),
     (["view", "puma560", "--ik", "5", "0", "0", "0", "0", "0"], "out of reach"),
+    (["view", "puma560", "--max-triangles", "0"], "'0' must be positive"),
+    (["reach", "puma560", "--resolution", "x"], "'x' is not a number"),
+    (["reach", "puma560", "--orientations", "2.5"], "'2.5' is not an integer"),
+    (["reach", "puma560", "--seed", "-1"], "'-1' must be >= 0"),
     ([], "required: COMMAND"),
 ]
 

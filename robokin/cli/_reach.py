@@ -3,49 +3,25 @@
 from __future__ import annotations
 
 import argparse
-import math
 from typing import Any, TextIO
 
-from ._common import Parser, load, robot_arguments
+from ._common import Parser, count, load, positive, robot_arguments
 
 __all__ = ["configure", "run"]
-
-
-def _positive(kind: type) -> Any:
-    def parse(text: str) -> Any:
-        try:
-            value = kind(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not a {kind.__name__}") from None
-        if not math.isfinite(value) or value <= 0:
-            raise argparse.ArgumentTypeError(f"{text!r} must be positive")
-        return value
-
-    return parse
-
-
-def _count(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"{text!r} must be >= 0")
-    return value
 
 
 def configure(p: Parser) -> None:
     """Add the options of ``robokin reach``."""
     robot_arguments(p)
     p.add_argument(
-        "--resolution", type=_positive(float), default=0.05, metavar="M", help="voxel edge [m] (default 0.05)"
+        "--resolution", type=positive(float), default=0.05, metavar="M", help="voxel edge [m] (default 0.05)"
     )
     p.add_argument(
-        "--orientations", type=_positive(int), default=64, metavar="N",
+        "--orientations", type=positive(int), default=64, metavar="N",
         help="orientations per voxel, evenly on SO(3) (default 64)",
     )  # fmt: skip
     p.add_argument(
-        "--workers", type=_count, metavar="W",
+        "--workers", type=count, metavar="W",
         help="Dask worker processes of a local cluster; 0 computes in this process "
         "(default: a local cluster with one worker per core for large maps when Dask is installed)",
     )  # fmt: skip
@@ -54,8 +30,8 @@ def configure(p: Parser) -> None:
         help="box to map [m] (default: the cube around the arm's reach)",
     )  # fmt: skip
     p.add_argument("--solver", default="auto", metavar="NAME", help="IK solver (default: auto)")
-    p.add_argument("--seed", type=_count, default=0, help="seed of numerical solvers' restarts (default 0)")
-    p.add_argument("--chunk", type=_positive(int), metavar="V", help="voxels per task (default: automatic)")
+    p.add_argument("--seed", type=count, default=0, help="seed of numerical solvers' restarts (default 0)")
+    p.add_argument("--chunk", type=positive(int), metavar="V", help="voxels per task (default: automatic)")
     p.add_argument("--out", default="reach.npz", metavar="MAP.npz", help="output file (default reach.npz)")
     p.add_argument("--png", metavar="SLICE.png", help="also plot the z slice through the reach centre")
     bar = p.add_mutually_exclusive_group()

@@ -9,7 +9,7 @@ import sys
 import time
 from typing import TYPE_CHECKING, TextIO
 
-from ._common import Parser, number
+from ._common import Parser, number, positive
 
 if TYPE_CHECKING:
     from .._chain import Chain
@@ -37,7 +37,7 @@ def viewer_arguments(p: Parser) -> None:
     )
     p.add_argument(
         "--max-triangles",
-        type=int,
+        type=positive(int),
         metavar="N",
         help="simplify meshes above N triangles for display (the legend states the reduction)",
     )
