@@ -537,3 +537,132 @@ def test_a_checker_survives_pickling_for_worker_processes() -> None:
     q = np.random.default_rng(8).uniform(-np.pi, np.pi, (40, 3))
     np.testing.assert_array_equal(copy.in_collision(q), checker.in_collision(q))
     assert copy.in_collision(np.zeros((0, 3))).shape == (0,)
+
+
+# ---------------------------------------------------------------------------- broad phase
+
+
+def test_box_separation_known_answers() -> None:
+    from robokin._kernels._collision import _box_separation
+
+    eye, half = np.eye(3), np.full(3, 0.5)
+    far = np.array([2.0, 0.0, 0.0])
+    assert _box_separation(np.zeros(3), eye, half, far, eye, half, np.inf) == pytest.approx(1.0)
+    # Box b turned 45° about z: its corner reaches x = 2 − √2/2, so the gap is 1.5 − √2/2.
+    c, s = np.cos(np.pi / 4), np.sin(np.pi / 4)
+    turned = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    gap = _box_separation(np.zeros(3), eye, half, far, turned, half, np.inf)
+    assert gap == pytest.approx(1.5 - np.sqrt(0.5))
+    # Overlapping boxes: no separating axis.
+    assert _box_separation(np.zeros(3), eye, half, np.array([0.9, 0.2, 0.0]), turned, half, np.inf) < 0.0
+    # Early exit: stops as soon as the gap exceeds `enough`, still above it.
+    quick = _box_separation(np.zeros(3), eye, half, far, turned, half, 0.1)
+    assert 0.1 < quick <= gap
+
+
+def _broad(checker: CollisionChecker, q: np.ndarray, full: bool) -> tuple[np.ndarray, list[int]]:
+    """The kernel's lower bounds ``(P,)`` and candidate pairs of one configuration."""
+    _, _, lower, order, count = checker._broad_one(np.asarray(q, dtype=float), full)
+    return lower.copy(), order[:count].tolist()
+
+
+@pytest.mark.parametrize("name", ["panda", "ur5"])
+@pytest.mark.parametrize("padding", [0.0, 0.02])
+def test_culled_pairs_never_collide_on_the_vendor_arms(name: str, padding: float) -> None:
+    # The broad phase's lower bounds, against coal's distance of every piece pair placed from
+    # chain.fk, over random configurations: a bound never exceeds the distance, so a culled pair
+    # (bound > padding) is never one that coal finds in collision.
+    arm = erd_arm(name)
+    chain = rk.Chain.from_urdf(erd_path(arm.urdf), arm.base, arm.tip, package_dirs=erd_package_dirs())
+    if not chain.collisions:
+        pytest.skip("Chain.from_urdf does not read <collision> elements yet")
+    assert arm.srdf is not None
+    checker = CollisionChecker(chain, srdf=erd_path(arm.srdf), padding=padding)
+    pieces = checker._pieces
+    request = coal.CollisionRequest()
+    request.security_margin = padding
+    rng = np.random.default_rng(11)
+    culled = hits = 0
+    for q in rng.uniform(chain.lower, chain.upper, (scaled(60), chain.dof)):
+        lower, candidates = _broad(checker, q, full=True)
+        assert _broad(checker, q, full=False)[1] == candidates
+        assert sorted(candidates) == np.flatnonzero(lower <= padding).tolist()
+        placed = [
+            coal.Transform3s(t[:3, :3].copy(), t[:3, 3].copy())
+            for t in (chain.fk(q, p.owner) @ p.T_owner_piece for p in pieces)
+        ]
+        for p, (a, b) in enumerate(checker._piece_pairs.tolist()):
+            result = coal.CollisionResult()
+            coal.collide(pieces[a].shape, placed[a], pieces[b].shape, placed[b], request, result)
+            hits += result.isCollision()
+            if p in candidates:
+                continue
+            culled += 1
+            assert not result.isCollision(), (q.tolist(), checker._owner_names(p))
+            distance = coal.DistanceResult()
+            coal.distance(
+                pieces[a].shape, placed[a], pieces[b].shape, placed[b], coal.DistanceRequest(), distance
+            )
+            assert lower[p] <= distance.min_distance
+    assert culled > 0  # the test exercises culling
+    assert hits > 0  # and meets collisions
+
+
+_UNCOMPILED_SCRIPT = """
+import json, sys
+import numpy as np
+sys.path.insert(0, ".")
+from tests.test_collision import BLOCK, planar_arm
+from robokin.collision import CollisionChecker
+
+checker = CollisionChecker(planar_arm(), obstacles=[BLOCK], padding=0.01)
+q = np.random.default_rng(5).uniform(-np.pi, np.pi, (40, 3))
+single = [checker._broad_one(x, True)[2].tolist() for x in q]
+distance = checker.min_distance(q)
+json.dump(
+    {
+        "lower": single,
+        "hit": checker.in_collision(q).tolist(),
+        "pairs": [list(map(list, p)) for p in checker.colliding_pairs(q)],
+        "distance": distance.distance.tolist(),
+    },
+    sys.stdout,
+)
+"""
+
+
+def test_broad_phase_runs_uncompiled_with_the_same_results() -> None:
+    import json
+    import os
+    import subprocess
+
+    runs = []
+    for disable in ("0", "1"):
+        env = {**os.environ, "NUMBA_DISABLE_JIT": disable}
+        done = subprocess.run(
+            [sys.executable, "-c", _UNCOMPILED_SCRIPT],
+            cwd=Path(__file__).resolve().parent.parent,
+            env=env,
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+        runs.append(json.loads(done.stdout))
+    compiled, source = runs
+    assert compiled["hit"] == source["hit"]
+    assert any(compiled["hit"])
+    assert not all(compiled["hit"])
+    assert compiled["pairs"] == source["pairs"]
+    np.testing.assert_allclose(compiled["lower"], source["lower"], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(compiled["distance"], source["distance"], rtol=0, atol=1e-12)
+
+
+def test_single_fast_path_validates_like_the_general_one() -> None:
+    checker = CollisionChecker(planar_arm(), obstacles=[BLOCK])
+    with pytest.raises(rk.NonFiniteError):
+        checker.in_collision(np.array([0.0, np.nan, 0.0]))
+    with pytest.warns(CollisionWarning, match="checks no pair"):
+        nothing = CollisionChecker(slider(), geometry=[], obstacles=[BLOCK])
+    with pytest.raises(rk.NonFiniteError):
+        nothing.in_collision(np.array([np.inf]))
+    assert nothing.in_collision(np.array([0.0])) is False

@@ -3,12 +3,14 @@
 Pairs are checked at the level of owners (links and obstacles); an owner may hold several
 shapes. A query runs in two phases:
 
-1. *Broad phase* (numpy, vectorised over configurations and shape pairs): every shape has a
-   bounding sphere, and a pair whose spheres are farther apart than ``padding`` cannot collide.
-   ``‖c_a − c_b‖ − r_a − r_b`` is also a lower bound of the pair's distance, which orders and
-   prunes the distance search.
+1. *Broad phase* (one compiled kernel per call, :mod:`robokin._kernels._collision`): every
+   shape is placed from ``chain.link_frames(q)``, and every shape pair gets a lower bound of its
+   distance from the shapes' bounding spheres and oriented bounding boxes (separating axes). A
+   pair whose bound exceeds ``padding`` cannot collide and is culled; the bounds also order and
+   prune the distance search.
 2. *Narrow phase* (coal): exact tests of the remaining pairs, nearest first, stopping at the
-   first collision where only a yes/no answer is wanted.
+   first collision where only a yes/no answer is wanted. Each shape's coal transform is updated
+   at most once per configuration, and request/result objects are reused.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from typing import Any
 
 import coal  # type: ignore[import-untyped]
 import numpy as np
+from numpy.typing import NDArray
 
 from .._chain import Chain
 from .._geometry import Visual
@@ -233,6 +236,7 @@ class CollisionChecker:
                 state["obstacles"],
                 state["padding"],
                 geometry=state["geometry"],
+                meshes=state["meshes"],
             )
 
     # ------------------------------------------------------------------ setup
@@ -267,6 +271,10 @@ class CollisionChecker:
         self._links = tuple(links)
 
     def _prepare_arrays(self) -> None:
+        from .._kernels._collision import broad_phase, broad_phase_batch
+
+        self._broad_phase = broad_phase
+        self._broad_phase_batch = broad_phase_batch
         pieces = self._pieces
         by_owner: dict[str, list[int]] = {}
         for g, piece in enumerate(pieces):
@@ -278,38 +286,33 @@ class CollisionChecker:
                     pi.append(ga)
                     pj.append(gb)
                     owner_pair.append(index)
-        self._pi = np.array(pi, dtype=np.intp)
-        self._pj = np.array(pj, dtype=np.intp)
-        self._owner_pair = np.array(owner_pair, dtype=np.intp)
-        self._radius_sum = np.array(
-            [pieces[a].radius + pieces[b].radius for a, b in zip(pi, pj, strict=True)]
-        )
-        self._frame = np.array([p.frame for p in pieces], dtype=np.intp)
-        self._moving = np.flatnonzero(self._frame >= 0)
-        # A link's pose is R_k(q) · L_link: R_k the running PoE product after its k moving joints
-        # and L_link constant (the chain's own link model). Each piece's pose is R_k(q) times
-        # the constant L_link · T_link_piece; for one configuration only the R_k are computed.
-        chain = self._chain
-        local = np.empty((len(pieces), 4, 4))
-        level = np.zeros(len(pieces), dtype=np.intp)
+        # Plain lists: the narrow phase indexes them one pair at a time from Python.
+        self._pi, self._pj, self._owner_pair = pi, pj, owner_pair
+        self._piece_pairs = np.array([pi, pj], dtype=np.intp).T.reshape(-1, 2).copy()
+        count = len(pieces)
+        self._bounds = np.array([[*p.half, p.radius] for p in pieces], dtype=np.float64).reshape(-1, 4)
+        # Each piece hangs from its link's frame (chain.link_frames) by constant poses; pieces of
+        # obstacles (parent −1) are fixed in the base frame.
+        self._parent = np.array([p.frame for p in pieces], dtype=np.intp)
+        local = np.zeros((count, 2, 4, 4))
         for g, piece in enumerate(pieces):
-            if piece.frame >= 0:
-                k, link_local = chain._link(piece.owner)
-                level[g] = k
-                local[g] = piece.T_owner_piece if link_local is None else link_local @ piece.T_owner_piece
-            else:
-                local[g] = piece.T_owner_piece
+            local[g, 0] = piece.T_owner_piece
+            local[g, 1] = piece.T_owner_box
         self._local = local
-        self._level = level
-        self._top = int(level.max()) if len(pieces) else 0
-        self._link_of = np.array([max(p.frame, 0) for p in pieces], dtype=np.intp)
-        self._owner_local = np.array([p.T_owner_piece for p in pieces]).reshape(-1, 4, 4)
-        # Bounding-sphere centre of each piece in the piece's own frame (homogeneous).
-        self._piece_center = np.array(
-            [np.linalg.solve(p.T_owner_piece, np.append(p.center, 1.0)) for p in pieces]
-        ).reshape(-1, 4)
-        self._static_mask = self._frame < 0
-        self._static = frozenset(int(g) for g in np.flatnonzero(self._frame < 0))
+        self._uses_frames = bool((self._parent >= 0).any())
+        self._single_shape = (self._chain.dof,)
+        # Pieces fixed in the base frame (obstacles) are placed once, here.
+        static = np.flatnonzero(self._parent < 0)
+        self._static = frozenset(int(g) for g in static)
+        self._static_rot = np.zeros((count, 3, 3))
+        self._static_pos = np.zeros((count, 3))
+        self._static_rot[static] = local[static, 0, :3, :3]
+        self._static_pos[static] = local[static, 0, :3, 3]
+        # Buffers of the single-configuration path (a checker is not thread-safe).
+        self._rot = self._static_rot.copy()
+        self._pos = self._static_pos.copy()
+        self._lower = np.empty(len(pi))
+        self._order = np.empty(len(pi), dtype=np.intp)
         self._tf = [_transform(p.T_owner_piece) for p in pieces]
         self._collide = [
             coal.ComputeCollision(pieces[a].shape, pieces[b].shape) for a, b in zip(pi, pj, strict=True)
@@ -320,6 +323,7 @@ class CollisionChecker:
         request = coal.CollisionRequest()
         request.security_margin = self._padding
         self._request = request
+        self._result = coal.CollisionResult()  # cleared before each query
         contact = coal.CollisionRequest(coal.CollisionRequestFlag.CONTACT, 1)
         self._contact_request = contact
         self._distance_request = coal.DistanceRequest()
@@ -382,70 +386,86 @@ class CollisionChecker:
         require_finite(arr, "q")
         return arr, single
 
-    def _running(self, q: FloatArray) -> FloatArray:
-        """``(top + 1, 4, 4)`` running products R_0 … R_top of one configuration (MR eq. 4.14)."""
-        chain = self._chain
-        qi, _ = chain._internal(q)
-        model = chain._model
-        out = np.empty((self._top + 1, 4, 4))
-        out[0] = model.first_frame
-        if self._top:
-            factors = model.factors(qi)
-            out[1] = factors[0]
-            for k in range(2, self._top + 1):
-                np.dot(out[k - 1], factors[k - 1], out=out[k])
-        return out
+    def _broad_one(self, q: FloatArray, full: bool) -> tuple[FloatArray, FloatArray, FloatArray, Any, int]:
+        """Placements ``rot (G, 3, 3)``, ``pos (G, 3)``, lower bounds ``(P,)``, pair order, count.
 
-    def _placements(self, qb: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """World poses ``(N, G, 4, 4)`` of the link pieces (obstacles unset) and lower bounds ``(N, P)``."""
-        count, pieces = qb.shape[0], len(self._pieces)
-        poses = np.empty((count, pieces, 4, 4))
-        moving = self._moving
-        if moving.size:
-            if count == 1:
-                poses[0, moving] = self._running(qb[0])[self._level[moving]] @ self._local[moving]
-            else:
-                frames = self._chain.link_frames(qb)[:, self._link_of[moving]]
-                poses[:, moving] = frames @ self._owner_local[moving]
-        if moving.size < pieces:
-            poses[:, self._static_mask] = self._local[self._static_mask]
-        centers = np.einsum("ngij,gj->ngi", poses[..., :3, :], self._piece_center)
-        diff = centers[:, self._pi] - centers[:, self._pj]
-        gap = np.sqrt(np.einsum("npi,npi->np", diff, diff)) - self._radius_sum
-        return poses, gap
+        ``q`` is one validated configuration; see :func:`robokin._kernels._collision.broad_phase`
+        for ``full``. The arrays are the checker's own buffers, overwritten by the next call.
+        """
+        frames = self._chain.link_frames(q) if self._uses_frames else np.zeros((1, 4, 4))
+        count = self._broad_phase(
+            frames,
+            self._parent,
+            self._local,
+            self._bounds,
+            self._piece_pairs,
+            self._padding,
+            full,
+            self._rot,
+            self._pos,
+            self._lower,
+            self._order,
+        )
+        return self._rot, self._pos, self._lower, self._order, int(count)
 
-    def _transforms(self, poses: FloatArray, fresh: set[int], g: int) -> Any:
-        """Piece ``g``'s coal transform, updated from ``poses`` once per configuration.
+    def _broad_many(
+        self, qb: FloatArray, full: bool
+    ) -> tuple[FloatArray, FloatArray, FloatArray, NDArray[np.intp], NDArray[np.intp]]:
+        """:meth:`_broad_one` of ``(N, n)`` configurations, with a leading N on every output."""
+        count, pairs = qb.shape[0], len(self._pi)
+        frames = self._chain.link_frames(qb) if self._uses_frames else np.zeros((count, 1, 4, 4))
+        rot = np.empty((count, *self._static_rot.shape))
+        pos = np.empty((count, *self._static_pos.shape))
+        rot[:] = self._static_rot
+        pos[:] = self._static_pos
+        lower = np.empty((count, pairs))
+        order = np.empty((count, pairs), dtype=np.intp)
+        found = np.zeros(count, dtype=np.intp)
+        self._broad_phase_batch(
+            frames,
+            self._parent,
+            self._local,
+            self._bounds,
+            self._piece_pairs,
+            self._padding,
+            full,
+            rot,
+            pos,
+            lower,
+            order,
+            found,
+        )
+        return rot, pos, lower, order, found
+
+    def _place(self, rot: FloatArray, pos: FloatArray, fresh: set[int], g: int) -> Any:
+        """Piece ``g``'s coal transform, updated from ``rot``/``pos`` once per configuration.
 
         Each piece owns one ``Transform3s`` that is overwritten in place (cheaper than building
-        one per query); ``fresh`` holds the pieces already updated for this configuration.
+        one per query); ``fresh`` holds the pieces already placed for this configuration.
         """
         t = self._tf[g]
         if g not in fresh:
-            pose = poses[g]
-            t.setRotation(pose[:3, :3])
-            t.setTranslation(pose[:3, 3])
+            t.setRotation(rot[g])
+            t.setTranslation(pos[g])
             fresh.add(g)
         return t
 
-    def _colliding(self, poses: FloatArray, gap: FloatArray, *, first: bool) -> list[int]:
-        """Indices of the colliding owner pairs of one configuration (only the first if ``first``)."""
+    def _colliding(
+        self, rot: FloatArray, pos: FloatArray, candidates: list[int], *, first: bool
+    ) -> list[int]:
+        """Indices of the colliding owner pairs among ``candidates`` (only the first if ``first``)."""
         found: list[int] = []
-        candidates = np.flatnonzero(gap <= self._padding)
-        if candidates.size == 0:
-            return found
-        candidates = candidates[np.argsort(gap[candidates], kind="stable")]
-        cache: set[int] = set(self._static)
+        fresh = set(self._static)
         seen: set[int] = set()
-        request = self._request
-        for p in candidates.tolist():
-            owner = int(self._owner_pair[p])
+        request, result = self._request, self._result
+        owner_pair, pi, pj, collide = self._owner_pair, self._pi, self._pj, self._collide
+        for p in candidates:
+            owner = owner_pair[p]
             if owner in seen:
                 continue
-            result = coal.CollisionResult()
-            a, b = int(self._pi[p]), int(self._pj[p])
-            self._collide[p](
-                self._transforms(poses, cache, a), self._transforms(poses, cache, b), request, result
+            result.clear()
+            collide[p](
+                self._place(rot, pos, fresh, pi[p]), self._place(rot, pos, fresh, pj[p]), request, result
             )
             if result.isCollision():
                 found.append(owner)
@@ -455,19 +475,21 @@ class CollisionChecker:
         return found
 
     def _closest(
-        self, poses: FloatArray, gap: FloatArray, upper_bound: float
+        self, rot: FloatArray, pos: FloatArray, lower: FloatArray, order: Any, upper_bound: float
     ) -> tuple[float, int, FloatArray, FloatArray]:
         """Signed distance, piece pair and closest points of the closest pair of one configuration."""
-        cache: set[int] = set(self._static)
+        fresh = set(self._static)
+        pi, pj = self._pi, self._pj
+        ranked = order.tolist()
         # Penetrating pairs first: a contact query gives the signed depth and points.
-        overlapping = np.flatnonzero(gap <= 0.0)
         best = (math.inf, -1, _NO_POINT, _NO_POINT)
-        for p in overlapping.tolist():
-            a, b = int(self._pi[p]), int(self._pj[p])
+        for p in ranked:
+            if lower[p] > 0.0:
+                break
             result = coal.CollisionResult()
             self._collide[p](
-                self._transforms(poses, cache, a),
-                self._transforms(poses, cache, b),
+                self._place(rot, pos, fresh, pi[p]),
+                self._place(rot, pos, fresh, pj[p]),
                 self._contact_request,
                 result,
             )
@@ -478,26 +500,23 @@ class CollisionChecker:
                     best = (depth, p, contact.getNearestPoint1(), contact.getNearestPoint2())
         if best[1] >= 0:
             return best
-        order = np.argsort(gap, kind="stable")
-        limit = upper_bound
-        for p in order.tolist():
-            if gap[p] >= min(best[0], limit):
+        for p in ranked:
+            if lower[p] >= min(best[0], upper_bound):
                 break
-            a, b = int(self._pi[p]), int(self._pj[p])
             result = coal.DistanceResult()
             self._distance[p](
-                self._transforms(poses, cache, a),
-                self._transforms(poses, cache, b),
+                self._place(rot, pos, fresh, pi[p]),
+                self._place(rot, pos, fresh, pj[p]),
                 self._distance_request,
                 result,
             )
             d = float(result.min_distance)
-            if d < best[0] and d <= limit:
+            if d < best[0] and d <= upper_bound:
                 best = (d, p, result.getNearestPoint1(), result.getNearestPoint2())
         return best
 
     def _owner_names(self, piece_pair: int) -> tuple[str, str]:
-        return self._pairs[int(self._owner_pair[piece_pair])]
+        return self._pairs[self._owner_pair[piece_pair]]
 
     # ------------------------------------------------------------------ queries
 
@@ -513,13 +532,22 @@ class CollisionChecker:
         Raises:
             ShapeError, NonFiniteError: Bad ``q``.
         """
+        if type(q) is np.ndarray and q.shape == self._single_shape and q.dtype == np.float64:
+            # The hot path: link_frames validates the values (finite) of one configuration.
+            if not self._uses_frames:
+                require_finite(q, "q")
+            rot, pos, _, order, count = self._broad_one(q, False)
+            return bool(count) and bool(self._colliding(rot, pos, order[:count].tolist(), first=True))
         qb, single = self._configs(q)
-        poses, gap = self._placements(qb)
+        if single:
+            rot, pos, _, order, count = self._broad_one(qb[0], False)
+            return bool(count) and bool(self._colliding(rot, pos, order[:count].tolist(), first=True))
+        rots, poss, _, orders, found = self._broad_many(qb, False)
         out = np.zeros(qb.shape[0], dtype=bool)
-        maybe = np.flatnonzero((gap <= self._padding).any(axis=1)) if gap.shape[1] else ()
-        for i in maybe:
-            out[i] = bool(self._colliding(poses[i], gap[i], first=True))
-        return bool(out[0]) if single else out
+        for i in np.flatnonzero(found).tolist():
+            candidates = orders[i, : found[i]].tolist()
+            out[i] = bool(self._colliding(rots[i], poss[i], candidates, first=True))
+        return out
 
     def colliding_pairs(self, q: ArrayLike) -> Any:
         """The colliding pairs, in the order of :attr:`pairs`.
@@ -532,12 +560,17 @@ class CollisionChecker:
             False), or one such tuple per configuration for a batch.
         """
         qb, single = self._configs(q)
-        poses, gap = self._placements(qb)
+        if single:
+            rot, pos, _, order, count = self._broad_one(qb[0], False)
+            found = sorted(self._colliding(rot, pos, order[:count].tolist(), first=False))
+            return tuple(self._pairs[k] for k in found)
+        rots, poss, _, orders, counts = self._broad_many(qb, False)
         out = []
         for i in range(qb.shape[0]):
-            found = sorted(self._colliding(poses[i], gap[i], first=False))
+            candidates = orders[i, : counts[i]].tolist()
+            found = sorted(self._colliding(rots[i], poss[i], candidates, first=False))
             out.append(tuple(self._pairs[k] for k in found))
-        return out[0] if single else tuple(out)
+        return tuple(out)
 
     def min_distance(self, q: ArrayLike, *, upper_bound: float = math.inf) -> Any:
         """The closest checked pair and its signed distance, with the closest points.
@@ -556,19 +589,23 @@ class CollisionChecker:
         qb, single = self._configs(q)
         if not (isinstance(upper_bound, (int, float)) and upper_bound > 0):
             raise InputError(f"upper_bound must be a positive number [m]; got {upper_bound!r}")
-        poses, gap = self._placements(qb)
+        if single:
+            rot, pos, lower, order, _ = self._broad_one(qb[0], True)
+            d, p, pa, pb = self._closest(rot, pos, lower, order, float(upper_bound))
+            if p < 0:
+                return Distance(math.inf, None, _NO_POINT, _NO_POINT)
+            return Distance(float(d), self._owner_names(p), pa, pb)
+        rots, poss, lowers, orders, _ = self._broad_many(qb, True)
         count = qb.shape[0]
         distance = np.full(count, np.inf)
         points_a = np.full((count, 3), np.nan)
         points_b = np.full((count, 3), np.nan)
         pairs: list[tuple[str, str] | None] = [None] * count
         for i in range(count):
-            d, p, pa, pb = self._closest(poses[i], gap[i], float(upper_bound))
+            d, p, pa, pb = self._closest(rots[i], poss[i], lowers[i], orders[i], float(upper_bound))
             if p >= 0:
                 distance[i], points_a[i], points_b[i] = d, pa, pb
                 pairs[i] = self._owner_names(p)
-        if single:
-            return Distance(float(distance[0]), pairs[0], points_a[0], points_b[0])
         return DistanceBatch(distance, tuple(pairs), points_a, points_b)
 
     def distance_gradient(

@@ -138,8 +138,9 @@ class Piece:
         frame: Index of the owner in ``chain.link_names``, or -1 for an obstacle.
         T_owner_piece: ``(4, 4)`` pose of the shape in its owner's frame (the base for obstacles).
         shape: The coal collision geometry.
-        center: ``(3,)`` bounding-sphere centre in the owner's frame [m].
-        radius: Bounding-sphere radius [m].
+        T_owner_box: ``(4, 4)`` centre and axes of the shape's bounding box in its owner's frame.
+        half: ``(3,)`` half extents of the bounding box along its axes [m].
+        radius: Radius [m] of the bounding sphere, centred on the box centre.
         keep: An object the shape depends on (the mesh model of a convex hull), kept alive.
     """
 
@@ -147,9 +148,15 @@ class Piece:
     frame: int
     T_owner_piece: FloatArray
     shape: Any
-    center: FloatArray
+    T_owner_box: FloatArray
+    half: FloatArray
     radius: float
     keep: Any = None
+
+    @property
+    def center(self) -> FloatArray:
+        """``(3,)`` bounding-sphere (and box) centre in the owner's frame [m]."""
+        return self.T_owner_box[:3, 3]
 
 
 def _mesh_arrays(mesh: Any, what: str) -> tuple[FloatArray, Any] | None:
@@ -213,15 +220,17 @@ def _piece(
 ) -> Piece | None:
     """The coal shape and bounding sphere of one element, or None (with a warning) if unusable."""
     keep: Any = None
+    box = np.eye(4)  # bounding box centre and axes in the element's frame
     if kind == "box":
         shape: Any = coal.Box(*size.tolist())
-        center, radius = np.zeros(3), 0.5 * float(np.linalg.norm(size))
+        half, radius = 0.5 * size, 0.5 * float(np.linalg.norm(size))
     elif kind == "cylinder":
         shape = coal.Cylinder(float(size[0]), float(size[1]))
-        center, radius = np.zeros(3), float(np.hypot(size[0], 0.5 * size[1]))
+        half = np.array([size[0], size[0], 0.5 * size[1]])
+        radius = float(np.hypot(size[0], 0.5 * size[1]))
     elif kind == "sphere":
         shape = coal.Sphere(float(size[0]))
-        center, radius = np.zeros(3), float(size[0])
+        half, radius = np.full(3, float(size[0])), float(size[0])
     else:
         if mesh is None:
             warnings.warn(f"{what}: its mesh file was not found; it is left out", CollisionWarning, 3)
@@ -238,14 +247,40 @@ def _piece(
         if meshes == "convex":
             hull = _hull(shape, what)
             shape = shape if hull is None else hull
-        lo, hi = vertices.min(axis=0), vertices.max(axis=0)
-        center = 0.5 * (lo + hi)
-        radius = float(np.sqrt(((vertices - center) ** 2).sum(axis=1).max()))
+        box, half = _bounding_box(vertices)
+        radius = float(np.sqrt(((vertices - box[:3, 3]) ** 2).sum(axis=1).max()))
     frozen_pose = np.array(pose, dtype=np.float64)
     frozen_pose.setflags(write=False)
-    c = frozen_pose[:3, :3] @ center + frozen_pose[:3, 3]
-    c.setflags(write=False)
-    return Piece(owner, frame, frozen_pose, shape, c, radius, keep)
+    owner_box = frozen_pose @ box
+    for array in (owner_box, half):
+        array.setflags(write=False)
+    return Piece(owner, frame, frozen_pose, shape, owner_box, half, radius, keep)
+
+
+def _bounding_box(vertices: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """A box holding every vertex: ``(4, 4)`` centre and axes, ``(3,)`` half extents [m].
+
+    The smaller (by volume) of the box along the mesh's own axes and the box along the principal
+    axes of its vertices; a hull's vertices are a subset of the mesh's, so the box holds the
+    convex hull too.
+    """
+    candidates = [np.eye(3)]
+    if vertices.shape[0] >= 4:
+        spread = vertices - vertices.mean(axis=0)
+        _, vectors = np.linalg.eigh(spread.T @ spread)
+        if np.linalg.det(vectors) < 0.0:
+            vectors[:, 0] = -vectors[:, 0]
+        candidates.append(vectors)
+    boxes = []
+    for axes in candidates:
+        coordinates = vertices @ axes
+        lo, hi = coordinates.min(axis=0), coordinates.max(axis=0)
+        boxes.append((float(np.prod(hi - lo)), axes, lo, hi))
+    _, axes, lo, hi = min(boxes, key=lambda item: item[0])
+    box = np.eye(4)
+    box[:3, :3] = axes
+    box[:3, 3] = axes @ (0.5 * (lo + hi))
+    return box, 0.5 * (hi - lo)
 
 
 def visual_pieces(
