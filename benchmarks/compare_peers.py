@@ -81,7 +81,10 @@ class Lib:
     ``space_jacobian`` convert their results to a 4x4 array and robokin's space Jacobian with rows
     (ω, v) for the agreement check; ``world_jacobian`` gives the library's tip-point Jacobian in
     base axes (rtb ``jacob0``, pinocchio ``LOCAL_WORLD_ALIGNED``) as robokin's
-    ``jacobian(q, frame="world")``, rows (ω, v). ``ik(T, q0)`` returns a configuration or None.
+    ``jacobian(q, frame="world")``, rows (ω, v). ``body_jacobian`` is the native call of the tip-frame
+    Jacobian (rtb ``jacobe``, pinocchio ``LOCAL``), timed; ``body_jacobian_rk`` converts it to
+    robokin's ``jacobian(q, frame="body")`` (rows (ω, v)) for the agreement check. ``ik(T, q0)``
+    returns a configuration or None.
     """
 
     name: str
@@ -94,6 +97,8 @@ class Lib:
     ik: Callable[[Array, Array], Array | None] | None = None
     ik_note: str = ""
     world_jacobian: Callable[[Array], Array] | None = None
+    body_jacobian: Callable[[Array], Any] | None = None
+    body_jacobian_rk: Callable[[Array], Array] | None = None
     notes: list[str] = field(default_factory=list)
 
 
@@ -119,6 +124,8 @@ def robokin_lib(chain: rk.Chain, solver: str) -> Lib:
         fk_batch=chain.fk,
         jacobian_batch=chain.jacobian,
         ik=ik,
+        body_jacobian=lambda q: chain.jacobian(q, "body"),
+        body_jacobian_rk=lambda q: chain.jacobian(q, "body"),
     )
 
 
@@ -146,6 +153,13 @@ def pinocchio_lib(path: str, chain: rk.Chain) -> Lib:
         j = np.asarray(pin.computeFrameJacobian(model, data, q, frame, pin.LOCAL_WORLD_ALIGNED))
         return np.vstack((j[3:], j[:3]))  # rows (v, ω) → robokin's (ω, v)
 
+    def body_jacobian(q: Array) -> Any:
+        return pin.computeFrameJacobian(model, data, q, frame, pin.LOCAL)
+
+    def body_jacobian_rk(q: Array) -> Array:
+        j = np.asarray(body_jacobian(q))
+        return np.vstack((j[3:], j[:3]))
+
     def ik(target: Array, q0: Array) -> Array | None:
         goal = pin.SE3(target[:3, :3].copy(), target[:3, 3].copy())
         q = q0.copy()
@@ -169,6 +183,8 @@ def pinocchio_lib(path: str, chain: rk.Chain) -> Lib:
         ik=ik,
         ik_note="DLS loop written here, no restarts",
         world_jacobian=world_jacobian,
+        body_jacobian=body_jacobian,
+        body_jacobian_rk=body_jacobian_rk,
     )
 
 
@@ -199,6 +215,8 @@ def rtb_lib(path: str, chain: rk.Chain) -> Lib:
         ik=ik,
         ik_note="ETS.ik_LM",
         world_jacobian=lambda q: np.vstack(np.split(np.asarray(ets.jacob0(q)), 2)[::-1]),
+        body_jacobian=ets.jacobe,
+        body_jacobian_rk=lambda q: np.vstack(np.split(np.asarray(ets.jacobe(q)), 2)[::-1]),
     )
 
 
@@ -294,6 +312,14 @@ def check_agreement(reference: Lib, lib: Lib, chain: rk.Chain, robot: str) -> No
                     f"JACOBIAN DISAGREEMENT on {robot}: {lib.name} vs robokin at q = {q.tolist()} "
                     f"(largest difference {worst:.3g})"
                 )
+        if lib.body_jacobian_rk is not None:
+            got_b, expected_b = lib.body_jacobian_rk(q), chain.jacobian(q, "body")
+            if not np.allclose(got_b, expected_b, rtol=0, atol=AGREE_TOL):
+                worst = float(np.abs(got_b - expected_b).max())
+                raise SystemExit(
+                    f"BODY JACOBIAN DISAGREEMENT on {robot}: {lib.name} vs robokin at q = {q.tolist()} "
+                    f"(largest difference {worst:.3g})"
+                )
         if lib.world_jacobian is not None:
             got_w, expected_w = lib.world_jacobian(q), chain.jacobian(q, "world")
             if not np.allclose(got_w, expected_w, rtol=0, atol=AGREE_TOL):
@@ -304,16 +330,23 @@ def check_agreement(reference: Lib, lib: Lib, chain: rk.Chain, robot: str) -> No
                 )
 
 
-def per_call_us(fn: Callable[[Array], Any], qs: Array, repeat: int) -> float:
-    """Median over ``repeat`` passes of the mean time of one call over the rows of ``qs`` [µs]."""
-    fn(qs[0])
-    samples = []
+def per_call_us(fns: Sequence[Callable[[Array], Any] | None], qs: Array, repeat: int) -> list[float]:
+    """Median over ``repeat`` rounds of the mean time of one call over the rows of ``qs`` [µs].
+
+    The functions take turns within every round (one pass each), so that a change of the load on a
+    shared machine affects all of them alike and the ratios stay comparable; None gives NaN.
+    """
+    live = [fn for fn in fns if fn is not None]
+    for fn in live:
+        fn(qs[0])
+    samples: dict[int, list[float]] = {id(fn): [] for fn in live}
     for _ in range(repeat):
-        start = time.perf_counter()
-        for q in qs:
-            fn(q)
-        samples.append((time.perf_counter() - start) / len(qs))
-    return 1e6 * statistics.median(samples)
+        for fn in live:
+            start = time.perf_counter()
+            for q in qs:
+                fn(q)
+            samples[id(fn)].append((time.perf_counter() - start) / len(qs))
+    return [np.nan if fn is None else 1e6 * statistics.median(samples[id(fn)]) for fn in fns]
 
 
 def batch_us(single: Callable[[Array], Any], batch: Callable[[Array], Any] | None, qs: Array) -> float:
@@ -361,6 +394,85 @@ def ratio(value: float, reference: float) -> str:
 
 def fmt(value: float, digits: int = 3) -> str:
     return f"{value:.{digits}g}" if np.isfinite(value) else "n/a"
+
+
+# ----------------------------------------------------------------------------- start-up costs
+
+# Run in a fresh interpreter: the time of each step of a first session on the UR5 [s].
+_FIRST_SESSION = """
+import json, sys, time
+start = time.perf_counter()
+import robokin as rk
+import robokin.robots
+steps = {"import robokin": time.perf_counter() - start, "numba imported": "numba" in sys.modules}
+import numpy as np
+chain = rk.Chain.from_urdf(str(robokin.robots.path("ur5")))
+q = np.linspace(0.1, 0.6, chain.dof)
+calls = {
+    "fk": lambda: chain.fk(q),
+    "jacobian (space)": lambda: chain.jacobian(q),
+    "jacobian (body)": lambda: chain.jacobian(q, "body"),
+    "fk batch": lambda: chain.fk(np.tile(q, (8, 1))),
+    "jacobian batch": lambda: chain.jacobian(np.tile(q, (8, 1)), "world"),
+    "link_frames": lambda: chain.link_frames(q),
+    "ik (auto)": lambda: chain.ik(chain.fk(q + 0.2), q),
+    "ik (robust)": lambda: chain.ik(chain.fk(q + 0.2), q, solver="robust"),
+}
+for name, call in calls.items():
+    start = time.perf_counter()
+    try:
+        call()
+        steps[name] = time.perf_counter() - start
+    except Exception as exc:
+        steps[name] = f"error: {type(exc).__name__}: {exc}"
+print(json.dumps(steps))
+"""
+_IMPORT = "import time; t = time.perf_counter(); import robokin; print(time.perf_counter() - t)"
+
+
+def _run(code: str, env: dict[str, str]) -> str:
+    import subprocess
+
+    done = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=False, timeout=900
+    )
+    if done.returncode != 0:
+        raise SystemExit(f"start-up run failed:\n{done.stderr}")
+    return done.stdout.strip().splitlines()[-1]
+
+
+def startup_costs(imports: int = 7) -> str:
+    """First-call compile cost (empty numba cache, then the filled cache) and warm import time.
+
+    Each session runs in a fresh interpreter with ``NUMBA_CACHE_DIR`` pointing to a new empty
+    folder: the first session compiles every kernel it calls and writes it to that folder, the
+    second loads them from it (what every later session on the machine does).
+    """
+    import json
+    import tempfile
+
+    with tempfile.TemporaryDirectory(prefix="robokin-numba-cache-") as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+        sessions = [json.loads(_run(_FIRST_SESSION, env)) for _ in range(2)]
+        size = sum(p.stat().st_size for p in Path(cache).rglob("*") if p.is_file())
+    times = sorted(float(_run(_IMPORT, dict(os.environ))) for _ in range(imports))
+    rows = []
+    for name, cold in sessions[0].items():
+        if name == "numba imported":
+            continue
+        warm = sessions[1][name]
+        cell = [f"{1e3 * v:.1f}" if isinstance(v, float) else str(v) for v in (cold, warm)]
+        rows.append([name, *cell])
+    rows.append(
+        [f"warm `import robokin` (median of {imports} runs)", f"{1e3 * times[len(times) // 2]:.1f}", ""]
+    )
+    loaded = "yes" if sessions[0]["numba imported"] else "no"
+    return table(
+        f"First session on the UR5 in a fresh interpreter [ms]: empty numba cache (compiles) vs filled "
+        f"cache ({size / 1e6:.1f} MB written); numba loaded by `import robokin`: {loaded}",
+        ["step", "empty cache", "filled cache"],
+        rows,
+    )
 
 
 # ----------------------------------------------------------------------------- main
@@ -411,6 +523,10 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--quick", action="store_true", help="50 IK targets, 1 000 per batch (smoke run)")
     parser.add_argument("--peers", default="pinocchio,rtb,ikpy,mr", help="comma-separated subset")
     parser.add_argument("--write-docs", type=Path, help="also write the tables to this Markdown file")
+    parser.add_argument("--no-ik", action="store_true", help="FK and Jacobian tables only (no IK runs)")
+    parser.add_argument(
+        "--no-startup", action="store_true", help="skip the compile-cost and import-time runs"
+    )
     args = parser.parse_args(argv)
     count, batch = (50, 1_000) if args.quick else (args.n, args.batch)
     peers, skipped = load_peers([p for p in args.peers.split(",") if p])
@@ -441,26 +557,17 @@ def main(argv: list[str] | None = None) -> None:
         qs = rng.uniform(chain.lower, chain.upper, (batch, chain.dof))
         few = qs[:200]
         base = libs[0]
-        ref = {
-            "fk": per_call_us(base.fk, few, 15),
-            "jac": per_call_us(base.jacobian, few, 15),  # type: ignore[arg-type]
-            "fkb": batch_us(base.fk, base.fk_batch, qs),
-            "jacb": batch_us(base.jacobian, base.jacobian_batch, qs),  # type: ignore[arg-type]
+        timed = [base, *libs[2:]]
+        singles = {
+            what: per_call_us([getattr(lib, what) for lib in timed], few, 15)
+            for what in ("fk", "jacobian", "body_jacobian")
         }
-        for lib in [base, *libs[2:]]:
-            repeat = 15 if lib is base else 5
-            fk_us = ref["fk"] if lib is base else per_call_us(lib.fk, few, repeat)
-            jac_us = (
-                ref["jac"]
-                if lib is base
-                else (per_call_us(lib.jacobian, few, repeat) if lib.jacobian else np.nan)
-            )
-            fkb = ref["fkb"] if lib is base else batch_us(lib.fk, lib.fk_batch, qs)
-            jacb = (
-                ref["jacb"]
-                if lib is base
-                else (batch_us(lib.jacobian, lib.jacobian_batch, qs) if lib.jacobian else np.nan)
-            )
+        for index, lib in enumerate(timed):
+            fk_us, jac_us, body_us = (singles[what][index] for what in ("fk", "jacobian", "body_jacobian"))
+            fkb = batch_us(lib.fk, lib.fk_batch, qs)
+            jacb = batch_us(lib.jacobian, lib.jacobian_batch, qs) if lib.jacobian else np.nan
+            if lib is base:
+                ref = {"fk": fk_us, "jac": jac_us, "body": body_us, "fkb": fkb, "jacb": jacb}
             speed_rows.append(
                 [
                     robot,
@@ -469,12 +576,16 @@ def main(argv: list[str] | None = None) -> None:
                     ratio(fk_us, ref["fk"]),
                     fmt(jac_us),
                     ratio(jac_us, ref["jac"]),
+                    fmt(body_us),
+                    ratio(body_us, ref["body"]),
                     fmt(fkb) + ("" if lib.fk_batch else " (loop)"),
                     ratio(fkb, ref["fkb"]),
                     fmt(jacb) + ("" if lib.jacobian_batch or not lib.jacobian else " (loop)"),
                     ratio(jacb, ref["jacb"]),
                 ]
             )
+        if args.no_ik:
+            continue
 
         rng = np.random.default_rng(0)  # the targets and starts of benchmarks/bench_ik.py
         q_true = rng.uniform(chain.lower, chain.upper, (count, chain.dof))
@@ -496,9 +607,22 @@ def main(argv: list[str] | None = None) -> None:
             print(f"  IK {robot} {lib.name}: {row[2:]}", flush=True)
 
     speed = table(
-        f"FK and space Jacobian base_link → tool0: single call [µs] and batched [µs/config] at N = {batch}; "
-        "ratio = peer time / robokin time",
-        ["robot", "library", "fk", "ratio", "jacobian", "ratio", "fk batch", "ratio", "jac batch", "ratio"],
+        f"FK, space and body Jacobian base_link → tool0: single call [µs] (libraries timed in turns, "
+        f"median of 15 rounds) and batched [µs/config] at N = {batch}; ratio = peer time / robokin time",
+        [
+            "robot",
+            "library",
+            "fk",
+            "ratio",
+            "space jac",
+            "ratio",
+            "body jac",
+            "ratio",
+            "fk batch",
+            "ratio",
+            "jac batch",
+            "ratio",
+        ],
         speed_rows,
     )
     ik = table(
@@ -507,17 +631,24 @@ def main(argv: list[str] | None = None) -> None:
         ["robot", "solver", "success (a) %", "ms (a)", "ratio", "success (b) %", "ms (b)", "ratio"],
         ik_rows,
     )
+    startup = "" if args.no_startup else startup_costs()
     print()
     print(speed)
-    print()
-    print(ik)
+    if not args.no_ik:
+        print()
+        print(ik)
+    if startup:
+        print()
+        print(startup)
     for message in skipped:
         print(message)
     if args.write_docs is not None:
-        write_docs(args.write_docs, speed, ik, skipped, argv)
+        write_docs(args.write_docs, speed, ik if not args.no_ik else "", skipped, argv, startup)
 
 
-def write_docs(path: Path, speed: str, ik: str, skipped: list[str], argv: list[str] | None) -> None:
+def write_docs(
+    path: Path, speed: str, ik: str, skipped: list[str], argv: list[str] | None, startup: str = ""
+) -> None:
     command = "python benchmarks/compare_peers.py " + " ".join(sys.argv[1:] if argv is None else argv)
     when = datetime.date.today().isoformat()
     text = path.read_text(encoding="utf-8") if path.exists() else ""
@@ -526,7 +657,7 @@ def write_docs(path: Path, speed: str, ik: str, skipped: list[str], argv: list[s
     body = (
         f"{marker}\n\nGenerated on {when} by\n\n```bash\n{command.strip()}\n```\n\n"
         f"Machine: {machine()}.\n\nVersions: {versions()}.\n\n"
-        f"```text\n{speed}\n```\n\n```text\n{ik}\n```\n"
+        + "".join(f"```text\n{part}\n```\n\n" for part in (speed, ik, startup) if part)
     )
     if skipped:
         body += "\nSkipped:\n\n" + "".join(f"* {m}\n" for m in skipped)

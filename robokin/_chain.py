@@ -38,6 +38,19 @@ _IDENTITY = np.eye(4)
 _IDENTITY.setflags(write=False)
 # Codes of the Jacobian frames in the kernels (robokin._kernels._poe.SPACE, BODY, WORLD).
 _FORM_CODE: dict[str, int] = {"space": 0, "body": 1, "world": 2}
+_FLOAT64 = np.dtype(np.float64)
+_TIP_JACOBIANS: tuple[Callable[..., bool], ...] = ()
+
+
+def _tip_jacobians() -> tuple[Callable[..., bool], ...]:
+    """The tip-Jacobian kernels indexed by frame code (compiled kernels, loaded on first use)."""
+    global _TIP_JACOBIANS
+    if not _TIP_JACOBIANS:
+        poe = kernels()
+        _TIP_JACOBIANS = (poe.packed_space_jacobian, poe.packed_body_jacobian, poe.packed_world_jacobian)
+    return _TIP_JACOBIANS
+
+
 # Mimic multipliers within this of an integer turn their follower by whole turns.
 _WHOLE_TURNS = 1e-12
 # Guards the first computation of memoised data (Chain._cached). One lock for all chains keeps
@@ -195,6 +208,7 @@ class Chain:
         "_collisions",
         "_home",
         "_inertials",
+        "_jacobian_shape",
         "_joint_names",
         "_joint_types",
         "_link_index",
@@ -209,8 +223,10 @@ class Chain:
         "_mimics",
         "_model",
         "_moving_names",
+        "_packed",
         "_screws_body",
         "_screws_space",
+        "_single_shape",
         "_tip",
         "_upper",
         "_variable_joints",
@@ -271,6 +287,9 @@ class Chain:
         self._home = _readonly(home)
         self._screws_body = _readonly((_adjoint(_inverse(home)) @ screws_space.T).T)
         self._model = PoEModel.build(self._screws_space, self._home)
+        self._packed = self._model.packed
+        self._single_shape = (len(joint_names),)
+        self._jacobian_shape = (6, m)
         self._joint_names = tuple(joint_names)
         self._joint_types = tuple(joint_types)
         self._moving_names = tuple(moving_names) if moving_names is not None else self._joint_names
@@ -732,11 +751,26 @@ class Chain:
             arr = arr.reshape(-1, n)
         if self._mimic_matrix is not None:
             return arr @ self._mimic_matrix.T + self._mimic_offset, batch
-        flags = arr.flags
-        if not (flags.c_contiguous and flags.writeable):
+        if not arr.flags.carray:
             # The kernels are compiled for writable C-contiguous arrays only (one specialisation).
             arr = arr.copy()
         return arr, batch
+
+    def _single(self, q: ArrayLike) -> FloatArray | None:
+        """One configuration ``(n,)`` as kernel input ``(m,)``, or None for any other shape.
+
+        The finiteness check is left to the kernel (it reports non-finite values); on a report the
+        caller runs :meth:`_internal`, which raises the input error.
+        """
+        arr = q if type(q) is np.ndarray and q.dtype is _FLOAT64 else as_float_array(q, "q")
+        if arr.shape != self._single_shape:
+            return None
+        if self._mimic_matrix is not None:
+            mapped: FloatArray = self._mimic_matrix.dot(arr) + self._mimic_offset
+            return mapped
+        if not arr.flags.carray:
+            arr = arr.copy()  # the kernels are compiled for writable C-contiguous arrays only
+        return arr
 
     def _link(self, link: str | None) -> tuple[int, FloatArray | None]:
         if link is None:
@@ -773,16 +807,19 @@ class Chain:
             NonFiniteError: ``q`` holds NaN or infinity.
             UnknownNameError: ``link`` is not a frame of the chain.
         """
-        k, local = self._link(link)
-        qi, batch = self._internal(q)
-        packed = self._model.packed
-        if qi.ndim == 1:
+        k, local = self._links[self._tip] if link is None else self._link(link)
+        packed = self._packed
+        qi = self._single(q)
+        if qi is not None:
             out = np.empty((4, 4))
             if local is None:
-                kernels().packed_tip_pose(packed, qi, out)
+                finite = kernels().packed_tip_pose(packed, qi, out)
             else:
-                kernels().packed_frame_pose(packed, qi, k, local, out)
+                finite = kernels().packed_frame_pose(packed, qi, k, local, out)
+            if not finite:
+                self._internal(q)  # raises the error that names the bad input
             return out
+        qi, batch = self._internal(q)
         poses = np.empty((qi.shape[0], 4, 4))
         kernels().packed_frame_pose_batch(packed, qi, k, _IDENTITY if local is None else local, poses)
         return poses.reshape(*batch, 4, 4)
@@ -851,6 +888,16 @@ class Chain:
             OptionError: ``frame`` is not ``"space"``, ``"body"`` or ``"world"``.
             ShapeError, NonFiniteError, UnknownNameError: As for :meth:`fk`.
         """
+        if link is None and frame.__class__ is str:
+            # The common call, with the least Python per call: the tip, a frame given as a string.
+            code = _FORM_CODE.get(frame)
+            qi = None if code is None else self._single(q)
+            if code is not None and qi is not None:
+                t = np.empty((4, 4))
+                jac = np.empty(self._jacobian_shape)
+                if not _tip_jacobians()[code](self._packed, qi, t, jac):
+                    self._internal(q)  # raises the error that names the bad input
+                return jac if self._mimic_matrix is None else jac.dot(self._mimic_matrix)
         return self._pose_and_jacobian(q, frame, link)[1]
 
     def fk_jacobian(
@@ -873,18 +920,21 @@ class Chain:
         self, q: ArrayLike, frame: JacobianFrameLike, link: str | None
     ) -> tuple[FloatArray, FloatArray]:
         code = _FORM_CODE[_frame(frame)]
-        k, local = self._link(link)
-        qi, batch = self._internal(q)
-        packed = self._model.packed
+        k, local = self._links[self._tip] if link is None else self._link(link)
+        packed = self._packed
         m = packed.shape[0] - 1
-        if qi.ndim == 1:
+        qi = self._single(q)
+        if qi is not None:
             t = np.empty((4, 4))
             jac = np.empty((6, m))
             if local is None:
-                kernels().packed_tip_jacobian(packed, qi, code, t, jac)
+                finite = _tip_jacobians()[code](packed, qi, t, jac)
             else:
-                kernels().packed_frame_jacobian(packed, qi, k, local, code, t, jac)
+                finite = kernels().packed_frame_jacobian(packed, qi, k, local, code, t, jac)
+            if not finite:
+                self._internal(q)  # raises the error that names the bad input
             return t, jac if self._mimic_matrix is None else jac.dot(self._mimic_matrix)
+        qi, batch = self._internal(q)
         count = qi.shape[0]
         t = np.empty((count, 4, 4))
         jac = np.empty((count, 6, m))

@@ -48,6 +48,7 @@ __all__ = [
     "frame_pose_batch",
     "link_poses",
     "link_poses_batch",
+    "packed_body_jacobian",
     "packed_factors",
     "packed_frame_jacobian",
     "packed_frame_jacobian_batch",
@@ -55,8 +56,10 @@ __all__ = [
     "packed_frame_pose_batch",
     "packed_link_poses_batch",
     "packed_running_frames_batch",
+    "packed_space_jacobian",
     "packed_tip_jacobian",
     "packed_tip_pose",
+    "packed_world_jacobian",
     "running_frames",
     "running_frames_batch",
     "space_to_body",
@@ -429,39 +432,79 @@ def link_poses_batch(
 # The chain's own calls pass its constants as one array (fewer arguments to unbox per call):
 # packed[0] = G₁, packed[k + 1] = Kₖ with its bottom row replaced by (revolute, pitch, 0, 1).
 # No kernel reads a step's bottom row (it is (0, 0, 0, 1) for every rigid Kₖ), so the views below
-# feed the very kernels above.
+# feed the very kernels above. The single-configuration forms also report whether every joint
+# value is finite (the chain's input check, done here to save a pass over q in Python).
 
 
 @jit
-def packed_frame_pose(packed: Floats, q: Floats, upto: int, local: Floats, out: Floats) -> None:
-    """:func:`frame_pose` on packed constants ``(m + 1, 4, 4)``."""
+def _finite(q: Floats) -> bool:
+    """True if every entry of ``q`` ``(m,)`` is finite."""
+    for k in range(q.shape[0]):  # noqa: SIM110 (an explicit loop: numba compiles it to a plain loop)
+        if not math.isfinite(q[k]):
+            return False
+    return True
+
+
+@jit
+def packed_frame_pose(packed: Floats, q: Floats, upto: int, local: Floats, out: Floats) -> bool:
+    """:func:`frame_pose` on packed constants ``(m + 1, 4, 4)``; returns whether all of ``q`` is finite."""
     steps = packed[1:]
+    finite = _finite(q)
     frame_pose(packed[0], steps, steps[:, 3, 0], steps[:, 3, 1], q, upto, local, out)
+    return finite
 
 
 @jit
-def packed_tip_pose(packed: Floats, q: Floats, out: Floats) -> None:
-    """:func:`tip_pose` on packed constants ``(m + 1, 4, 4)``."""
+def packed_tip_pose(packed: Floats, q: Floats, out: Floats) -> bool:
+    """:func:`tip_pose` on packed constants ``(m + 1, 4, 4)``; returns whether all of ``q`` is finite."""
     steps = packed[1:]
+    finite = _finite(q)
     tip_pose(packed[0], steps, steps[:, 3, 0], steps[:, 3, 1], q, out)
+    return finite
 
 
 @jit
-def packed_tip_jacobian(packed: Floats, q: Floats, form: int, T_out: Floats, J_out: Floats) -> None:
-    """Tip pose and Jacobian in frame ``form`` (:func:`tip_and_space_jacobian`) on packed constants."""
+def packed_tip_jacobian(packed: Floats, q: Floats, form: int, T_out: Floats, J_out: Floats) -> bool:
+    """Tip pose and Jacobian in frame ``form`` on packed constants (see :func:`frame_and_jacobian`).
+
+    Returns:
+        Whether every joint value in ``q`` is finite.
+    """
     steps = packed[1:]
+    finite = _finite(q)
     tip_and_space_jacobian(packed[0], steps, steps[:, 3, 0], steps[:, 3, 1], q, T_out, J_out)
     if form != SPACE:
         _to_body_or_world(T_out, J_out, form)
+    return finite
+
+
+@jit
+def packed_space_jacobian(packed: Floats, q: Floats, T_out: Floats, J_out: Floats) -> bool:
+    """:func:`packed_tip_jacobian` with ``form=SPACE`` (one argument fewer to pass per call)."""
+    return packed_tip_jacobian(packed, q, SPACE, T_out, J_out)
+
+
+@jit
+def packed_body_jacobian(packed: Floats, q: Floats, T_out: Floats, J_out: Floats) -> bool:
+    """:func:`packed_tip_jacobian` with ``form=BODY``."""
+    return packed_tip_jacobian(packed, q, BODY, T_out, J_out)
+
+
+@jit
+def packed_world_jacobian(packed: Floats, q: Floats, T_out: Floats, J_out: Floats) -> bool:
+    """:func:`packed_tip_jacobian` with ``form=WORLD``."""
+    return packed_tip_jacobian(packed, q, WORLD, T_out, J_out)
 
 
 @jit
 def packed_frame_jacobian(
     packed: Floats, q: Floats, upto: int, local: Floats, form: int, T_out: Floats, J_out: Floats
-) -> None:
-    """:func:`frame_and_jacobian` on packed constants."""
+) -> bool:
+    """:func:`frame_and_jacobian` on packed constants; returns whether all of ``q`` is finite."""
     steps = packed[1:]
+    finite = _finite(q)
     frame_and_jacobian(packed[0], steps, steps[:, 3, 0], steps[:, 3, 1], q, upto, local, form, T_out, J_out)
+    return finite
 
 
 @jit
