@@ -11,7 +11,8 @@ On the Panda and the UR5 of ``example-robot-data`` (their ``<collision>`` meshes
 2. **Speed.** One self-collision check (``in_collision(q)``) against pinocchio's
    ``computeCollisions(..., stop_at_first_collision=True)`` (which includes its geometry
    placement update), each the median over repeats of the mean over varied configurations,
-   measured alternately in the same run; the batched check ``in_collision(Q)`` per
+   measured alternately in the same run (``--clock cpu``, the default, times the thread's CPU
+   time, which other processes on a shared machine barely disturb); the batched check ``in_collision(Q)`` per
    configuration; ``min_distance`` with closest points (triangles, and ``meshes="convex"``)
    against pinocchio's ``computeDistances``.
 3. **coal vs python-fcl.** The narrow phase alone on the same meshes and the same transforms:
@@ -126,6 +127,13 @@ class _Pinocchio:
         return min(r.min_distance for r in self.gdata.distanceResults)
 
 
+# The clock of the speed sections: "cpu" (the measuring thread's CPU time, time.thread_time:
+# little affected by other processes on a shared machine; every candidate is single-threaded)
+# or "wall" (time.perf_counter). Set by --clock.
+CLOCK = {"cpu": time.thread_time, "wall": time.perf_counter}
+_clock = CLOCK["cpu"]
+
+
 def _alternate(fns: dict[str, Callable[[], object]], number: int, repeat: int) -> dict[str, float]:
     """Median over ``repeat`` rounds of the mean time per call [s]; the candidates alternate."""
     samples: dict[str, list[float]] = {k: [] for k in fns}
@@ -133,10 +141,10 @@ def _alternate(fns: dict[str, Callable[[], object]], number: int, repeat: int) -
         fn()
     for _ in range(repeat):
         for key, fn in fns.items():
-            start = time.perf_counter()
+            start = _clock()
             for _ in range(number):
                 fn()
-            samples[key].append((time.perf_counter() - start) / number)
+            samples[key].append((_clock() - start) / number)
     return {k: statistics.median(v) for k, v in samples.items()}
 
 
@@ -415,7 +423,15 @@ def main() -> None:
         action="append",
         help="run only these sections (repeatable); agreement, speed and narrow need pinocchio / python-fcl",
     )
+    parser.add_argument(
+        "--clock",
+        choices=tuple(CLOCK),
+        default="cpu",
+        help="timer of the speed sections: this thread's CPU time (default) or wall time",
+    )
     args = parser.parse_args()
+    global _clock
+    _clock = CLOCK[args.clock]
     run = set(args.only or ("agreement", "speed", "narrow", "ik"))
     if "agreement" in run:
         agreement(1000 if args.quick else args.n, 200 if args.quick else 1000)

@@ -545,19 +545,40 @@ def test_a_checker_survives_pickling_for_worker_processes() -> None:
 def test_box_separation_known_answers() -> None:
     from robokin._kernels._collision import _box_separation
 
-    eye, half = np.eye(3), np.full(3, 0.5)
-    far = np.array([2.0, 0.0, 0.0])
-    assert _box_separation(np.zeros(3), eye, half, far, eye, half, np.inf) == pytest.approx(1.0)
+    def gap(center_b: tuple[float, float, float], axes_b: np.ndarray, enough: float = np.inf) -> float:
+        centers = np.array([(0.0, 0.0, 0.0), center_b])
+        axes = np.stack((np.eye(3), axes_b))
+        bounds = np.full((2, 4), 0.5)
+        return float(_box_separation(centers, axes, bounds, 0, 1, enough))
+
+    assert gap((2.0, 0.0, 0.0), np.eye(3)) == pytest.approx(1.0)
     # Box b turned 45° about z: its corner reaches x = 2 − √2/2, so the gap is 1.5 − √2/2.
     c, s = np.cos(np.pi / 4), np.sin(np.pi / 4)
     turned = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-    gap = _box_separation(np.zeros(3), eye, half, far, turned, half, np.inf)
-    assert gap == pytest.approx(1.5 - np.sqrt(0.5))
+    assert gap((2.0, 0.0, 0.0), turned) == pytest.approx(1.5 - np.sqrt(0.5))
+    # Random placements: a lower bound of coal's exact distance, and positive whenever the boxes
+    # are apart (the separating-axis theorem: one of the 15 axes separates two disjoint boxes).
+    rng = np.random.default_rng(4)
+    apart = 0
+    for _ in range(300):
+        basis, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        axes_b = basis * np.sign(np.linalg.det(basis))
+        center_b = rng.uniform(-1.5, 1.5, 3)
+        result = coal.DistanceResult()
+        placed = coal.Transform3s(axes_b, center_b)
+        cube = coal.Box(1.0, 1.0, 1.0)
+        coal.distance(cube, coal.Transform3s(), cube, placed, coal.DistanceRequest(), result)
+        bound = gap((center_b[0], center_b[1], center_b[2]), axes_b)
+        assert bound <= result.min_distance + 1e-9
+        if result.min_distance > 1e-6:
+            apart += 1
+            assert bound > 0.0
+    assert apart > 50
     # Overlapping boxes: no separating axis.
-    assert _box_separation(np.zeros(3), eye, half, np.array([0.9, 0.2, 0.0]), turned, half, np.inf) < 0.0
+    assert gap((0.9, 0.2, 0.0), turned) < 0.0
     # Early exit: stops as soon as the gap exceeds `enough`, still above it.
-    quick = _box_separation(np.zeros(3), eye, half, far, turned, half, 0.1)
-    assert 0.1 < quick <= gap
+    quick = gap((2.0, 0.0, 0.0), turned, 0.1)
+    assert 0.1 < quick <= 1.5 - np.sqrt(0.5) + 1e-12
 
 
 def _broad(checker: CollisionChecker, q: np.ndarray, full: bool) -> tuple[np.ndarray, list[int]]:

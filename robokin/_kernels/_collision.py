@@ -41,56 +41,42 @@ _PARALLEL = 1e-6
 
 @jit
 def _box_separation(
-    ca: FloatArray,
-    axa: FloatArray,
-    ha: FloatArray,
-    cb: FloatArray,
-    axb: FloatArray,
-    hb: FloatArray,
-    enough: float,
+    center: FloatArray, axes: FloatArray, bounds: FloatArray, a: int, b: int, enough: float
 ) -> float:
-    """Largest separating-axis gap [m] of two boxes (≤ 0 when they overlap on every axis).
+    """Largest separating-axis gap [m] of the boxes of pieces a and b (≤ 0 if they overlap).
 
     Args:
-        ca: ``(3,)`` centre of box a [m].
-        axa: ``(3, 3)`` axes of box a, as columns.
-        ha: ``(3,)`` half extents of box a along its axes [m].
-        cb: ``(3,)`` centre of box b [m].
-        axb: ``(3, 3)`` axes of box b, as columns.
-        hb: ``(3,)`` half extents of box b [m].
+        center: ``(G, 3)`` box centres in the base frame [m].
+        axes: ``(G, 3, 3)`` box axes in the base frame, as columns.
+        bounds: ``(G, 4)`` half extents ``(3,)`` [m] (then the sphere radius, unused here).
+        a: Index of the first piece.
+        b: Index of the second piece.
         enough: Stop at the first axis whose gap exceeds this [m] (``inf``: try all 15); the
             value returned is then a smaller lower bound, still above ``enough``.
     """
-    t0 = cb[0] - ca[0]
-    t1 = cb[1] - ca[1]
-    t2 = cb[2] - ca[2]
+    t0 = center[b, 0] - center[a, 0]
+    t1 = center[b, 1] - center[a, 1]
+    t2 = center[b, 2] - center[a, 2]
     best = -math.inf
-    axis = np.empty(3)
     for k in range(15):
         if k < 3:
-            axis[0] = axa[0, k]
-            axis[1] = axa[1, k]
-            axis[2] = axa[2, k]
+            x, y, z = axes[a, 0, k], axes[a, 1, k], axes[a, 2, k]
         elif k < 6:
-            axis[0] = axb[0, k - 3]
-            axis[1] = axb[1, k - 3]
-            axis[2] = axb[2, k - 3]
+            x, y, z = axes[b, 0, k - 3], axes[b, 1, k - 3], axes[b, 2, k - 3]
         else:
             i = (k - 6) // 3
             j = (k - 6) % 3
-            axis[0] = axa[1, i] * axb[2, j] - axa[2, i] * axb[1, j]
-            axis[1] = axa[2, i] * axb[0, j] - axa[0, i] * axb[2, j]
-            axis[2] = axa[0, i] * axb[1, j] - axa[1, i] * axb[0, j]
-            norm = math.sqrt(axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2])
+            x = axes[a, 1, i] * axes[b, 2, j] - axes[a, 2, i] * axes[b, 1, j]
+            y = axes[a, 2, i] * axes[b, 0, j] - axes[a, 0, i] * axes[b, 2, j]
+            z = axes[a, 0, i] * axes[b, 1, j] - axes[a, 1, i] * axes[b, 0, j]
+            norm = math.sqrt(x * x + y * y + z * z)
             if norm < _PARALLEL:
                 continue
-            axis[0] /= norm
-            axis[1] /= norm
-            axis[2] /= norm
-        gap = abs(t0 * axis[0] + t1 * axis[1] + t2 * axis[2])
+            x, y, z = x / norm, y / norm, z / norm
+        gap = abs(t0 * x + t1 * y + t2 * z)
         for c in range(3):
-            gap -= ha[c] * abs(axa[0, c] * axis[0] + axa[1, c] * axis[1] + axa[2, c] * axis[2])
-            gap -= hb[c] * abs(axb[0, c] * axis[0] + axb[1, c] * axis[1] + axb[2, c] * axis[2])
+            gap -= bounds[a, c] * abs(axes[a, 0, c] * x + axes[a, 1, c] * y + axes[a, 2, c] * z)
+            gap -= bounds[b, c] * abs(axes[b, 0, c] * x + axes[b, 1, c] * y + axes[b, 2, c] * z)
         if gap > best:
             best = gap
             if best > enough:
@@ -99,13 +85,25 @@ def _box_separation(
 
 
 @jit
-def _compose(frame: FloatArray, local: FloatArray, rot: FloatArray, pos: FloatArray) -> None:
-    """``rot, pos`` ← rotation and translation of ``frame @ local`` (both ``(4, 4)`` rigid)."""
+def _compose(
+    frames: FloatArray, f: int, local: FloatArray, g: int, s: int, rot: FloatArray, pos: FloatArray
+) -> None:
+    """``rot[g], pos[g]`` ← rotation and translation of ``frames[f] @ local[g, s]`` (rigid).
+
+    Indices rather than sub-array views: views cost more than this arithmetic in compiled code.
+    """
     for i in range(3):
         for j in range(3):
-            rot[i, j] = frame[i, 0] * local[0, j] + frame[i, 1] * local[1, j] + frame[i, 2] * local[2, j]
-        pos[i] = (
-            frame[i, 0] * local[0, 3] + frame[i, 1] * local[1, 3] + frame[i, 2] * local[2, 3] + frame[i, 3]
+            rot[g, i, j] = (
+                frames[f, i, 0] * local[g, s, 0, j]
+                + frames[f, i, 1] * local[g, s, 1, j]
+                + frames[f, i, 2] * local[g, s, 2, j]
+            )
+        pos[g, i] = (
+            frames[f, i, 0] * local[g, s, 0, 3]
+            + frames[f, i, 1] * local[g, s, 1, 3]
+            + frames[f, i, 2] * local[g, s, 2, 3]
+            + frames[f, i, 3]
         )
 
 
@@ -158,8 +156,8 @@ def broad_phase(
             box_rot[g] = local[g, 1, :3, :3]
             box_pos[g] = local[g, 1, :3, 3]
         else:
-            _compose(frames[f], local[g, 0], rot[g], pos[g])
-            _compose(frames[f], local[g, 1], box_rot[g], box_pos[g])
+            _compose(frames, f, local, g, 0, rot, pos)
+            _compose(frames, f, local, g, 1, box_rot, box_pos)
     enough = math.inf if full else padding + CULL_TOLERANCE
     found = 0
     for p in range(pairs.shape[0]):
@@ -170,9 +168,7 @@ def broad_phase(
         dz = box_pos[a, 2] - box_pos[b, 2]
         bound = math.sqrt(dx * dx + dy * dy + dz * dz) - bounds[a, 3] - bounds[b, 3]
         if bound <= enough:
-            box = _box_separation(
-                box_pos[a], box_rot[a], bounds[a, :3], box_pos[b], box_rot[b], bounds[b, :3], enough
-            )
+            box = _box_separation(box_pos, box_rot, bounds, a, b, enough)
             bound = max(bound, box)
         lower[p] = bound - CULL_TOLERANCE
         if lower[p] <= padding:

@@ -99,6 +99,7 @@ class DistanceBatch:
         return Distance(float(self.distance[i]), self.pairs[i], self.point_a[i], self.point_b[i])
 
 
+_FLOAT64 = np.dtype(np.float64)
 _NO_POINT = np.full(3, np.nan)
 _NO_POINT.setflags(write=False)
 
@@ -313,6 +314,10 @@ class CollisionChecker:
         self._pos = self._static_pos.copy()
         self._lower = np.empty(len(pi))
         self._order = np.empty(len(pi), dtype=np.intp)
+        # Arguments of the broad-phase kernel around ``full``, bound once (the hot path's calls).
+        self._constants = (self._parent, self._local, self._bounds, self._piece_pairs, self._padding)
+        self._buffers = (self._rot, self._pos, self._lower, self._order)
+        self._link_frames = self._chain.link_frames
         self._tf = [_transform(p.T_owner_piece) for p in pieces]
         self._collide = [
             coal.ComputeCollision(pieces[a].shape, pieces[b].shape) for a, b in zip(pi, pj, strict=True)
@@ -392,20 +397,8 @@ class CollisionChecker:
         ``q`` is one validated configuration; see :func:`robokin._kernels._collision.broad_phase`
         for ``full``. The arrays are the checker's own buffers, overwritten by the next call.
         """
-        frames = self._chain.link_frames(q) if self._uses_frames else np.zeros((1, 4, 4))
-        count = self._broad_phase(
-            frames,
-            self._parent,
-            self._local,
-            self._bounds,
-            self._piece_pairs,
-            self._padding,
-            full,
-            self._rot,
-            self._pos,
-            self._lower,
-            self._order,
-        )
+        frames = self._link_frames(q) if self._uses_frames else np.zeros((1, 4, 4))
+        count = self._broad_phase(frames, *self._constants, full, *self._buffers)
         return self._rot, self._pos, self._lower, self._order, int(count)
 
     def _broad_many(
@@ -445,28 +438,32 @@ class CollisionChecker:
         """
         t = self._tf[g]
         if g not in fresh:
-            t.setRotation(rot[g])
-            t.setTranslation(pos[g])
+            t.setTransform(rot[g], pos[g])
             fresh.add(g)
         return t
 
-    def _colliding(
-        self, rot: FloatArray, pos: FloatArray, candidates: list[int], *, first: bool
-    ) -> list[int]:
+    def _colliding(self, rot: FloatArray, pos: FloatArray, candidates: list[int], first: bool) -> list[int]:
         """Indices of the colliding owner pairs among ``candidates`` (only the first if ``first``)."""
         found: list[int] = []
         fresh = set(self._static)
         seen: set[int] = set()
         request, result = self._request, self._result
         owner_pair, pi, pj, collide = self._owner_pair, self._pi, self._pj, self._collide
+        tf = self._tf
         for p in candidates:
             owner = owner_pair[p]
             if owner in seen:
                 continue
+            a, b = pi[p], pj[p]
+            # Each piece's transform is written once per configuration (see _place).
+            if a not in fresh:
+                tf[a].setTransform(rot[a], pos[a])
+                fresh.add(a)
+            if b not in fresh:
+                tf[b].setTransform(rot[b], pos[b])
+                fresh.add(b)
             result.clear()
-            collide[p](
-                self._place(rot, pos, fresh, pi[p]), self._place(rot, pos, fresh, pj[p]), request, result
-            )
+            collide[p](tf[a], tf[b], request, result)
             if result.isCollision():
                 found.append(owner)
                 seen.add(owner)
@@ -532,21 +529,25 @@ class CollisionChecker:
         Raises:
             ShapeError, NonFiniteError: Bad ``q``.
         """
-        if type(q) is np.ndarray and q.shape == self._single_shape and q.dtype == np.float64:
-            # The hot path: link_frames validates the values (finite) of one configuration.
+        if type(q) is np.ndarray and q.dtype is _FLOAT64 and q.shape == self._single_shape:
+            # The hot path, inlined: link_frames validates the values (finite) of one
+            # configuration; no new arrays besides the link frames.
             if not self._uses_frames:
                 require_finite(q, "q")
-            rot, pos, _, order, count = self._broad_one(q, False)
-            return bool(count) and bool(self._colliding(rot, pos, order[:count].tolist(), first=True))
+                return False  # obstacles alone: no pair to check
+            count = self._broad_phase(self._link_frames(q), *self._constants, False, *self._buffers)
+            if not count:
+                return False
+            return bool(self._colliding(self._rot, self._pos, self._order[:count].tolist(), True))
         qb, single = self._configs(q)
         if single:
             rot, pos, _, order, count = self._broad_one(qb[0], False)
-            return bool(count) and bool(self._colliding(rot, pos, order[:count].tolist(), first=True))
+            return bool(count) and bool(self._colliding(rot, pos, order[:count].tolist(), True))
         rots, poss, _, orders, found = self._broad_many(qb, False)
         out = np.zeros(qb.shape[0], dtype=bool)
         for i in np.flatnonzero(found).tolist():
             candidates = orders[i, : found[i]].tolist()
-            out[i] = bool(self._colliding(rots[i], poss[i], candidates, first=True))
+            out[i] = bool(self._colliding(rots[i], poss[i], candidates, True))
         return out
 
     def colliding_pairs(self, q: ArrayLike) -> Any:
@@ -562,13 +563,13 @@ class CollisionChecker:
         qb, single = self._configs(q)
         if single:
             rot, pos, _, order, count = self._broad_one(qb[0], False)
-            found = sorted(self._colliding(rot, pos, order[:count].tolist(), first=False))
+            found = sorted(self._colliding(rot, pos, order[:count].tolist(), False))
             return tuple(self._pairs[k] for k in found)
         rots, poss, _, orders, counts = self._broad_many(qb, False)
         out = []
         for i in range(qb.shape[0]):
             candidates = orders[i, : counts[i]].tolist()
-            found = sorted(self._colliding(rots[i], poss[i], candidates, first=False))
+            found = sorted(self._colliding(rots[i], poss[i], candidates, False))
             out.append(tuple(self._pairs[k] for k in found))
         return tuple(out)
 
