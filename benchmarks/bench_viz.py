@@ -5,14 +5,17 @@ Run: ``python benchmarks/bench_viz.py`` (``--quick``: the vendor UR5 only, 0 and
 Robots: the UR5 and Panda of ``example-robot-data`` with their vendor meshes, and the bundled
 robots. For each ghost count the scene is saved with ``Viewer.save_html`` and opened from
 ``file://`` in Debian's headless Chromium (flags of ``tests/browser.py``, SwiftShader WebGL);
-"render" is the wall time from the navigation until the first frame has been drawn and read
-back (``viewer.capture_image()``), the median of ``--repeat`` loads. The machine is shared, so
+"first frame" is the page's own time from the navigation until its first frame showing the
+whole scene has been drawn and its pixels exist (``viewer.robokinDrawn``), "wall" the time
+``driver.get`` until then, both the median of ``--repeat`` loads; the load average of the machine
+is printed with each row. The machine is shared, so
 compare each row with the robot alone measured in the same run (the ratio columns).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import sys
 import tempfile
@@ -56,14 +59,30 @@ def _robots(quick: bool, only: list[str] | None) -> dict[str, Chain]:
     return chains
 
 
-def _render_seconds(driver: object, page: Path, repeat: int) -> float:
-    samples = []
+def _render_seconds(driver: object, page: Path, repeat: int) -> tuple[float, float]:
+    """Median ``(first frame, wall)`` seconds of ``repeat`` loads of ``page``.
+
+    "first frame": the page's own clock from the navigation's start until its first frame
+    showing the whole scene has been drawn (``viewer.robokinDrawn``, set after its pixels are
+    read back); "wall": from ``driver.get`` until then, as a user waits.
+    """
+    drawn, wall = [], []
     for _ in range(repeat):
+        driver.get("about:blank")  # type: ignore[attr-defined]
         start = time.perf_counter()
         driver.get(page.as_uri())  # type: ignore[attr-defined]
-        driver.execute_script("return viewer.capture_image().length;")  # type: ignore[attr-defined]
-        samples.append(time.perf_counter() - start)
-    return statistics.median(samples)
+        while True:
+            ms = driver.execute_script("return viewer.robokinDrawn;")  # type: ignore[attr-defined]
+            if ms is not None:
+                break
+            time.sleep(0.05)
+        wall.append(time.perf_counter() - start)
+        drawn.append(float(ms) / 1e3)
+    return statistics.median(drawn), statistics.median(wall)
+
+
+def _load_average() -> str:
+    return " ".join(f"{x:.1f}" for x in os.getloadavg())
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -93,7 +112,8 @@ def main(argv: list[str] | None = None) -> None:
                             viewer.show_solutions(rng.uniform(lower, upper, size=(k, chain.dof)))
                         page = viewer.save_html(Path(folder) / f"{name}_{k}.html")
                 size = page.stat().st_size
-                seconds = _render_seconds(driver, page, repeat)
+                load = _load_average()
+                seconds, wall = _render_seconds(driver, page, repeat)
                 base_size = base_size or size
                 base_time = base_time or seconds
                 rows.append(
@@ -104,11 +124,15 @@ def main(argv: list[str] | None = None) -> None:
                         f"{size / base_size:.2f}",
                         f"{seconds:.1f}",
                         f"{seconds / base_time:.1f}",
+                        f"{wall:.1f}",
+                        load,
                     )
                 )
                 print(*rows[-1], flush=True)
-    header = ("robot", "ghosts", "HTML [MB]", "× alone", "render [s]", "× alone")
-    print(table("Saved viewer scenes (median render of headless Chromium loads)", header, rows))
+        renderer = driver.execute_script("return viewer.robokinRenderer;")
+    header = ("robot", "ghosts", "HTML [MB]", "× alone", "first frame [s]", "× alone", "wall [s]", "load avg")
+    title = f"Saved viewer scenes in headless Chromium ({renderer}), median of {repeat} load(s)"
+    print(table(title, header, rows))
 
 
 if __name__ == "__main__":

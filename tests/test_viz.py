@@ -46,6 +46,7 @@ from robokin.viz import MissingDependencyError, Viewer, ViewerError, distinct_co
 from robokin.viz._mesh import _corner_normals, load_mesh
 from robokin.viz._record import SceneRecord
 from robokin.viz._rig import _segment_frames
+from robokin.viz._viewer import LABEL_HEIGHT
 from robokin.viz._wire import encode_frame, read_frame
 from tests.reference import UR5_HOME, UR5_SPACE
 
@@ -870,6 +871,23 @@ def test_solution_labels_come_from_the_branches_and_note_special_cases(puma):
         _, plain = viewer._solutions(np.zeros((2, 6)), None)
     assert texts == ["0: lefty, elbow-up", "1: righty, singular", "2: outside limits"]
     assert plain == ["0", "1"]
+
+
+def test_ghost_labels_travel_as_text_and_colour_without_images(puma):
+    with Viewer(puma, serve=False) as viewer:
+        colors = viewer.show_solutions(np.zeros((2, 6)), labels=["0: lefty", "1: righty"])
+        drawn = objects(recorded(viewer))
+    for i, text in enumerate(["0: lefty", "1: righty"]):
+        label = drawn[f"/meshcat/solutions/{i}/label"]
+        assert "images" not in label  # the page draws the text: nothing to decode
+        assert "textures" not in label
+        assert label["object"]["userData"]["robokinLabel"] == {
+            "text": text,
+            "color": "#" + "".join(f"{round(255 * c):02x}" for c in colors[i][:3]),
+        }
+        height = LABEL_HEIGHT * viewer.size
+        diagonal = np.reshape(label["object"]["matrix"], (4, 4)).diagonal()
+        np.testing.assert_allclose(diagonal, [height, height, 1, 1])
 
 
 def test_frames_option_draws_a_triad_on_every_link(puma):

@@ -203,3 +203,69 @@ def test_ellipsoid_voxels_segment_and_obstacle_are_drawn(driver, tmp_path):
         assert severe_console_entries(driver) == []
     lines = driver.execute_script("return document.getElementById('robokin-legend').textContent;")
     assert "reach" not in lines  # cleared with the voxels
+
+
+def wait_for_first_frame(driver: Any, path: Path, timeout: float) -> float:
+    """Load a saved page and wait for its first complete frame; seconds from navigation to it."""
+    driver.get("about:blank")
+    driver.get(path.as_uri())
+    deadline = time.monotonic() + timeout
+    while (drawn := driver.execute_script("return viewer.robokinDrawn;")) is None:
+        assert time.monotonic() < deadline, f"{path.name}: no complete frame within {timeout} s"
+        time.sleep(0.05)
+    return float(drawn) / 1e3
+
+
+def test_a_vendor_ur5_with_16_ghosts_draws_its_first_frame_within_30_s(driver, tmp_path):
+    # A generous bound for a loaded shared machine (benchmarks/bench_viz.py measures it).
+    arm = erd_arm("ur5")
+    ur5 = Chain.from_urdf(erd_path(arm.urdf), arm.base, arm.tip, package_dirs=erd_package_dirs())
+    with Viewer(ur5, serve=False) as viewer:
+        viewer.show_solutions(np.random.default_rng(16).uniform(-2.0, 2.0, size=(16, 6)))
+        viewer.save_html(tmp_path / "ur5_16.html")
+    seconds = wait_for_first_frame(driver, tmp_path / "ur5_16.html", timeout=60.0)
+    frames, triangles, shown = driver.execute_script(
+        """
+        var labels = 0;
+        viewer.scene.traverse(function (o) { if (o.isSprite && o.material.map) { labels++; } });
+        return [viewer.renderer.info.render.frame, viewer.renderer.info.render.triangles, labels];
+        """
+    )
+    assert seconds <= 30.0, seconds
+    assert frames == 1  # drawn once, with everything in place (labels included)
+    assert shown == 16
+    assert triangles > 17 * 90_000  # the robot and 16 ghosts at full detail
+    assert severe_console_entries(driver) == []
+
+
+def test_labels_are_drawn_in_their_ghosts_colours(driver, tmp_path):
+    puma = robokin.robots.load("puma560")
+    with Viewer(puma, serve=False) as viewer:
+        viewer.set_visible(False)
+        viewer.save_html(tmp_path / "empty.html")
+        viewer.set_visible(True)
+        colors = viewer.show_solutions(np.zeros((1, 6)), labels=["a label of some length"], opacity=0.05)
+        viewer.set_visible(False, "robot")
+        viewer.save_html(tmp_path / "label.html")
+    wait_for_first_frame(driver, tmp_path / "label.html", timeout=60.0)
+    pixels = png_pixels(driver.execute_script("return viewer.capture_image();"))
+    empty = open_page(driver, tmp_path / "empty.html")
+    text = np.linalg.norm(chroma(pixels) - chroma(np.array(colors[0][:3]) * 255), axis=-1) < 0.04
+    text &= background_mask(pixels, empty)
+    assert text.sum() > 100, text.sum()
+    rows, cols = np.nonzero(text)
+    assert np.ptp(cols) > 3 * np.ptp(rows)  # a line of text: wider than tall
+
+
+def test_a_software_renderer_draws_without_multisampling(driver, tmp_path):
+    puma = robokin.robots.load("puma560")
+    with Viewer(puma, serve=False) as viewer:
+        viewer.save_html(tmp_path / "puma.html")
+    wait_for_first_frame(driver, tmp_path / "puma.html", timeout=60.0)
+    renderer, antialias, canvases = driver.execute_script(
+        "return [viewer.robokinRenderer, viewer.renderer.getContext().getContextAttributes().antialias,"
+        " document.querySelectorAll('#meshcat-pane canvas').length];"
+    )
+    assert renderer["software"] == ("SwiftShader" in renderer["name"])
+    assert antialias is not renderer["software"]
+    assert canvases == 1  # the plain canvas replaced meshcat's

@@ -1,6 +1,6 @@
 """The viewer's web pages: the live page its server sends, and self-contained static snapshots.
 
-Both pages run :data:`HOOK` right after creating meshcat's viewer. It extends meshcat with three
+Both pages run :data:`HOOK` right after creating meshcat's viewer. It extends meshcat with four
 things of robokin's own, all carried by ordinary meshcat commands on paths under ``/robokin``
 (so they are recorded, replayed to late browsers and saved in static pages like the rest):
 
@@ -9,9 +9,27 @@ things of robokin's own, all carried by ordinary meshcat commands on paths under
   use that one geometry (one copy in the page and on the GPU, however many ghosts draw it).
 * **A legend.** ``set_property`` of ``"text"`` at ``/robokin/legend/<key>`` shows (or, with an
   empty value, removes) one line of an HTML legend in the top-left corner.
+* **Labels.** A ``Sprite`` whose ``userData.robokinLabel`` is ``{"text": …, "color": "#rrggbb"}``
+  gets the text drawn on a canvas (coloured, with a dark outline) as its texture, and is
+  widened to fit the text (its scale gives the height).
 * **A camera.** ``set_property`` of ``"view"`` at ``/robokin/camera`` with
   ``{"position": [x, y, z], "target": [x, y, z]}`` (base frame, z up) places the camera and the
   point it orbits around.
+
+The hook also runs the page's drawing loop (meshcat's own is not started), so that a page
+spends as few frames as possible before it shows the whole scene: in a browser without a GPU
+(SwiftShader, llvmpipe: headless and remote machines) one frame of a robot with 16 ghosts costs
+seconds, so frames that would be thrown away matter.
+
+* **One first frame.** Nothing is drawn while objects whose textures are still loading (images
+  decode asynchronously: e.g. objects drawn through ``Viewer.visualizer``) are missing from the
+  scene, for at most :data:`LOAD_WAIT_MS`; the window's ``load`` event resizes the view only
+  when its size changed. The first frame that shows everything sets ``viewer.robokinDrawn``
+  (milliseconds since the navigation started, after the pixels exist).
+* **No multisampling on a software rasteriser.** Multisampled antialiasing triples the cost
+  of a frame there (it is free on a GPU), so on such a renderer the page draws with a plain
+  WebGL context instead; ``viewer.robokinRenderer`` names the renderer and whether it is
+  software.
 """
 
 from __future__ import annotations
@@ -25,11 +43,20 @@ import re
 from collections.abc import Sequence
 from pathlib import Path
 
-__all__ = ["HOOK", "live_page", "meshcat_script", "static_page"]
+__all__ = ["HOOK", "LOAD_WAIT_MS", "live_page", "meshcat_script", "static_page"]
 
 #: Where the live page's script and websocket are served, relative to the page (see ``_server_main``).
 SCRIPT_ROUTE = "meshcat.min.js"
 WEBSOCKET_ROUTE = "websocket"
+
+#: The longest the first frame waits for textures still loading [ms]; later frames never wait.
+LOAD_WAIT_MS = 3000
+
+#: Font size of the ghost labels' text in the page's canvas [px] (the sprite's size is in metres).
+LABEL_PX = 44
+
+#: Renderer names (WebGL ``RENDERER``) of software rasterisers, as a JavaScript regular expression.
+SOFTWARE_RENDERERS = "swiftshader|llvmpipe|softpipe|software|mesa offscreen"
 
 _PAGE = """<!DOCTYPE html>
 <html>
@@ -52,7 +79,7 @@ _PAGE = """<!DOCTYPE html>
 <div id="robokin-legend"></div>
 {script}
 <script>
-var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
+var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"), false);
 {hook}
 {body}
 </script>
@@ -60,10 +87,14 @@ var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
 </html>
 """
 
-HOOK = """(function (viewer) {
+HOOK = (
+    """(function (viewer) {
+  var THREE = MeshCat.THREE;
   var library = {};
   var legend = {};
+  var loading = {};  // uuid of an object whose textures are loading → when its parsing began
   var setObject = viewer.set_object.bind(viewer);
+  var fromJson = viewer.set_object_from_json.bind(viewer);
   var setProperty = viewer.set_property.bind(viewer);
   var deletePath = viewer.delete_path.bind(viewer);
   function keep(geometry) {
@@ -79,6 +110,33 @@ HOOK = """(function (viewer) {
         g.dispose();
         o.geometry = kept;
       }
+    });
+  }
+  function drawLabels(object) {
+    // Sprites carrying userData.robokinLabel get their text drawn here, and the width it needs.
+    object.traverse(function (o) {
+      var label = o.isSprite && o.userData ? o.userData.robokinLabel : undefined;
+      if (!label) { return; }
+      var canvas = document.createElement("canvas");
+      var ctx = canvas.getContext("2d");
+      var font = "bold " + LABEL_PX + "px sans-serif";
+      ctx.font = font;
+      var pad = LABEL_PX / 8;
+      canvas.width = Math.ceil(ctx.measureText(label.text).width + 2 * pad);
+      canvas.height = Math.ceil(1.2 * LABEL_PX + 2 * pad);
+      ctx.font = font;  // resizing the canvas resets its state
+      ctx.textBaseline = "middle";
+      ctx.lineJoin = "round";
+      ctx.lineWidth = LABEL_PX / 5;
+      ctx.strokeStyle = "rgb(20, 20, 28)";
+      ctx.fillStyle = label.color;
+      ctx.strokeText(label.text, pad, canvas.height / 2);
+      ctx.fillText(label.text, pad, canvas.height / 2);
+      var texture = new THREE.CanvasTexture(canvas);
+      texture.minFilter = THREE.LinearFilter;
+      o.material.map = texture;
+      o.material.needsUpdate = true;
+      o.scale.x = o.scale.y * canvas.width / canvas.height;
     });
   }
   function drawLegend() {
@@ -121,12 +179,55 @@ HOOK = """(function (viewer) {
     viewer.controls.update();
     viewer.robokinView = view;
   }
+  function plainRenderer() {
+    // A software rasteriser pays for every multisample: draw with a context without them.
+    var old = viewer.renderer;
+    var gl = old.getContext();
+    var info = gl.getExtension("WEBGL_debug_renderer_info");
+    var name = String(gl.getParameter(info ? info.UNMASKED_RENDERER_WEBGL : gl.RENDERER));
+    var software = new RegExp("SOFTWARE_RENDERERS", "i").test(name);
+    viewer.robokinRenderer = {name: name, software: software};
+    if (!software || !gl.getContextAttributes().antialias) { return; }
+    var plain = new THREE.WebGLRenderer({antialias: false, alpha: true});
+    plain.shadowMap.enabled = old.shadowMap.enabled;
+    plain.shadowMap.type = old.shadowMap.type;
+    plain.setPixelRatio(old.getPixelRatio());
+    old.domElement.replaceWith(plain.domElement);
+    old.dispose();
+    old.forceContextLoss();
+    viewer.renderer = plain;
+    viewer.set_3d_pane_size();
+  }
+  function waiting() {
+    var now = performance.now();
+    return Object.keys(loading).some(function (uuid) { return now - loading[uuid] < LOAD_WAIT_MS; });
+  }
+  function draw() {
+    requestAnimationFrame(draw);
+    viewer.animator.update();
+    if (!viewer.needs_render || (viewer.robokinDrawn === undefined && waiting())) { return; }
+    viewer.render();
+    if (viewer.robokinDrawn === undefined) {
+      var gl = viewer.renderer.getContext();
+      gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, new Uint8Array(4));  // waits for the pixels
+      viewer.robokinDrawn = performance.now();
+    }
+  }
+  viewer.set_object_from_json = function (path, json) {
+    var images = json.images || [];
+    if (json.object && images.some(function (i) { return typeof i.url === "string"; })) {
+      loading[json.object.uuid] = performance.now();  // ObjectLoader calls back once they load
+    }
+    fromJson(path, json);
+  };
   viewer.set_object = function (path, object) {
+    delete loading[object.uuid];
     if (path[0] === "robokin") {
       if (path[1] === "library" && object.geometry) { keep(object.geometry); }
       return;
     }
     share(object);
+    drawLabels(object);
     setObject(path, object);
   };
   viewer.set_property = function (path, property, value) {
@@ -151,7 +252,18 @@ HOOK = """(function (viewer) {
   };
   viewer.robokinLegend = legend;
   viewer.robokinLibrary = library;
-})(viewer);"""
+  plainRenderer();
+  window.onload = function () {
+    // meshcat resizes (and so redraws) at load; only a size that changed needs it.
+    var size = viewer.renderer.getSize(new THREE.Vector2());
+    var pane = viewer.dom_element;
+    if (size.x !== pane.offsetWidth || size.y !== window.innerHeight) { viewer.set_3d_pane_size(); }
+  };
+  requestAnimationFrame(draw);
+})(viewer);""".replace("SOFTWARE_RENDERERS", SOFTWARE_RENDERERS)
+    .replace("LOAD_WAIT_MS", str(LOAD_WAIT_MS))
+    .replace("LABEL_PX", str(LABEL_PX))
+)
 
 _CONNECT = f"""var scheme = location.protocol === "https:" ? "wss://" : "ws://";
 var folder = location.pathname.replace(/[^/]*$/, "");

@@ -7,9 +7,7 @@ page. Lengths are in metres, colours are (red, green, blue, alpha) in [0, 1].
 
 from __future__ import annotations
 
-import base64
 import colorsys
-import io
 import math
 import uuid
 from collections.abc import Sequence
@@ -208,40 +206,23 @@ def polyline(points: Any, rgba: RGBA) -> dict[str, Any]:
 def label(text: str, rgba: RGBA, height: float) -> dict[str, Any]:
     """A text label that always faces the camera (a three.js sprite), ``height`` [m] tall.
 
-    The text is drawn with Pillow in the given colour with a dark outline, so that it reads on
-    meshcat's light and dark background alike.
+    The page draws the text itself, in the given colour with a dark outline so that it reads on
+    meshcat's light and dark backgrounds alike (see ``_html``: ``userData.robokinLabel``), and
+    widens the sprite to the text. Drawn there, a label needs no image in the page and is in
+    place from the first frame (an image would load asynchronously and cost a second frame).
     """
-    from PIL import Image, ImageDraw, ImageFont
-
-    font = ImageFont.load_default(size=44)
-    probe = ImageDraw.Draw(Image.new("RGBA", (1, 1)))
-    left, top, right, bottom = probe.textbbox((0, 0), text, font=font, stroke_width=4)
-    width_px, height_px = int(right - left) + 8, int(bottom - top) + 8
-    image = Image.new("RGBA", (width_px, height_px), (0, 0, 0, 0))
-    fill = (*(round(255 * float(c)) for c in rgba[:3]), 255)
-    ImageDraw.Draw(image).text(
-        (4 - left, 4 - top), text, font=font, fill=fill, stroke_width=4, stroke_fill=(20, 20, 28, 255)
-    )
-    png = io.BytesIO()
-    image.save(png, format="PNG")
-    ids = [str(uuid.uuid4()) for _ in range(4)]
-    width = height * width_px / height_px
-    matrix = np.diag([width, height, 1.0, 1.0])
+    ids = [str(uuid.uuid4()) for _ in range(2)]
+    matrix = np.diag([height, height, 1.0, 1.0])
     return {
         "metadata": {"version": 4.5, "type": "Object"},
-        "images": [
-            {"uuid": ids[0], "url": "data:image/png;base64," + base64.b64encode(png.getvalue()).decode()}
-        ],
-        "textures": [{"uuid": ids[1], "image": ids[0], "wrap": [1001, 1001], "repeat": [1, 1]}],
-        "materials": [
-            {"uuid": ids[2], "type": "SpriteMaterial", "map": ids[1], "transparent": True, "depthTest": False}
-        ],
+        "materials": [{"uuid": ids[0], "type": "SpriteMaterial", "transparent": True, "depthTest": False}],
         "object": {
-            "uuid": ids[3],
+            "uuid": ids[1],
             "type": "Sprite",
-            "material": ids[2],
+            "material": ids[0],
             "matrix": [float(x) for x in matrix.T.ravel()],
             "renderOrder": 10,
+            "userData": {"robokinLabel": {"text": str(text), "color": f"#{_hex(rgba):06x}"}},
         },
     }
 
