@@ -1,0 +1,286 @@
+"""The compiled PoE kernels (robokin._kernels._poe) against the product of exponentials itself.
+
+Random chains mix revolute joints, prismatic joints and revolute joints with a screw pitch; the
+kernels must equal the definition T = e^[S₁]θ₁ ⋯ e^[Sₘ]θₘ M (MR eq. 4.14) built from se3_exp,
+its space Jacobian (MR eq. 5.11) and finite differences, batch kernels must equal their loop, and
+the uncompiled source (NUMBA_DISABLE_JIT=1) must give the compiled results.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from robokin import Chain, adjoint, se3_exp, transform_inverse
+from robokin._kinematics import PoEModel, kernels
+
+ROOT = Path(__file__).resolve().parents[1]
+SEEDS = range(6)
+
+
+def random_chain(seed: int, m: int | None = None) -> tuple[np.ndarray, np.ndarray, PoEModel]:
+    """``(m, 6)`` unit screws (revolute, pitched revolute, prismatic), a home pose, the model."""
+    rng = np.random.default_rng(seed)
+    m = int(rng.integers(1, 9)) if m is None else m
+    screws = np.empty((m, 6))
+    for k in range(m):
+        kind = ("revolute", "pitched", "prismatic")[k % 3 if seed % 2 else int(rng.integers(3))]
+        direction = rng.normal(size=3)
+        direction /= np.linalg.norm(direction)
+        point = rng.normal(size=3)
+        if kind == "prismatic":
+            screws[k] = (0.0, 0.0, 0.0, *direction)
+        else:
+            pitch = rng.uniform(-0.3, 0.3) if kind == "pitched" else 0.0
+            screws[k] = (*direction, *(-np.cross(direction, point) + pitch * direction))
+    home = se3_exp(rng.normal(size=6))
+    return screws, home, PoEModel.build(screws, home)
+
+
+def poe(screws: np.ndarray, home: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The definition: tip pose (MR eq. 4.14) and space Jacobian (MR eq. 5.11)."""
+    t = np.eye(4)
+    jac = np.empty((6, len(q)))
+    for k, (screw, value) in enumerate(zip(screws, q, strict=True)):
+        jac[:, k] = adjoint(t) @ screw
+        t = t @ se3_exp(screw * value)
+    return t @ home, jac
+
+
+def constants(model: PoEModel) -> tuple[np.ndarray, ...]:
+    return model.first_frame, model.steps, model.revolute, model.pitch
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_tip_pose_and_space_jacobian_equal_the_product_of_exponentials(seed: int) -> None:
+    screws, home, model = random_chain(seed)
+    rng = np.random.default_rng(100 + seed)
+    poe_kernels = kernels()
+    for q in rng.uniform(-3.0, 3.0, (5, model.dof)):
+        expected_t, expected_j = poe(screws, home, q)
+        t = np.empty((4, 4))
+        poe_kernels.tip_pose(*constants(model), q, t)
+        np.testing.assert_allclose(t, expected_t, atol=1e-12)
+        t2, jac = np.empty((4, 4)), np.empty((6, model.dof))
+        poe_kernels.tip_and_space_jacobian(*constants(model), q, t2, jac)
+        np.testing.assert_allclose(t2, expected_t, atol=1e-12)
+        np.testing.assert_allclose(jac, expected_j, atol=1e-12)
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_body_and_world_jacobians_match_finite_differences(seed: int) -> None:
+    _screws, _home, model = random_chain(seed)
+    q = np.random.default_rng(200 + seed).uniform(-2.0, 2.0, model.dof)
+    poe_kernels = kernels()
+    t = np.empty((4, 4))
+    poe_kernels.tip_pose(*constants(model), q, t)
+    body_fd = np.empty((6, model.dof))
+    world_fd = np.empty((6, model.dof))
+    step = 1e-6
+    for k in range(model.dof):
+        dq = np.zeros(model.dof)
+        dq[k] = step
+        plus, minus = np.empty((4, 4)), np.empty((4, 4))
+        poe_kernels.tip_pose(*constants(model), q + dq, plus)
+        poe_kernels.tip_pose(*constants(model), q - dq, minus)
+        derivative = (plus - minus) / (2 * step)
+        twist = transform_inverse(t) @ derivative  # [V_b] = T⁻¹ dT/dθ (MR §5.1.2)
+        body_fd[:, k] = (twist[2, 1], twist[0, 2], twist[1, 0], *twist[:3, 3])
+        world_fd[:3, k] = t[:3, :3] @ body_fd[:3, k]
+        world_fd[3:, k] = derivative[:3, 3]  # the velocity of the tip origin in base axes
+    for form, expected in ((poe_kernels.BODY, body_fd), (poe_kernels.WORLD, world_fd)):
+        out_t, jac = np.empty((4, 4)), np.empty((6, model.dof))
+        poe_kernels.frame_and_jacobian(*constants(model), q, model.dof, np.eye(4), form, out_t, jac)
+        np.testing.assert_allclose(out_t, t, atol=1e-12)
+        np.testing.assert_allclose(jac, expected, atol=1e-7)
+    # The conversions on their own agree with the combined kernel.
+    space = np.empty((6, model.dof))
+    poe_kernels.tip_and_space_jacobian(*constants(model), q, np.empty((4, 4)), space)
+    body = space.copy()
+    poe_kernels.space_to_body(t, body)
+    np.testing.assert_allclose(body, adjoint(transform_inverse(t)) @ space, atol=1e-12)
+    world = space.copy()
+    poe_kernels.space_to_world(t, world)
+    np.testing.assert_allclose(world[3:], space[3:] + np.cross(space[:3].T, t[:3, 3]).T, atol=1e-12)
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_intermediate_frames_are_partial_products(seed: int) -> None:
+    screws, _home, model = random_chain(seed)
+    q = np.random.default_rng(300 + seed).uniform(-2.0, 2.0, model.dof)
+    poe_kernels = kernels()
+    m = model.dof
+    running = np.empty((m + 1, 4, 4))
+    poe_kernels.running_frames(*constants(model), q, running)
+    partial = np.eye(4)
+    for k in range(m + 1):
+        # R_k = e^[S₁]θ₁ ⋯ e^[Sₖ]θₖ · G_{k+1}: the joint frame of joint k + 1 (the tip at k = m).
+        np.testing.assert_allclose(running[k], partial @ model.axis_frames[k], atol=1e-12)
+        if k < m:
+            np.testing.assert_allclose(
+                running[k][:3, 2], partial[:3, :3] @ model.axis_frames[k][:3, 2], atol=1e-12
+            )
+            partial = partial @ se3_exp(screws[k] * q[k])
+    factors = np.empty((m, 4, 4))
+    poe_kernels.factors(*constants(model), q, factors)
+    product = np.eye(4)
+    for a in factors:
+        product = product @ a
+    np.testing.assert_allclose(product, running[m], atol=1e-12)
+    # A frame fixed after k joints, and its Jacobian (zero columns beyond k).
+    rng = np.random.default_rng(seed)
+    local = se3_exp(rng.normal(size=6))
+    for k in range(m + 1):
+        pose = np.empty((4, 4))
+        poe_kernels.frame_pose(*constants(model), q, k, local, pose)
+        np.testing.assert_allclose(pose, running[k] @ local, atol=1e-12)
+        jt, jac = np.empty((4, 4)), np.empty((6, m))
+        poe_kernels.frame_and_jacobian(*constants(model), q, k, local, poe_kernels.SPACE, jt, jac)
+        np.testing.assert_allclose(jt, pose, atol=1e-12)
+        np.testing.assert_allclose(jac[:, :k], poe(screws[:k], np.eye(4), q[:k])[1], atol=1e-12)
+        assert not jac[:, k:].any()
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_batched_kernels_equal_their_loop_and_packed_equals_unpacked(seed: int) -> None:
+    _screws, _home, model = random_chain(seed)
+    m = model.dof
+    qs = np.random.default_rng(400 + seed).uniform(-2.0, 2.0, (7, m))
+    poe_kernels = kernels()
+    local = se3_exp(np.random.default_rng(seed).normal(size=6))
+    upto = m // 2
+    levels = np.array([0, upto, m, m], dtype=np.intp)
+    locals_ = np.stack([np.eye(4), local, np.eye(4), local])
+    poses = np.empty((7, 4, 4))
+    poe_kernels.frame_pose_batch(*constants(model), qs, upto, local, poses)
+    bt, bj = np.empty((7, 4, 4)), np.empty((7, 6, m))
+    poe_kernels.frame_and_jacobian_batch(*constants(model), qs, upto, local, poe_kernels.BODY, bt, bj)
+    running = np.empty((7, m + 1, 4, 4))
+    poe_kernels.running_frames_batch(*constants(model), qs, running)
+    links = np.empty((7, 4, 4, 4))
+    poe_kernels.link_poses_batch(*constants(model), qs, levels, locals_, links)
+    packed = model.packed
+    for n, q in enumerate(qs):
+        one = np.empty((4, 4))
+        poe_kernels.frame_pose(*constants(model), q, upto, local, one)
+        assert np.array_equal(poses[n], one)
+        st, sj = np.empty((4, 4)), np.empty((6, m))
+        poe_kernels.frame_and_jacobian(*constants(model), q, upto, local, poe_kernels.BODY, st, sj)
+        assert np.array_equal(bt[n], st)
+        assert np.array_equal(bj[n], sj)
+        r = np.empty((m + 1, 4, 4))
+        poe_kernels.running_frames(*constants(model), q, r)
+        assert np.array_equal(running[n], r)
+        lp = np.empty((4, 4, 4))
+        poe_kernels.link_poses(*constants(model), q, levels, locals_, lp)
+        assert np.array_equal(links[n], lp)
+        # The chain's packed entry points: the same results from the one-array constants.
+        tip = np.empty((4, 4))
+        poe_kernels.tip_pose(*constants(model), q, tip)
+        pt = np.empty((4, 4))
+        assert poe_kernels.packed_tip_pose(packed, q, pt)
+        assert np.array_equal(pt, tip)
+        for form, name in enumerate(
+            ("packed_space_jacobian", "packed_body_jacobian", "packed_world_jacobian")
+        ):
+            ft, fj = np.empty((4, 4)), np.empty((6, m))
+            poe_kernels.frame_and_jacobian(*constants(model), q, m, np.eye(4), form, ft, fj)
+            pt, pj = np.empty((4, 4)), np.empty((6, m))
+            assert getattr(poe_kernels, name)(packed, q, pt, pj)
+            np.testing.assert_array_equal(pj, fj)
+            np.testing.assert_allclose(pt, ft, atol=1e-15)
+    bad = qs[0].copy()
+    bad[-1] = np.nan
+    assert not poe_kernels.packed_tip_pose(packed, bad, np.empty((4, 4)))
+
+
+def test_chain_calls_agree_with_the_kernels_and_the_definition() -> None:
+    screws, home, _ = random_chain(11, m=7)
+    chain = Chain.from_screws(screws, home)
+    q = np.random.default_rng(5).uniform(-2.0, 2.0, (3, chain.dof))
+    for row in q:
+        expected_t, expected_j = poe(screws, home, row)
+        np.testing.assert_allclose(chain.fk(row), expected_t, atol=1e-12)
+        np.testing.assert_allclose(chain.jacobian(row), expected_j, atol=1e-12)
+        body = adjoint(transform_inverse(expected_t)) @ expected_j
+        np.testing.assert_allclose(chain.jacobian(row, "body"), body, atol=1e-12)
+        t, jac = chain.fk_jacobian(row, "world")
+        np.testing.assert_allclose(t, expected_t, atol=1e-12)
+        np.testing.assert_allclose(jac[:3], expected_j[:3], atol=1e-12)
+    np.testing.assert_allclose(chain.jacobian(q, "body")[1], chain.jacobian(q[1], "body"), atol=1e-15)
+    # Inputs the kernels are not compiled for (read-only, strided, integer) are converted.
+    frozen = q[0].copy()
+    frozen.setflags(write=False)
+    np.testing.assert_array_equal(chain.fk(frozen), chain.fk(q[0]))
+    wide = np.repeat(q[0], 2)[::2]
+    np.testing.assert_array_equal(chain.jacobian(wide), chain.jacobian(q[0]))
+    np.testing.assert_allclose(chain.fk([0, 1, 0, 1, 0, 1, 0]), chain.fk(np.array([0.0, 1, 0, 1, 0, 1, 0])))
+
+
+_UNCOMPILED = """
+import json, sys
+import numpy as np
+sys.path.insert(0, {root!r})
+from tests.test_kernels import random_chain
+from robokin import Chain
+out = {{}}
+for seed in range(3):
+    screws, home, model = random_chain(seed)
+    chain = Chain.from_screws(screws, home)
+    q = np.random.default_rng(seed).uniform(-2.0, 2.0, (2, chain.dof))
+    out[seed] = [
+        chain.fk(q[0]).tolist(),
+        chain.jacobian(q[0], "body").tolist(),
+        chain.fk_jacobian(q, "world")[1].tolist(),
+        chain.link_frames(q[1]).tolist(),
+        chain.joint_frames(q).tolist(),
+    ]
+out["jit"] = __import__("numba").config.DISABLE_JIT
+print(json.dumps(out))
+"""
+
+
+def _run_session(disable_jit: bool) -> dict[str, object]:
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1" if disable_jit else "0"}
+    done = subprocess.run(
+        [sys.executable, "-c", _UNCOMPILED.format(root=str(ROOT))],
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=600,
+    )
+    result: dict[str, object] = json.loads(done.stdout.strip().splitlines()[-1])
+    return result
+
+
+def test_the_uncompiled_source_gives_the_compiled_results() -> None:
+    plain = _run_session(True)
+    compiled = _run_session(False)
+    assert plain.pop("jit")
+    assert not compiled.pop("jit")
+    for seed, values in plain.items():
+        for a, b in zip(values, compiled[seed], strict=True):  # type: ignore[call-overload]
+            np.testing.assert_allclose(np.array(a), np.array(b), atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "code",
+    [
+        "import robokin",
+        "import robokin; from robokin.cli import main; main(['robots'])",
+        "import robokin; robokin.Chain.from_screws([[0, 0, 1, 0, 0, 0]], [[1, 0, 0, 1], [0, 1, 0, 0], "
+        "[0, 0, 1, 0], [0, 0, 0, 1]])",
+    ],
+    ids=["import", "cli-robots", "build-a-chain"],
+)
+def test_numba_is_loaded_only_by_a_compiled_call(code: str) -> None:
+    probe = f"import sys\n{code}\nassert 'numba' not in sys.modules, 'numba was imported'\n"
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
