@@ -51,9 +51,9 @@ def test_search_finds_most_drawn_configurations_and_only_true_solutions(cls, end
             np.testing.assert_allclose(poe_fk(screws, home, row), T[i], atol=1e-9)
         if len(rows):
             found += np.abs((rows - q[i] + np.pi) % (2 * np.pi) - np.pi).max(axis=1).min() <= 1e-9
-    # Measured completeness is ~80-97 % by arm (zeros next to the folds of subproblem 5's branches are
-    # missed; see docs/families.md); this guards against regressions below that.
-    assert found >= 0.75 * 40
+    # Measured completeness is 100 % over 2 x 1000 poses of random arms (docs/families.md): a miss
+    # here is a regression (one allowed for a drawn q next to a double root).
+    assert found >= 39
 
 
 def test_single_pose_agrees_with_the_batch_and_reports_its_search():
@@ -69,7 +69,8 @@ def test_single_pose_agrees_with_the_batch_and_reports_its_search():
         report = solver.search_report(T[i])
         assert isinstance(report, SearchReport)
         assert report.samples == SAMPLES
-        assert report.brackets >= len(one)
+        assert report.solutions == len(one) <= report.brackets
+        assert report.complete == (report.unresolved == 0)
 
 
 def test_out_of_reach_has_no_solution_and_closed_form_arms_use_their_own_solver():

@@ -1,0 +1,759 @@
+"""The 1-D search of 6R arms whose last two axes meet (IK-Geo's 1-D search family), compiled.
+
+The arm: six revolute axes (unit directions ``k (6, 3)``, points ``c (6, 3)``), home pose M, axes
+5 and 6 through one point P. Joints 5 and 6 do not move P, so joints 1–4 must carry P to
+y = T M⁻¹ P. For a value of θ4 the point x = e^[S₄]θ4 P is known and joints 1–3 must carry x to y:
+subproblem 5 (three circles). Relative to a point c₂ on axis 2,
+
+    d₁ + R(k₁, −θ1) v₁ = R(k₂, θ2) (d₃ + R(k₃, θ3) v₃),
+    d₁ = c₁ − c₂, v₁ = y − c₁, d₃ = c₃ − c₂, v₃ = x − c₃,
+
+and the component along k₂ and the squared length of both sides do not depend on θ2: two
+equations A u₁ + a₀ = B u₃ + b₀ in u = (cos θ, sin θ) (Rodrigues makes each linear in u). The
+better-conditioned block is solved for its unit vector, and |u|² = 1 becomes a trigonometric
+polynomial of degree 2 in the other angle: a quartic in t = tan(ψ/2) after a shift of the angle
+that keeps the quartic's leading coefficient large (so θ = π is not special), solved in closed
+form (Ferrari, complex arithmetic) and polished by Newton steps. θ2 follows by subproblem 1.
+Each of the up to four roots gives R₁R₂R₃R₄ and the scalar error
+e(θ4) = k₅·(R_w k₆) − k₅·k₆ with R_w = (R₁R₂R₃R₄)ᵀ R_T R_Mᵀ, which vanishes exactly when
+subproblem 1 gives θ5 and θ6 with R₅R₆ = R_w.
+
+Every zero of e along every branch of subproblem 5, from ``samples`` evenly spaced values of θ4:
+
+* **continuation**: the roots of neighbouring samples are paired by mutual nearness (max of the
+  wrapped differences of θ1–θ3). An interval is *clean* when both ends have as many roots and
+  every pair moves less than ``_STEP``;
+* **halving**: an interval that is not clean — a fold (two roots of subproblem 5 merge), or a
+  branch that moves fast (θ2 whirls near an axis) — is halved, down to ``_DEPTH`` halvings; so is
+  a clean interval whose e keeps its sign but comes within ``_CURVE`` · (joint motion)² of zero
+  (e'' is bounded by the squared motion, so only there can two close zeros hide);
+* **brackets**: a sign change along a continued pair is located by Illinois steps in θ4; at the
+  finest level the roots left without a continuation (a fold) are paired on their own side, and
+  a sign change between them, or a near-zero e at them, is a candidate too.
+
+Each candidate (θ1–θ4, θ5 and θ6 by subproblem 1) is polished by Newton–Raphson on the six joints
+of the arm itself, kept when the pose matches to ``_CONVERGED`` (one more step after that, so the
+joints are at rounding too) and it is not a duplicate: no false solution is returned.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ._jit import jit
+
+__all__ = ["search_wrist_pair"]
+
+#: Most solutions of a 6R arm.
+SLOTS = 16
+# Illinois steps locating a zero in θ4.
+_BRACKET = 10
+# |e| under which a root at a fold is a start for Newton.
+_NEAR = 1e-3
+# Most candidates polished per pose.
+_CANDIDATES = 96
+# Halvings of a sample interval where the roots do not continue cleanly (folds, fast branches).
+_DEPTH = 8
+# Largest joint motion [rad] across a clean interval.
+_STEP = 0.12
+# Bound on e'' per squared joint motion: a same-signed interval with min |e| under
+# _CURVE · motion² is halved (a pair of zeros could hide in it).
+_CURVE = 1.0
+# Newton iterations on the six joints, and the pose residual (relative to the arm's scale)
+# under which a polished candidate is a solution.
+_NEWTON = 12
+_CONVERGED = 1e-12
+# Two polished solutions closer than this [rad] are one.
+_SAME = 1e-7
+# A Jacobian pivot ratio under this flags a solution singular.
+_SINGULAR = 1e-9
+
+
+@jit
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@jit
+def _dot(a: np.ndarray, b: np.ndarray) -> float:
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+@jit
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    out = np.empty(3)
+    out[0] = a[1] * b[2] - a[2] * b[1]
+    out[1] = a[2] * b[0] - a[0] * b[2]
+    out[2] = a[0] * b[1] - a[1] * b[0]
+    return out
+
+
+@jit
+def _mv(A: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """A v for a (3, 3) A (written out: small products beat a BLAS call)."""
+    out = np.empty(3)
+    for i in range(3):
+        out[i] = A[i, 0] * v[0] + A[i, 1] * v[1] + A[i, 2] * v[2]
+    return out
+
+
+@jit
+def _mm(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """A B for (3, 3) matrices."""
+    out = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
+    return out
+
+
+@jit
+def _mtm(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """Aᵀ B for (3, 3) matrices."""
+    out = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = A[0, i] * B[0, j] + A[1, i] * B[1, j] + A[2, i] * B[2, j]
+    return out
+
+
+@jit
+def _mmt(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """A Bᵀ for (3, 3) matrices."""
+    out = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = A[i, 0] * B[j, 0] + A[i, 1] * B[j, 1] + A[i, 2] * B[j, 2]
+    return out
+
+
+@jit
+def _rot(k: np.ndarray, t: float) -> np.ndarray:
+    """R(k, θ) (Rodrigues) as a (3, 3) array."""
+    c, s = math.cos(t), math.sin(t)
+    v = 1.0 - c
+    x, y, z = k[0], k[1], k[2]
+    R = np.empty((3, 3))
+    R[0, 0] = c + x * x * v
+    R[0, 1] = x * y * v - z * s
+    R[0, 2] = x * z * v + y * s
+    R[1, 0] = y * x * v + z * s
+    R[1, 1] = c + y * y * v
+    R[1, 2] = y * z * v - x * s
+    R[2, 0] = z * x * v - y * s
+    R[2, 1] = z * y * v + x * s
+    R[2, 2] = c + z * z * v
+    return R
+
+
+@jit
+def _circle(k: np.ndarray, v: np.ndarray, h: np.ndarray) -> tuple[float, float, float]:
+    """h·R(k, θ) v = α + β cos θ + γ sin θ: ``(α, β, γ)``."""
+    kv = k[0] * v[0] + k[1] * v[1] + k[2] * v[2]
+    par = kv * (k[0] * h[0] + k[1] * h[1] + k[2] * h[2])
+    hv = h[0] * v[0] + h[1] * v[1] + h[2] * v[2]
+    cx = k[1] * v[2] - k[2] * v[1]
+    cy = k[2] * v[0] - k[0] * v[2]
+    cz = k[0] * v[1] - k[1] * v[0]
+    return par, hv - par, h[0] * cx + h[1] * cy + h[2] * cz
+
+
+@jit
+def _sides(
+    k: np.ndarray, d: np.ndarray, v: np.ndarray, axis: np.ndarray, sign: float, row: float
+) -> np.ndarray:
+    """Rows (k₂ component, squared length / row) of d + R(k, sign·θ) v as [const, cos, sin]."""
+    out = np.empty((2, 3))
+    a, b, g = _circle(k, v, axis)
+    ad, bd, gd = _circle(k, v, d)
+    dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
+    vv = v[0] * v[0] + v[1] * v[1] + v[2] * v[2]
+    out[0, 0] = axis[0] * d[0] + axis[1] * d[1] + axis[2] * d[2] + a
+    out[0, 1] = b
+    out[0, 2] = sign * g
+    out[1, 0] = (dd + vv + 2.0 * ad) / row
+    out[1, 1] = 2.0 * bd / row
+    out[1, 2] = 2.0 * sign * gd / row
+    return out
+
+
+@jit
+def _quartic(c4: float, c3: float, c2: float, c1: float, c0: float, roots: np.ndarray) -> int:
+    """Real roots of c4 t⁴ + … + c0 (c4 ≠ 0), Ferrari in complex arithmetic; returns their count."""
+    b, c, d, e = c3 / c4, c2 / c4, c1 / c4, c0 / c4
+    # Depressed quartic y⁴ + p y² + q y + r, t = y − b/4.
+    p = c - 3.0 * b * b / 8.0
+    q = d - b * c / 2.0 + b * b * b / 8.0
+    r = e - b * d / 4.0 + b * b * c / 16.0 - 3.0 * b**4 / 256.0
+    # Resolvent cubic 8m³ + 8p m² + (2p² − 8r) m − q² = 0: m³ + p m² + (p²/4 − r) m − q²/8.
+    A, B, C = p, p * p / 4.0 - r, -q * q / 8.0
+    Q = (A * A - 3.0 * B) / 9.0
+    Rc = (2.0 * A**3 - 9.0 * A * B + 27.0 * C) / 54.0
+    disc = complex(Rc * Rc - Q**3)
+    sq = disc**0.5
+    u = Rc + sq if Rc >= 0.0 else Rc - sq
+    U = -(u ** (1.0 / 3.0))
+    # Largest-modulus root of the cubic among the three branches of the cube root.
+    best = 0j
+    omega = complex(-0.5, math.sqrt(3.0) / 2.0)
+    for branch in range(3):
+        Ub = U * omega**branch
+        Vb = Q / Ub if Ub != 0 else 0j
+        m = Ub + Vb - A / 3.0
+        if abs(m) > abs(best):
+            best = m
+    n = 0
+    m = best
+    if abs(m) < 1e-300:  # q = 0 and p² = 4r: y² = −p/2 (double roots)
+        s = complex(-p / 2.0) ** 0.5
+        cands = (s, -s, s, -s)
+    else:
+        s2m = (2.0 * m) ** 0.5
+        off = q / (2.0 * s2m)
+        base = p / 2.0 + m
+        d1 = (s2m * s2m - 4.0 * (base + off)) ** 0.5  # y² − √(2m) y + base + off = 0
+        d2 = (s2m * s2m - 4.0 * (base - off)) ** 0.5  # y² + √(2m) y + base − off = 0
+        cands = ((s2m + d1) / 2.0, (s2m - d1) / 2.0, (-s2m + d2) / 2.0, (-s2m - d2) / 2.0)
+    for y in cands:
+        t = y - b / 4.0
+        if abs(t.imag) <= 1e-6 * (1.0 + abs(t.real)):
+            roots[n] = t.real
+            n += 1
+    return n
+
+
+@jit
+def _trig_roots(f: np.ndarray, out: np.ndarray) -> int:
+    """Zeros of f₀ + f₁ cos φ + f₂ sin φ + f₃ cos 2φ + f₄ sin 2φ on the circle, distinct, in ``out``."""
+    # Shift φ = ψ + φ₀ with |f(φ₀ + π)| largest of four: the quartic in tan(ψ/2) keeps its degree.
+    big, phi0 = -1.0, 0.0
+    for i in range(4):
+        a = i * math.pi / 2.0 + math.pi
+        v = abs(
+            f[0] + f[1] * math.cos(a) + f[2] * math.sin(a) + f[3] * math.cos(2 * a) + f[4] * math.sin(2 * a)
+        )
+        if v > big:
+            big, phi0 = v, i * math.pi / 2.0
+    c1, s1, c2, s2 = math.cos(phi0), math.sin(phi0), math.cos(2 * phi0), math.sin(2 * phi0)
+    a0 = f[0]
+    a1 = f[1] * c1 + f[2] * s1
+    b1 = f[2] * c1 - f[1] * s1
+    a2 = f[3] * c2 + f[4] * s2
+    b2 = f[4] * c2 - f[3] * s2
+    if big <= 0.0:
+        return 0
+    ts = np.empty(4)
+    count = _quartic(
+        a2 - a1 + a0, 2.0 * b1 - 4.0 * b2, 2.0 * a0 - 6.0 * a2, 4.0 * b2 + 2.0 * b1, a2 + a1 + a0, ts
+    )
+    scale = abs(f[0]) + abs(f[1]) + abs(f[2]) + abs(f[3]) + abs(f[4])
+    n = 0
+    for i in range(count):
+        phi = 2.0 * math.atan(ts[i]) + phi0
+        for _ in range(3):  # Newton on the trigonometric form
+            c, s, c2p, s2p = math.cos(phi), math.sin(phi), math.cos(2 * phi), math.sin(2 * phi)
+            val = f[0] + f[1] * c + f[2] * s + f[3] * c2p + f[4] * s2p
+            der = -f[1] * s + f[2] * c - 2.0 * f[3] * s2p + 2.0 * f[4] * c2p
+            if abs(der) > 1e-14 * scale:
+                step = val / der
+                if abs(step) < 0.1:
+                    phi -= step
+        phi = _wrap(phi)
+        dup = False
+        for j in range(n):
+            if abs(_wrap(out[j] - phi)) < 1e-9:
+                dup = True
+        if not dup:
+            out[n] = phi
+            n += 1
+    return n
+
+
+@jit
+def _column(
+    k: np.ndarray,
+    c: np.ndarray,
+    P: np.ndarray,
+    y: np.ndarray,
+    Rd: np.ndarray,
+    t4: float,
+    row: float,
+    out: np.ndarray,
+) -> int:
+    """Subproblem 5 and the error at θ4 = ``t4``: rows ``(θ1, θ2, θ3, e)`` of ``out (4, 4)``; the count."""
+    R4 = _rot(k[3], t4)
+    x = c[3] + _mv(R4, P - c[3])
+    d1, v1 = c[0] - c[1], y - c[0]
+    d3, v3 = c[2] - c[1], x - c[2]
+    L = _sides(k[0], d1, v1, k[1], -1.0, row)  # d₁ + R(k₁, −θ1) v₁
+    Rr = _sides(k[2], d3, v3, k[1], 1.0, row)  # d₃ + R(k₃, θ3) v₃
+    detA = L[0, 1] * L[1, 2] - L[0, 2] * L[1, 1]
+    detB = Rr[0, 1] * Rr[1, 2] - Rr[0, 2] * Rr[1, 1]
+    # Solve the better-conditioned block: u_other = M u_root + m.
+    if abs(detB) >= abs(detA):
+        if detB == 0.0:
+            return 0
+        keep, other, det, first = L, Rr, detB, True
+    else:
+        keep, other, det, first = Rr, L, detA, False
+    g0, g1 = keep[0, 0] - other[0, 0], keep[1, 0] - other[1, 0]
+    # other_cs · u_o = keep_cs · u_r + g  →  u_o = inv(other_cs) (keep_cs u_r + g).
+    i00, i01, i10, i11 = other[1, 2] / det, -other[0, 2] / det, -other[1, 1] / det, other[0, 1] / det
+    M00 = i00 * keep[0, 1] + i01 * keep[1, 1]
+    M01 = i00 * keep[0, 2] + i01 * keep[1, 2]
+    M10 = i10 * keep[0, 1] + i11 * keep[1, 1]
+    M11 = i10 * keep[0, 2] + i11 * keep[1, 2]
+    m0, m1 = i00 * g0 + i01 * g1, i10 * g0 + i11 * g1
+    Q00, Q01, Q11 = M00 * M00 + M10 * M10, M00 * M01 + M10 * M11, M01 * M01 + M11 * M11
+    f = np.empty(5)
+    f[0] = 0.5 * (Q00 + Q11) + m0 * m0 + m1 * m1 - 1.0
+    f[1] = 2.0 * (M00 * m0 + M10 * m1)
+    f[2] = 2.0 * (M01 * m0 + M11 * m1)
+    f[3] = 0.5 * (Q00 - Q11)
+    f[4] = Q01
+    phis = np.empty(4)
+    count = _trig_roots(f, phis)
+    n = 0
+    for i in range(count):
+        cr, sr = math.cos(phis[i]), math.sin(phis[i])
+        uo0, uo1 = M00 * cr + M01 * sr + m0, M10 * cr + M11 * sr + m1
+        to = math.atan2(uo1, uo0)
+        t1, t3 = (phis[i], to) if first else (to, phis[i])
+        # θ2 by subproblem 1: R(k₂, θ2) (d₃ + R(k₃, θ3) v₃) = d₁ + R(k₁, −θ1) v₁.
+        a = d3 + _mv(_rot(k[2], t3), v3)
+        b = d1 + _mv(_rot(k[0], -t1), v1)
+        k2 = k[1]
+        ap = a - _dot(a, k2) * k2
+        bp = b - _dot(b, k2) * k2
+        t2 = math.atan2(_dot(k2, _cross(ap, bp)), _dot(ap, bp))
+        R = _mm(_mm(_rot(k[0], t1), _rot(k2, t2)), _mm(_rot(k[2], t3), R4))
+        Rw = _mtm(R, Rd)
+        out[n, 0], out[n, 1], out[n, 2] = t1, t2, t3
+        out[n, 3] = _dot(k[4], _mv(Rw, k[5])) - _dot(k[4], k[5])
+        n += 1
+    return n
+
+
+@jit
+def _gap(a: np.ndarray, b: np.ndarray) -> float:
+    """Joint distance of two roots: max of the wrapped differences of θ1, θ2 and θ3."""
+    return max(abs(_wrap(a[0] - b[0])), abs(_wrap(a[1] - b[1])), abs(_wrap(a[2] - b[2])))
+
+
+@jit
+def _add(cand: np.ndarray, n: int, a: np.ndarray, b: np.ndarray, ta: float, tb: float, s: float) -> int:
+    """Append the candidate interpolated at fraction ``s`` from root a (θ4 = ta) to b (tb)."""
+    if n >= cand.shape[0]:
+        return n
+    s = min(max(s, 0.0), 1.0)
+    for j in range(3):
+        cand[n, j] = a[j] + s * _wrap(b[j] - a[j])
+    cand[n, 3] = ta + s * (tb - ta)
+    return n + 1
+
+
+@jit
+def _bracket(
+    k: np.ndarray,
+    c: np.ndarray,
+    P: np.ndarray,
+    y: np.ndarray,
+    Rd: np.ndarray,
+    row: float,
+    ra: np.ndarray,
+    rb: np.ndarray,
+    ta: float,
+    tb: float,
+    cand: np.ndarray,
+    n: int,
+) -> int:
+    """Append the zero of e on the branch from root ``ra`` (θ4 = ta) to ``rb`` (tb), of opposite signs.
+
+    Illinois (modified regula falsi) steps, the branch followed by its nearest root: the zero
+    is located in θ4 before the six-joint Newton steps, so that two zeros close together (near a
+    double root) each get a start of their own.
+    """
+    col = np.empty((4, 4))
+    a, fa, b, fb = ta, ra[3], tb, rb[3]
+    track = ra.copy()
+    side = 0
+    best = ra.copy()
+    t_best = ta
+    for _ in range(_BRACKET):
+        t = (a * fb - b * fa) / (fb - fa) if fb != fa else 0.5 * (a + b)
+        m = _column(k, c, P, y, Rd, t, row, col)
+        pick, near = -1, _STEP
+        for i in range(m):
+            g = _gap(col[i], track)
+            if g < near:
+                pick, near = i, g
+        if pick < 0:
+            break
+        track = col[pick].copy()
+        best, t_best = track, t
+        fc = track[3]
+        if abs(fc) <= 1e-14:
+            break
+        if (fc > 0.0) == (fa > 0.0):
+            a, fa = t, fc
+            if side == -1:
+                fb *= 0.5
+            side = -1
+        else:
+            b, fb = t, fc
+            if side == 1:
+                fa *= 0.5
+            side = 1
+    if t_best == ta:  # the branch was lost: fall back to interpolation
+        return _add(cand, n, ra, rb, ta, tb, ra[3] / (ra[3] - rb[3]))
+    return _add(cand, n, best, best, t_best, t_best, 0.0)
+
+
+@jit
+def _interval(A: np.ndarray, na: int, B: np.ndarray, nb: int, pair: np.ndarray, loose: bool) -> bool:
+    """Continue the roots of one sample to the next: ``pair[a]`` (−1: none); True when clean.
+
+    Clean: as many roots on both sides, each the mutual nearest of one root of the other side
+    (distance: :func:`_gap`) within ``_STEP``. With ``loose`` every mutual nearest pair is kept.
+    """
+    clean = na == nb
+    for a in range(na):
+        best, pick = np.inf, -1
+        for b in range(nb):
+            g = _gap(A[a], B[b])
+            if g < best:
+                best, pick = g, b
+        mutual = False
+        if pick >= 0:
+            near, x_best = np.inf, -1
+            for x in range(na):
+                g = _gap(A[x], B[pick])
+                if g < near:
+                    near, x_best = g, x
+            mutual = x_best == a
+        if mutual and (loose or best <= _STEP):
+            pair[a] = pick
+        else:
+            pair[a] = -1
+            clean = False
+    return clean
+
+
+@jit
+def _fk(
+    k: np.ndarray, c: np.ndarray, M: np.ndarray, q: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(R (3, 3), p (3,), J (6, 6))``: tip pose and the space Jacobian's rows (ω, tip velocity)."""
+    R = np.eye(3)
+    t = np.zeros(3)
+    J = np.empty((6, 6))
+    for j in range(6):
+        w = _mv(R, k[j])
+        point = _mv(R, c[j]) + t
+        J[:3, j] = w
+        J[3:, j] = _cross(point, w)  # v = −ω × point; the tip's velocity adds ω × p below
+        Rj = _rot(k[j], q[j])
+        t = _mv(R, c[j] - _mv(Rj, c[j])) + t
+        R = _mm(R, Rj)
+    p = _mv(R, M[:3, 3]) + t
+    for j in range(6):
+        J[3:, j] = J[3:, j] + _cross(J[:3, j], p)
+    return _mm(R, M[:3, :3]), p, J
+
+
+@jit
+def _solve6(J: np.ndarray, r: np.ndarray, dq: np.ndarray) -> float:
+    """Solve J dq = r by Gaussian elimination with partial pivoting; returns min/max |pivot|."""
+    A = J.copy()
+    b = r.copy()
+    small, large = np.inf, 0.0
+    for col in range(6):
+        piv = col
+        for i in range(col + 1, 6):
+            if abs(A[i, col]) > abs(A[piv, col]):
+                piv = i
+        if piv != col:
+            for j in range(6):
+                A[col, j], A[piv, j] = A[piv, j], A[col, j]
+            b[col], b[piv] = b[piv], b[col]
+        pv = A[col, col]
+        small, large = min(small, abs(pv)), max(large, abs(pv))
+        if pv == 0.0:
+            dq[:] = 0.0
+            return 0.0
+        for i in range(col + 1, 6):
+            f = A[i, col] / pv
+            for j in range(col, 6):
+                A[i, j] -= f * A[col, j]
+            b[i] -= f * b[col]
+    for i in range(5, -1, -1):
+        s = b[i]
+        for j in range(i + 1, 6):
+            s -= A[i, j] * dq[j]
+        dq[i] = s / A[i, i]
+    return small / large if large > 0.0 else 0.0
+
+
+@jit
+def _residual(R: np.ndarray, p: np.ndarray, Rt: np.ndarray, pt: np.ndarray, r: np.ndarray) -> float:
+    """Pose error as a space twist (ω from the skew part of R_T Rᵀ, then the position); its size."""
+    E = _mmt(Rt, R)
+    r[0] = 0.5 * (E[2, 1] - E[1, 2])
+    r[1] = 0.5 * (E[0, 2] - E[2, 0])
+    r[2] = 0.5 * (E[1, 0] - E[0, 1])
+    r[3:] = pt - p
+    # The skew part loses the angle near π: count the trace too, so a flipped pose never converges.
+    return max(np.abs(r).max(), 0.5 * (3.0 - (E[0, 0] + E[1, 1] + E[2, 2])))
+
+
+@jit
+def _pair_angles(k: np.ndarray, Rw: np.ndarray) -> tuple[float, float]:
+    """θ5, θ6 with R(k₅, θ5) R(k₆, θ6) ≈ R_w (subproblem 1 twice)."""
+    k5, k6 = k[4], k[5]
+    v = _mv(Rw, k6)
+    vp = v - _dot(v, k5) * k5
+    kp = k6 - _dot(k6, k5) * k5
+    t5 = math.atan2(_dot(k5, _cross(kp, vp)), _dot(kp, vp))
+    helper = np.zeros(3)
+    helper[np.argmin(np.abs(k6))] = 1.0
+    e = helper - _dot(helper, k6) * k6
+    e /= math.sqrt(_dot(e, e))
+    g = _mv(_rot(k5, -t5), _mv(Rw, e))
+    gp = g - _dot(g, k6) * k6
+    t6 = math.atan2(_dot(k6, _cross(e, gp)), _dot(e, gp))
+    return t5, t6
+
+
+@jit
+def _search_one(
+    k: np.ndarray,
+    c: np.ndarray,
+    M: np.ndarray,
+    P: np.ndarray,
+    w: np.ndarray,
+    T: np.ndarray,
+    samples: int,
+    scale: float,
+    q_out: np.ndarray,
+    sing_out: np.ndarray,
+    report: np.ndarray,
+) -> int:
+    """Every solution of one target ``T (4, 4)`` into ``q_out (16, 6)``; returns their count."""
+    Rt, pt = T[:3, :3], T[:3, 3]
+    y = _mv(Rt, w) + pt
+    Rd = _mmt(Rt, M[:3, :3])
+    row = scale if scale > 0.0 else 1.0
+    step = 2.0 * math.pi / samples
+    cols = np.empty((samples, 4, 4))
+    count = np.zeros(samples, np.int64)
+    for i in range(samples):
+        count[i] = _column(k, c, P, y, Rd, -math.pi + i * step, row, cols[i])
+    cand = np.empty((_CANDIDATES, 4))
+    n = 0
+    grazes = 0
+    halved = 0
+    # Depth-first refinement of each sample interval: (θ4 at both ends, their roots, depth).
+    cap = _DEPTH + 2
+    st_t = np.empty((cap, 2))
+    st_c = np.empty((cap, 2, 4, 4))
+    st_n = np.empty((cap, 2), np.int64)
+    st_d = np.empty(cap, np.int64)
+    pair = np.empty(4, np.int64)
+    back = np.empty(4, np.int64)
+    mid_col = np.empty((4, 4))
+    for i in range(samples):
+        j = (i + 1) % samples
+        top = 0
+        st_t[0, 0], st_t[0, 1] = -math.pi + i * step, -math.pi + (i + 1) * step
+        st_c[0, 0], st_c[0, 1] = cols[i], cols[j]
+        st_n[0, 0], st_n[0, 1], st_d[0] = count[i], count[j], 0
+        top = 1
+        while top > 0:
+            top -= 1
+            ta, tb = st_t[top, 0], st_t[top, 1]
+            A, B = st_c[top, 0], st_c[top, 1]
+            na, nb, depth = st_n[top, 0], st_n[top, 1], st_d[top]
+            last = depth >= _DEPTH
+            clean = _interval(A, na, B, nb, pair, last)
+            if clean and not last:
+                # A pair of zeros may hide in a clean interval only where |e| is small for how
+                # far the joints move (e'' is bounded by the squared motion).
+                for a in range(na):
+                    b = pair[a]
+                    if (A[a, 3] > 0.0) == (B[b, 3] > 0.0):
+                        move = tb - ta
+                        for x in range(3):
+                            move += abs(_wrap(B[b, x] - A[a, x]))
+                        if min(abs(A[a, 3]), abs(B[b, 3])) < _CURVE * move * move:
+                            clean = False
+            if not clean and not last:
+                tm = 0.5 * (ta + tb)
+                m = _column(k, c, P, y, Rd, tm, row, mid_col)
+                halved += 1
+                # Right half, then left half on top (processed first).
+                st_t[top + 1, 0], st_t[top + 1, 1] = ta, tm
+                st_c[top + 1, 0] = A  # A and B are views of this entry: copy A out first
+                st_c[top + 1, 1] = mid_col
+                st_n[top + 1, 0], st_n[top + 1, 1], st_d[top + 1] = na, m, depth + 1
+                st_t[top, 0], st_t[top, 1] = tm, tb
+                st_c[top, 0] = mid_col
+                st_n[top, 0], st_n[top, 1], st_d[top] = m, nb, depth + 1
+                top += 2
+                continue
+            # Sign changes along the continued roots.
+            for a in range(na):
+                b = pair[a]
+                if b >= 0 and (A[a, 3] > 0.0) != (B[b, 3] > 0.0):
+                    n = _bracket(k, c, P, y, Rd, row, A[a], B[b], ta, tb, cand, n)
+                elif b >= 0 and last and min(abs(A[a, 3]), abs(B[b, 3])) < _CURVE * (tb - ta):
+                    grazes += 1
+                    n = _add(cand, n, A[a], B[b], ta, tb, 0.5)
+            if not last:
+                continue
+            # Roots without a continuation at the finest interval: folds; pair them by nearness
+            # on their own side and test e between the two.
+            for side in range(2):
+                here, nn, t_here = (A, na, ta) if side == 0 else (B, nb, tb)
+                for x in range(nn):
+                    back[x] = 0
+                if side == 0:
+                    for a in range(na):
+                        if pair[a] >= 0:
+                            back[a] = 1
+                else:
+                    for a in range(na):
+                        if pair[a] >= 0:
+                            back[pair[a]] = 1
+                for u in range(nn):
+                    if back[u]:
+                        continue
+                    best, pick = np.inf, -1
+                    for v in range(nn):
+                        if v != u and not back[v]:
+                            g = _gap(here[u], here[v])
+                            if g < best:
+                                best, pick = g, v
+                    back[u] = 1
+                    if pick < 0:
+                        if abs(here[u, 3]) < _NEAR:
+                            n = _add(cand, n, here[u], here[u], t_here, t_here, 0.0)
+                        continue
+                    back[pick] = 1
+                    eu, ev = here[u, 3], here[pick, 3]
+                    if (eu > 0.0) != (ev > 0.0):
+                        n = _add(cand, n, here[u], here[pick], t_here, t_here, eu / (eu - ev))
+                    elif min(abs(eu), abs(ev)) < _NEAR:  # a zero pair may sit at the fold
+                        n = _add(cand, n, here[u], here[u], t_here, t_here, 0.0)
+                        n = _add(cand, n, here[pick], here[pick], t_here, t_here, 0.0)
+    # Polish every candidate on the six joints; keep the converged, distinct ones.
+    found = 0
+    q = np.empty(6)
+    r = np.empty(6)
+    dq = np.empty(6)
+    unresolved = 0
+    for ci in range(n):
+        q[0], q[1], q[2], q[3] = cand[ci, 0], cand[ci, 1], cand[ci, 2], cand[ci, 3]
+        R4 = _mm(_mm(_rot(k[0], q[0]), _rot(k[1], q[1])), _mm(_rot(k[2], q[2]), _rot(k[3], q[3])))
+        q[4], q[5] = _pair_angles(k, _mtm(R4, Rd))
+        ok = False
+        ratio = 1.0
+        for it in range(_NEWTON):
+            R, p, J = _fk(k, c, M, q)
+            size = _residual(R, p, Rt, pt, r)
+            if it >= 5 and size > 1e-4 * max(row, 1.0):
+                break  # not converging quadratically: a start outside every basin
+            r[3:] = r[3:] / row
+            J[3:] = J[3:] / row
+            if size <= _CONVERGED * max(row, 1.0):
+                if ok:
+                    break
+                ok = True  # one more step: the joints, not only the pose, to rounding
+            ratio = _solve6(J, r, dq)
+            if not np.isfinite(dq).all():
+                break
+            big = np.abs(dq).max()
+            if big > 1.0:  # a damped step far from a solution
+                dq /= big
+            q += dq
+        if not ok:
+            R, p, J = _fk(k, c, M, q)
+            ok = _residual(R, p, Rt, pt, r) <= 1e-10 * max(row, 1.0)
+        if not ok:
+            unresolved += 1
+            continue
+        R, p, J = _fk(k, c, M, q)
+        J[3:] = J[3:] / row
+        ratio = _solve6(J, r, dq)
+        for j in range(6):
+            q[j] = _wrap(q[j])
+        dup = False
+        for f in range(found):
+            gap = 0.0
+            for j in range(6):
+                gap = max(gap, abs(_wrap(q[j] - q_out[f, j])))
+            if gap < _SAME:
+                dup = True
+                break
+        if dup:
+            continue
+        if found < SLOTS:
+            q_out[found] = q
+            sing_out[found] = ratio < _SINGULAR
+            found += 1
+    report[0] = n
+    report[1] = halved
+    report[2] = unresolved
+    return found
+
+
+@jit
+def search_wrist_pair(
+    k: np.ndarray,
+    c: np.ndarray,
+    M: np.ndarray,
+    P: np.ndarray,
+    T: np.ndarray,
+    samples: int,
+    scale: float,
+    q_out: np.ndarray,
+    ok_out: np.ndarray,
+    sing_out: np.ndarray,
+    report: np.ndarray,
+) -> None:
+    """Every solution of ``(N, 4, 4)`` targets of a 6R arm whose axes 5 and 6 meet at P.
+
+    Args:
+        k: ``(6, 3)`` unit axis directions.
+        c: ``(6, 3)`` a point on each axis (axes 5 and 6 through P).
+        M: ``(4, 4)`` home pose of the tip.
+        P: ``(3,)`` the point where axes 5 and 6 meet [m].
+        T: ``(N, 4, 4)`` targets.
+        samples: Samples of θ4 over one turn.
+        scale: Typical length of the arm [m] (scales the position residual).
+        q_out: ``(N, 16, 6)`` output joint values [rad], in order of θ4.
+        ok_out: ``(N, 16)`` output: the slot holds a solution.
+        sing_out: ``(N, 16)`` output: the solution is singular (rank-deficient Jacobian).
+        report: ``(N, 3)`` output: candidates polished, grazes examined, candidates that did not
+            converge.
+    """
+    d = P - M[:3, 3]
+    w = np.empty(3)  # P in the tip frame
+    for i in range(3):
+        w[i] = M[0, i] * d[0] + M[1, i] * d[1] + M[2, i] * d[2]
+    order = np.empty(SLOTS, np.int64)
+    qs = np.empty((SLOTS, 6))
+    ss = np.zeros(SLOTS, np.bool_)
+    for i in range(T.shape[0]):
+        found = _search_one(k, c, M, P, w, T[i], samples, scale, qs, ss, report[i])
+        order[:found] = np.argsort(qs[:found, 3])
+        for s in range(SLOTS):
+            if s < found:
+                q_out[i, s] = qs[order[s]]
+                sing_out[i, s] = ss[order[s]]
+                ok_out[i, s] = True
+            else:
+                q_out[i, s] = 0.0
+                sing_out[i, s] = False
+                ok_out[i, s] = False
