@@ -17,6 +17,7 @@ __all__ = [
     "InputError",
     "InvalidScrewError",
     "MeshWarning",
+    "MissingDependencyError",
     "NonFiniteError",
     "NotApplicable",
     "NotSE3Error",
@@ -197,6 +198,30 @@ class NotApplicable(SolverError):
         self.solver = solver
         self.reason = reason
         super().__init__(f"solver {solver!r} does not apply: {reason}")
+
+
+class MissingDependencyError(RobokinError, ImportError):
+    """An optional dependency of a robokin feature is not installed.
+
+    One class for every extra (the viewer, collision checking, Dask scale-out, plotting): the
+    message names the feature, the missing distribution and the command that installs it.
+
+    Attributes:
+        package: The missing distribution (e.g. ``"meshcat"``, ``"coal"``, ``"distributed"``).
+        extra: The robokin extra that installs it (e.g. ``"viz"``), or None when there is none.
+        feature: What needed it (e.g. ``"robokin.viz (the browser viewer)"``).
+    """
+
+    def __init__(self, package: str, extra: str | None, feature: str) -> None:
+        self.package = package
+        self.extra = extra
+        self.feature = feature
+        how = f'pip install "robokin[{extra}]"' if extra else f"pip install {package}"
+        super().__init__(
+            f"{feature} needs the optional dependency {package!r}, which is not installed; "
+            f"install it with: {how}",
+            name=package,
+        )
 
 
 class RobokinWarning(UserWarning):
