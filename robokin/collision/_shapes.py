@@ -1,9 +1,9 @@
 """Obstacles placed in the base frame, and the conversion of all geometry to coal objects.
 
 Every piece of geometry (a link's collision element or an obstacle) becomes one :class:`Piece`:
-its coal shape, its fixed pose in its owner's frame and a bounding sphere. The bounding spheres
-let the checker skip, in one vectorised numpy pass, every pair that cannot touch; only the
-remaining pairs reach coal's narrow phase.
+its coal shape, its fixed pose in its owner's frame, an oriented bounding box and a bounding
+sphere. The bounding volumes let the checker's compiled broad phase skip every pair that cannot
+touch; only the remaining pairs reach coal's narrow phase.
 """
 
 from __future__ import annotations
