@@ -423,14 +423,17 @@ def test_option_errors() -> None:
         chain.ik(target, solver="robust", max_restarts=1.5)
 
 
-def test_vectorised_cholesky_solves_large_batches() -> None:
-    from robokin.ik._robust import _solve_spd_batch
+def test_kernel_cholesky_solves_spd_systems_and_falls_back_on_others() -> None:
+    from robokin._kernels._lm import _solve_spd
 
     rng = np.random.default_rng(15)
     for m in (2, 6):
-        j = rng.normal(size=(1000, m, 7))
-        a = j @ np.swapaxes(j, 1, 2) + 1e-6 * np.eye(m)
-        b = rng.normal(size=(1000, m))
-        a[3] = -np.eye(m)  # not positive definite: must fall back, not return garbage
-        x = _solve_spd_batch(a, b)
-        np.testing.assert_allclose(np.einsum("kij,kj->ki", a, x), b, atol=1e-8)
+        for k in range(20):
+            j = rng.normal(size=(m, 7))
+            a = j @ j.T + 1e-6 * np.eye(m)
+            if k == 3:
+                a = -np.eye(m)  # not positive definite: must fall back, not return garbage
+            b = rng.normal(size=m)
+            x = np.empty(m)
+            _solve_spd(a, b, m, x, np.empty((m, m)), np.empty(m))
+            np.testing.assert_allclose(a @ x, b, atol=1e-8)

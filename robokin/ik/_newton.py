@@ -20,13 +20,13 @@ from typing import Any, ClassVar
 import numpy as np
 
 from .._chain import Chain, JointType
-from .._lie import _adjoint, _inverse, _log_transform
 from .._validate import transform_batch, vector_batch
 from ..errors import ShapeError
 from ..typing import ArrayLike, FloatArray, Frame
 from ._base import IKResult, IKSolutions, IKSolver, IKStep, IKTrace, check_option_names, register_solver
 from ._joints import periodic_joints, same_solution
 from ._pose import pose_errors
+from ._problem import TipModel
 from ._settings import NewtonSettings
 from ._tolerances import EPS_OMEGA, EPS_V, SAME_SOLUTION_NEWTON
 from ._tolerances import NEWTON_MAX_ITERATIONS as MAX_ITERATIONS
@@ -89,12 +89,6 @@ def newton_raphson(
     return _iterate(chain, target, guess, settings.form, eps_w, eps_v, settings.max_iterations, trace)
 
 
-def _error_twist(T_base_tip: FloatArray, T_base_target: FloatArray, form: Frame) -> FloatArray:
-    """Vb = log(T_sb⁻¹ T_sd), or Vs = Ad_{T_sb} Vb, ordered (ω, v)."""
-    twist_body = _log_transform(_inverse(T_base_tip) @ T_base_target)
-    return twist_body if form == "body" else _adjoint(T_base_tip) @ twist_body
-
-
 def _iterate(
     chain: Chain,
     target: FloatArray,
@@ -105,21 +99,44 @@ def _iterate(
     max_iterations: int,
     record: bool,
 ) -> IKResult:
-    q = np.array(q0, dtype=np.float64)
+    from .._kernels import _lm
+    from .._kernels._newton import newton_raphson as kernel
+
+    tip = chain._cached(("tip-model",), lambda: TipModel.of(chain))
+    params = np.zeros(_lm.P_SIZE)
+    params[_lm.P_MIMIC] = float(tip.mapped)
+    n = chain.dof
+    rows = max_iterations + 1 if record else 1
+    qs = np.empty((rows, n))
+    poses = np.empty((rows, 4, 4))
+    twists = np.empty((rows, 6))
+    i, converged = kernel(
+        tip.frames,
+        tip.revolute,
+        tip.pitch,
+        tip.mimic,
+        params,
+        np.array(target, dtype=np.float64),
+        np.array(q0, dtype=np.float64),
+        form == "body",
+        float(eps_omega),
+        float(eps_v),
+        int(max_iterations),
+        record,
+        qs,
+        poses,
+        twists,
+    )
+    last = i if record else 0
+    q, T_base_tip, twist = qs[last], poses[last], twists[last]
+    w_norm = float(np.linalg.norm(twist[:3]))
+    v_norm = float(np.linalg.norm(twist[3:]))
     steps: list[IKStep] = []
-    i = 0
-    while True:
-        T_base_tip = chain.fk(q)
-        twist = _error_twist(T_base_tip, target, form)
-        w_norm = float(np.linalg.norm(twist[:3]))
-        v_norm = float(np.linalg.norm(twist[3:]))
-        if record:
-            steps.append(IKStep(i, q, T_base_tip, twist, w_norm, v_norm))
-        converged = w_norm <= eps_omega and v_norm <= eps_v
-        if converged or i >= max_iterations:
-            break
-        q = q + np.linalg.pinv(chain.jacobian(q, form)) @ twist
-        i += 1
+    if record:
+        for k in range(i + 1):
+            w_k = float(np.linalg.norm(twists[k, :3]))
+            v_k = float(np.linalg.norm(twists[k, 3:]))
+            steps.append(IKStep(k, qs[k], poses[k], twists[k], w_k, v_k))
     position_error, orientation_error = pose_errors(T_base_tip, target)
     sub = "b" if form == "body" else "s"
     if converged:

@@ -27,17 +27,22 @@ flips that plain clamping causes: joints that a step would push past a limit are
 and frozen, and the step of the remaining joints is recomputed for the error left over
 (clamping with re-linearisation, i.e. an active-set step). An attempt that stops making
 progress is abandoned and restarted from a random configuration within the limits.
+
+The iteration is compiled, in one place: :mod:`robokin._kernels._lm` runs the whole search of a
+target (attempts, restarts, refinement, success test) and loops it over a batch, so
+:meth:`RobustSolver.solve` is the batch of one of :meth:`RobustSolver.solve_batch` and a batch
+equals its looped single solves bit for bit. Restart configurations are drawn in Python, once
+per solver, from the generator seeded with ``seed``: every call sees the same draws.
 """
 
 from __future__ import annotations
 
 import copy
-import math
+import threading
 import time
 from typing import Any, ClassVar
 
 import numpy as np
-from scipy.linalg.lapack import dgesdd
 
 from .._chain import Chain
 from .._validate import as_float_array, require_finite
@@ -52,27 +57,18 @@ from ._base import (
     register_solver,
 )
 from ._joints import JointSpace
-from ._lm import damped_step, restart_generator
-from ._lm import solve_spd_batch as _solve_spd_batch  # noqa: F401  (its former home; tests use it)
-from ._pose import pose_errors_single, pose_gap_single, rotation_error_single
-from ._problem import LMProblem
-from ._robust_batch import BatchRun
+from ._lm import restart_generator
+from ._problem import LMProblem, TipModel
 from ._settings import RobustSettings, Secondary, Task
-from ._tolerances import (
-    FAR_REFERENCE,
-    ORIENTATION_TOLERANCE,
-    POSITION_TOLERANCE,
-    PROGRESS,
-    REFINE_STEP,
-    SAME_SOLUTION,
-    SINGULAR_RATIO,
-)
-from ._velocity import _potential_step
+from ._tolerances import ORIENTATION_TOLERANCE, POSITION_TOLERANCE, SAME_SOLUTION
 
 __all__ = ["RobustSolver", "Secondary", "Task"]
 
 
 _OPTIONS = RobustSettings.names()
+# Restart configurations are drawn in blocks of this many (the stream is the same whatever the
+# block size); a search needing more is driven attempt by attempt from Python.
+_BLOCK = 256
 
 
 @register_solver
@@ -207,22 +203,12 @@ class RobustSolver(IKSolver):
         self.position_tolerance = (
             POSITION_TOLERANCE * min(1.0, self._plan.length) if tolerance is None else tolerance
         )
-        rows = np.flatnonzero(self.mask)
-        self._rows = rows
-        self._full = bool(self.mask.all())
-        self._mask_w = tuple(bool(x) for x in self.mask[:3])
-        self._mask_v = tuple(bool(x) for x in self.mask[3:])
-        # Row scaling: 1 for the ω rows, 1/L for the position rows.
-        self._row_scale = np.where(np.arange(6) < 3, 1.0, 1.0 / self._plan.length)[rows]
-        self._inv_length = 1.0 / self._plan.length
-        self._weights, self._reference = self._objective(settings.q_rest, n)
+        weights, reference = self._objective(settings.q_rest, n)
         self.problem = LMProblem(
+            tip=TipModel.of(chain),
             joints=self._plan,
             mask=self.mask,
-            rows=rows,
-            full=self._full,
-            row_scale=self._row_scale,
-            inv_length=self._inv_length,
+            inv_length=1.0 / self._plan.length,
             position_tolerance=self.position_tolerance,
             orientation_tolerance=self.orientation_tolerance,
             damping=self.damping,
@@ -234,9 +220,11 @@ class RobustSolver(IKSolver):
             timeout=self.timeout,
             seed=self.seed,
             secondary=self.secondary,
-            weights=self._weights,
-            reference=self._reference,
+            weights=weights,
+            reference=reference,
         )
+        self._draws = _Draws(self._plan, self.seed)
+        self._fast: tuple[tuple[Any, ...], FloatArray, FloatArray] | None = None
 
     # ------------------------------------------------------------------ construction
 
@@ -275,6 +263,7 @@ class RobustSolver(IKSolver):
         clone._plan = clone.problem.joints
         clone.max_restarts = clone.problem.max_restarts
         clone.max_step = clone.problem.max_step
+        clone._fast = None
         return clone
 
     # The name path IK used before ``for_tracking`` was public.
@@ -309,269 +298,112 @@ class RobustSolver(IKSolver):
         """Solve one validated ``(4, 4)`` target from ``q0`` (or a random start), with restarts.
 
         ``q0`` is first wrapped and clamped into the limits. Restarts use configurations drawn
-        uniformly within the limits from a generator seeded with ``seed``.
+        uniformly within the limits from a generator seeded with ``seed`` (the same draws for
+        every call: equal calls give equal answers). This is the batch of one of
+        :meth:`solve_batch`.
 
         Returns:
             The result; on failure ``q`` is the best attempt (smallest weighted error).
         """
+        targets = np.empty((1, 4, 4))
+        targets[0] = T_base_target
+        seeds = np.empty((1, self.chain.dof))
+        random = q0 is None
+        seeds[0] = self._draws.rows(1)[0] if random else q0
+        q, state = self._run(targets, seeds, random)
+        return self._result(q[0], state[0])
+
+    def _prepared(self) -> tuple[tuple[Any, ...], FloatArray, FloatArray] | None:
+        """The kernel's problem arguments and the restart rows after a random / a given seed.
+
+        None when the search must be driven attempt by attempt from Python (a time budget, or
+        more restarts than one block of draws).
+        """
+        prepared = self._fast
+        if prepared is None and self.timeout is None and self.max_restarts <= _BLOCK:
+            rows = self._draws.rows(1 + self.max_restarts)
+            prepared = (self.problem.kernel.args(), rows[1:], rows[: self.max_restarts])
+            self._fast = prepared
+        return prepared
+
+    def _run(self, targets: FloatArray, seeds: FloatArray, random: bool) -> tuple[FloatArray, FloatArray]:
+        """Run the kernel on fresh ``(N, 4, 4)`` targets from fresh ``(N, n)`` seeds.
+
+        Returns:
+            ``(q, state)``: ``(N, n)`` answers and ``(N, S_SIZE)`` outcomes.
+        """
+        lm = _LM or _kernel()
+        count, n = seeds.shape
+        q = np.empty((count, n))
+        state = np.empty((count, lm.S_SIZE))
+        prepared = self._prepared()
+        if prepared is not None:
+            args, after_random, after_seed = prepared
+            lm.solve_batch(*args, targets, seeds, random, after_random if random else after_seed, state, q)
+            return q, state
         deadline = None if self.timeout is None else time.perf_counter() + self.timeout
-        target = tuple(np.asarray(T_base_target, dtype=np.float64)[:3].ravel().tolist())
-        if q0 is None:
-            rng = restart_generator(self.seed)
-            return self._search(target, self._plan.sample(rng, targets=_position(target)), rng, deadline)
-        seed = self._plan.admit(q0)
-        return self._search(target, seed, None, deadline, reference=seed)
+        for t in range(count):
+            self._search(targets[t], seeds[t], random, deadline, q[t], state[t])
+        return q, state
 
     def _search(
         self,
-        target: tuple[float, ...],
-        q: FloatArray,
-        rng: np.random.Generator | None,
+        target: FloatArray,
+        seed: FloatArray,
+        random: bool,
         deadline: float | None,
-        *,
-        restarts: int = 0,
-        iterations: int = 0,
-        best: tuple[float, FloatArray] | None = None,
-        refine: bool = True,
-        reference: FloatArray | None = None,
-    ) -> IKResult:
-        """Attempts from ``q``, then from random restarts, until success or the budget is spent.
-
-        Args:
-            target: The target's top three rows, flattened.
-            q: First seed, within the limits.
-            rng: Generator of the restarts (created from ``seed`` when first needed if None).
-            deadline: ``time.perf_counter()`` value at which to stop, or None.
-            restarts: Restarts already used (by a batched run handing over).
-            iterations: Iterations already used.
-            best: ``(E, q)`` of the best attempt so far.
-            refine: Apply the secondary objective to a converged answer.
-            reference: Where multi-turn joints of the answer should be, nearest (default: the
-                centres of their ranges).
-        """
-        total = iterations
-        best = (math.inf, q) if best is None else best
-        while True:
-            q_end, converged, used, energy, tip, jac = self._attempt(q, target, deadline)
-            total += used
-            if converged:
-                if refine and self.secondary is not None:
-                    q_end, more, tip, jac = self._refine(q_end, target, tip, jac, deadline)
-                    total += more
-                return self._result(q_end, target, tip, jac, True, total, restarts, "converged", reference)
-            if energy < best[0]:
-                best = (energy, q_end)
-            out_of_time = deadline is not None and time.perf_counter() > deadline
-            if restarts >= self.max_restarts or out_of_time:
-                why = "the time budget ran out" if out_of_time else "the restart budget ran out"
-                message = f"not converged: {why} after {restarts} restarts ({total} iterations)"
-                return self._result(best[1], target, None, None, False, total, restarts, message, reference)
-            restarts += 1
-            if rng is None:
-                rng = restart_generator(self.seed)
-            q = self._plan.sample(rng, targets=_position(target))
-
-    def _attempt(
-        self, q: FloatArray, target: tuple[float, ...], deadline: float | None
-    ) -> tuple[FloatArray, bool, int, float, FloatArray, FloatArray]:
-        """One damped least-squares run from ``q``.
-
-        Returns:
-            ``(q, converged, iterations, E, T_base_tip, Js)`` with the pose and the space
-            Jacobian evaluated at the returned ``q``.
-        """
-        chain = self.chain
-        damping, min_damping, max_step = self.damping, self.min_damping, self.max_step
-        tol_p, tol_w = self.position_tolerance, self.orientation_tolerance
-        patience = self.stall_iterations
-        best = math.inf
-        stall = 0
-        energy = math.inf
-        for it in range(self.max_iterations + 1):
-            tip, jac = chain.fk_jacobian(q)
-            e, err_w, err_p = self._task_error(tip, target)
-            if err_w <= tol_w and err_p <= tol_p:
-                return q, True, it, 0.5 * float(e.dot(e)), tip, jac
-            energy = 0.5 * float(e.dot(e))
-            if it == self.max_iterations or (deadline is not None and time.perf_counter() > deadline):
-                break
-            if energy < best * (1.0 - PROGRESS):
-                best = energy
-                stall = 0
-            else:
-                stall += 1
-                if stall >= patience:
-                    break
-            j = self._task_jacobian(jac, tip)
-            lam = damping * energy + min_damping
-            step = damped_step(j, e, lam)
-            biggest = max(map(abs, step.tolist()))
-            if biggest > max_step:
-                step *= max_step / biggest
-            q = self._advance(q, step, j, e, lam)
-        return q, False, it, energy, tip, jac
-
-    def _task_jacobian(self, jac: FloatArray, tip: FloatArray) -> FloatArray:
-        """``(m, n)`` masked, scaled task Jacobian: rows [[Jω], [Jv − [p] Jω] / L] of Js."""
-        px, py, pz = tip[:3, 3].tolist()
-        s = self._inv_length
-        x, y, z = px * s, py * s, pz * s
-        # (ω, ṗ/L) = P (ω, v_s) with P = [[I, 0], [−[p]/L, I/L]].
-        p = np.array(
-            (
-                (1.0, 0.0, 0.0, 0.0, 0.0, 0.0),
-                (0.0, 1.0, 0.0, 0.0, 0.0, 0.0),
-                (0.0, 0.0, 1.0, 0.0, 0.0, 0.0),
-                (0.0, z, -y, s, 0.0, 0.0),
-                (-z, 0.0, x, 0.0, s, 0.0),
-                (y, -x, 0.0, 0.0, 0.0, s),
-            )
-        )
-        out: FloatArray = p.dot(jac) if self._full else p[self._rows].dot(jac)
-        return out
-
-    def _task_error(self, tip: FloatArray, target: tuple[float, ...]) -> tuple[FloatArray, float, float]:
-        """Task error of the tip against the target, and the constrained error norms.
-
-        Args:
-            tip: ``(4, 4)`` tip pose.
-            target: The target's top three rows, flattened (12 floats).
-
-        Returns:
-            ``(e, orientation error [rad], position error [m])``: e is the masked error twist
-            (ω, v/L), the norms cover only the constrained rows.
-        """
-        # Rd Rᵀ: trace and antisymmetric part (= sin θ · ω).
-        cos_t, ax, ay, az, vx, vy, vz = pose_gap_single(tip, target)
-        wx, wy, wz = rotation_error_single(tip, target, cos_t, ax, ay, az)
-        s = self._inv_length
-        e = np.array((wx, wy, wz, vx * s, vy * s, vz * s))
-        if self._full:
-            return e, math.sqrt(wx * wx + wy * wy + wz * wz), math.sqrt(vx * vx + vy * vy + vz * vz)
-        mw, mv = self._mask_w, self._mask_v
-        err_w = math.sqrt(sum(c * c for c, m in zip((wx, wy, wz), mw, strict=True) if m))
-        err_p = math.sqrt(sum(c * c for c, m in zip((vx, vy, vz), mv, strict=True) if m))
-        return e[self._rows], err_w, err_p
-
-    def _advance(
-        self, q: FloatArray, step: FloatArray, j: FloatArray, e: FloatArray, lam: float
-    ) -> FloatArray:
-        """Take a step: wrap, then clamp joints pushed past a limit, freeze them, re-solve the rest."""
-        plan = self._plan
-        new = q + step
-        if plan.inside(new):
-            return new
-        new = plan.wrap(new)
-        if not plan.limited:
-            return new
-        lower, upper = plan.lower, plan.upper
-        violated = (new < lower) | (new > upper)
-        if not violated.any():
-            return new
-        frozen = np.zeros(plan.n, dtype=bool)
-        for _ in range(plan.n):
-            frozen |= violated
-            fixed_move = np.where(frozen, np.minimum(np.maximum(new, lower), upper) - q, 0.0)
-            free = ~frozen
-            if not free.any():
-                return q + fixed_move
-            sub = damped_step(j[:, free], e - j.dot(fixed_move), lam)
-            biggest = float(np.abs(sub).max())
-            if biggest > self.max_step:
-                sub *= self.max_step / biggest
-            moved = q.copy()
-            moved[free] += sub
-            new = np.where(frozen, q + fixed_move, plan.wrap(moved))
-            violated = ((new < lower) | (new > upper)) & free
-            if not violated.any():
-                return new
-        return np.minimum(np.maximum(new, lower), upper)
-
-    def _refine(
-        self,
         q: FloatArray,
-        target: tuple[float, ...],
-        tip: FloatArray,
-        jac: FloatArray,
-        deadline: float | None,
-    ) -> tuple[FloatArray, int, FloatArray, FloatArray]:
-        """Null-space descent on the secondary objective from a converged ``q``.
+        state: FloatArray,
+    ) -> None:
+        """One target driven attempt by attempt (a time budget, or more restarts than a block).
 
-        Returns:
-            ``(q, iterations, T_base_tip, Js)``: the refined solution if it still meets the
-            tolerances, otherwise the input.
+        The same kernel steps as :func:`robokin._kernels._lm.solve_batch` in the same order, with
+        the clock read between attempts; ``q`` and ``state`` are written.
         """
-        weights, reference = self._weights, self._reference
-        if weights is None or reference is None:
-            return q, 0, tip, jac
+        lm = _LM or _kernel()
+        args = self.problem.kernel.args()
         plan = self._plan
-        w_inv = 1.0 / weights
-        best = (q, tip, jac)
-        current = q
-        used = 0
-        for _ in range(self.max_iterations):
-            e, err_w, err_p = self._task_error(tip, target)
-            ok = err_w <= self.orientation_tolerance and err_p <= self.position_tolerance
-            if ok:
-                best = (current, tip, jac)
-            j = self._task_jacobian(jac, tip)
-            # ∇h of h = −½(θ − r)ᵀW(θ − r), with r no farther than FAR_REFERENCE from θ.
-            gradient = weights * np.clip(reference - current, -FAR_REFERENCE, FAR_REFERENCE)
-            step, null_move = _potential_step(j, e, w_inv, gradient)
-            blocked = plan.blocked(current, step)
-            if blocked is not None:
-                # Joints on a limit that the step pushes outward get infinite weight: they stay.
-                step, null_move = _potential_step(j, e, np.where(blocked, 0.0, w_inv), gradient)
-            if ok and float(np.abs(null_move).max()) <= REFINE_STEP:
-                break
-            if deadline is not None and time.perf_counter() > deadline:
-                break
-            biggest = float(np.abs(step).max())
-            if biggest > self.max_step:
-                step *= self.max_step / biggest
-            current = plan.admit(current + step)
-            tip, jac = self.chain.fk_jacobian(current)
-            used += 1
-        _, err_w, err_p = self._task_error(tip, target)
-        if err_w <= self.orientation_tolerance and err_p <= self.position_tolerance:
-            best = (current, tip, jac)
-        return best[0], used, best[1], best[2]
+        state[:] = 0.0
+        state[lm.S_BEST_ENERGY] = np.inf
+        if random:
+            reference = np.array(plan.centre)
+            first = seed
+        else:
+            reference = plan.admit(seed)
+            first = reference
+        q[:] = first
+        lm.run_starts(*args, target, first.reshape(1, -1), random, False, state, q)
+        offset = 1 if random else 0
+        done = 0
+        step = 1 if deadline is not None else _BLOCK
+        while state[lm.S_DONE] == 0.0 and not (deadline is not None and time.perf_counter() > deadline):
+            rows = self._draws.rows(offset + done + step)[offset + done :]
+            lm.run_starts(*args, target, rows, True, True, state, q)
+            done += step
+        lm.finish(*args, target, reference, state, q)
 
-    def _result(
-        self,
-        q: FloatArray,
-        target: tuple[float, ...],
-        tip: FloatArray | None,
-        jac: FloatArray | None,
-        converged: bool,
-        iterations: int,
-        restarts: int,
-        message: str,
-        reference: FloatArray | None = None,
-    ) -> IKResult:
-        plan = self._plan
-        relabelled = plan.canonical_single(q, reference)
-        if relabelled is not q:
-            q, tip, jac = relabelled, None, None
-        if tip is None or jac is None:
-            tip, jac = self.chain.fk_jacobian(q)
-        position_error, orientation_error = pose_errors_single(tip, target)
-        # Success is measured at exactly the q returned, after any relabelling.
-        _, err_w, err_p = self._task_error(tip, target)
-        reached = err_w <= self.orientation_tolerance and err_p <= self.position_tolerance
-        within = plan.within_limits(q)
-        sigma = dgesdd(self._task_jacobian(jac, tip), compute_uv=0)[1]
-        singular = bool(sigma[-1] <= SINGULAR_RATIO * max(float(sigma[0]), 1e-300))
+    def _result(self, q: FloatArray, state: FloatArray) -> IKResult:
+        """The result of one kernel outcome."""
+        lm = _LM or _kernel()
+        values = state.tolist()
+        restarts = int(values[lm.S_RESTARTS])
+        total = int(values[lm.S_ITERATIONS])
+        if values[lm.S_CONVERGED]:
+            message = "converged"
+        else:
+            spent = restarts >= self.max_restarts and values[lm.S_DONE]
+            why = "the restart budget ran out" if spent else "the time budget ran out"
+            message = f"not converged: {why} after {restarts} restarts ({total} iterations)"
         return IKResult(
             q=q,
-            success=bool(converged and reached and within),
-            position_error=position_error,
-            orientation_error=orientation_error,
-            iterations=iterations,
+            success=values[lm.S_SUCCESS] != 0.0,
+            position_error=values[lm.S_POSITION_ERROR],
+            orientation_error=values[lm.S_ORIENTATION_ERROR],
+            iterations=total,
             solver=self.name,
             restarts=restarts,
             message=message,
-            singular=singular,
+            singular=values[lm.S_SINGULAR] != 0.0,
         )
 
     # ------------------------------------------------------------------ several solutions
@@ -582,23 +414,25 @@ class RobustSolver(IKSolver):
         Two solutions are the same when every joint agrees within 1e-4 (revolute joints modulo
         2π). Redundant chains have infinitely many solutions; this returns those found.
         """
-        plan = self._plan
-        rng = restart_generator(self.seed)
-        flat = tuple(np.asarray(T_base_target, dtype=np.float64)[:3].ravel().tolist())
+        lm = _LM or _kernel()
+        args = self.problem.kernel.args()
+        target = np.array(T_base_target, dtype=np.float64)
         deadline = None if self.timeout is None else time.perf_counter() + self.timeout
+        n = self.chain.dof
+        rows = self._draws.rows(self.all_seeds)
         found: list[IKResult] = []
-        for _ in range(self.all_seeds):
-            start = plan.sample(rng, targets=_position(flat))
-            q_end, converged, used, _, tip, jac = self._attempt(start, flat, deadline)
-            if converged and self.secondary is not None:
-                q_end, _, tip, jac = self._refine(q_end, flat, tip, jac, deadline)
-            if converged:
-                result = self._result(q_end, flat, tip, jac, True, used, 0, "converged")
+        for s in range(self.all_seeds):
+            state = np.zeros(lm.S_SIZE)
+            state[lm.S_BEST_ENERGY] = np.inf
+            q = np.array(rows[s])
+            lm.run_starts(*args, target, rows[s : s + 1], True, False, state, q)
+            if state[lm.S_CONVERGED] != 0.0:
+                lm.finish(*args, target, np.array(self._plan.centre), state, q)
+                result = self._result(q, state)
                 if result.success and not any(self._same(result.q, r.q) for r in found):
                     found.append(result)
             if deadline is not None and time.perf_counter() > deadline:
                 break
-        n = self.chain.dof
         return IKSolutions(
             q=np.array([r.q for r in found]).reshape(len(found), n),
             labels=tuple(() for _ in found),
@@ -615,12 +449,11 @@ class RobustSolver(IKSolver):
     # ------------------------------------------------------------------ batches
 
     def solve_batch(self, T_base_target: FloatArray, q0: FloatArray | None = None) -> IKBatchResult:
-        """Solve ``(N, 4, 4)`` validated targets at once, vectorised over the batch.
+        """Solve ``(N, 4, 4)`` validated targets, each exactly as :meth:`solve` would.
 
-        All unfinished targets advance together: one batched Jacobian evaluation, one batched
-        solve of the damped normal equations per iteration. Converged targets leave the active
-        set; targets whose attempt stalls are restarted from a random configuration (only
-        those), until ``max_restarts`` per target or ``timeout`` for the whole call.
+        One compiled call runs the single-target search of every target in turn (the same
+        restart draws for each), so ``solve_batch(T, q0).q[i]`` equals ``solve(T[i], q0[i]).q``
+        bit for bit; ``timeout`` bounds the whole call.
 
         Args:
             T_base_target: ``(N, 4, 4)`` targets.
@@ -630,13 +463,77 @@ class RobustSolver(IKSolver):
             Results of batch shape ``(N,)``; ``iterations`` counts the iterations per target,
             summed over its restarts.
         """
-        targets = np.asarray(T_base_target, dtype=np.float64)
-        return BatchRun(self.problem, self.chain, self.name, targets, q0, self._search).run()
+        lm = _LM or _kernel()
+        targets = np.array(T_base_target, dtype=np.float64, order="C")
+        count, n = targets.shape[0], self.chain.dof
+        if q0 is None:
+            seeds = np.repeat(self._draws.rows(1), count, axis=0)
+        else:
+            seeds = np.array(q0, dtype=np.float64, order="C").reshape(count, n)
+        q, state = self._run(targets, seeds, q0 is None)
+        return IKBatchResult(
+            q=q,
+            success=state[:, lm.S_SUCCESS] != 0.0,
+            position_error=state[:, lm.S_POSITION_ERROR].copy(),
+            orientation_error=state[:, lm.S_ORIENTATION_ERROR].copy(),
+            iterations=state[:, lm.S_ITERATIONS].astype(np.int64),
+            solver=self.name,
+        )
 
 
 # ---------------------------------------------------------------------------- helpers
 
 
-def _position(target: tuple[float, ...]) -> tuple[float, float, float]:
-    """The target position [m] from its top three rows, flattened."""
-    return target[3], target[7], target[11]
+class _Draws:
+    """The restart configurations of one seed, drawn once and kept (the same for every call).
+
+    Row i is the i-th draw of :meth:`JointSpace.sample` from ``restart_generator(seed)``
+    before the shift of huge prismatic joints toward a target (which the kernel applies): the
+    first row is the random start of a solve without ``q0``, the following rows its restarts;
+    with ``q0`` the restarts are the rows from the first. Rows are drawn in blocks as needed.
+    """
+
+    def __init__(self, plan: JointSpace, seed: int) -> None:
+        self._low = plan.sample_low
+        self._high = plan.sample_high
+        self._seed = seed
+        self._rng: np.random.Generator | None = None
+        self._rows = np.empty((0, plan.n))
+        self._lock = threading.Lock()
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = dict(self.__dict__)
+        del state["_lock"]  # a lock cannot be pickled; a copy gets its own
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._lock = threading.Lock()
+
+    def rows(self, count: int) -> FloatArray:
+        """The first ``count`` draws, ``(count, n)`` (do not write to them)."""
+        rows = self._rows
+        if rows.shape[0] >= count:
+            return rows[:count]
+        with self._lock:
+            rows = self._rows
+            if rows.shape[0] < count:
+                if self._rng is None:
+                    self._rng = restart_generator(self._seed)
+                more = max(count - rows.shape[0], min(_BLOCK, max(rows.shape[0], 1)))
+                fresh = self._rng.uniform(self._low, self._high, (more, self._low.shape[0]))
+                rows = np.concatenate((rows, fresh))
+                self._rows = rows
+        return rows[:count]
+
+
+_LM: Any = None
+
+
+def _kernel() -> Any:
+    """The compiled kernel module (imported, and numba loaded, on first use)."""
+    global _LM
+    from .._kernels import _lm
+
+    _LM = _lm
+    return _lm

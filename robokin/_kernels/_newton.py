@@ -1,0 +1,145 @@
+"""The book's Newton–Raphson IK iteration (MR §6.2), compiled: the only implementation of it.
+
+Body form (MR p. 228): [Vb] = log(T_sb⁻¹(θⁱ) T_sd); stop if ‖ωb‖ ≤ εω and ‖vb‖ ≤ εv, else
+θⁱ⁺¹ = θⁱ + Jb†(θⁱ) Vb. Space form (MR p. 229): Vs = Ad_{T_sb(θⁱ)} Vb with the space Jacobian Js.
+J† is the Moore–Penrose pseudoinverse; twists are ordered (ω, v). No damping, no step limit, no
+wrapping, no limits: exactly the book's algorithm (see :mod:`robokin.ik._newton`).
+
+The chain is passed as the tip model of :class:`robokin.ik._problem.TipModel` (the leading
+arguments of :mod:`robokin._kernels._lm`); ``params`` only needs its ``P_MIMIC`` entry.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .._lie import _SMALL_ANGLE_CUBIC
+from ._jit import jit
+from ._lm import _log_rotation, _pose_jacobian
+from ._poe import space_to_body
+
+Floats = NDArray[np.float64]
+Bools = NDArray[np.bool_]
+
+__all__ = ["newton_raphson"]
+
+
+@jit
+def _error_twist(T: Floats, target: Floats, body: bool, out: Floats) -> None:
+    """Vb = log(T⁻¹ T_d) into ``out`` (6,), or Vs = Ad_T Vb when not ``body``; rows (ω, v)."""
+    # E = T⁻¹ T_d = [Rᵀ R_d, Rᵀ (p_d − p)].
+    e = np.empty((3, 3))
+    d = np.empty(3)
+    for r in range(3):
+        for c in range(3):
+            e[r, c] = T[0, r] * target[0, c] + T[1, r] * target[1, c] + T[2, r] * target[2, c]
+        d[r] = (
+            T[0, r] * (target[0, 3] - T[0, 3])
+            + T[1, r] * (target[1, 3] - T[1, 3])
+            + T[2, r] * (target[2, 3] - T[2, 3])
+        )
+    wx, wy, wz = _log_rotation(e)
+    theta = math.sqrt(wx * wx + wy * wy + wz * wz)
+    # G⁻¹ = I − ½[φ] + D[φ]², D = (1 − (θ/2)cot(θ/2))/θ² → 1/12 + θ²/720 + θ⁴/30240 near 0.
+    if theta < _SMALL_ANGLE_CUBIC:
+        t2 = theta * theta
+        k = 1.0 / 12.0 + t2 / 720.0 + t2 * t2 / 30240.0
+    else:
+        half = 0.5 * theta
+        k = (1.0 - half * math.cos(half) / math.sin(half)) / (theta * theta)
+    # [φ] d = φ × d and [φ]² d = φ × (φ × d).
+    cx = wy * d[2] - wz * d[1]
+    cy = wz * d[0] - wx * d[2]
+    cz = wx * d[1] - wy * d[0]
+    ccx = wy * cz - wz * cy
+    ccy = wz * cx - wx * cz
+    ccz = wx * cy - wy * cx
+    vx = d[0] - 0.5 * cx + k * ccx
+    vy = d[1] - 0.5 * cy + k * ccy
+    vz = d[2] - 0.5 * cz + k * ccz
+    if body:
+        out[0], out[1], out[2], out[3], out[4], out[5] = wx, wy, wz, vx, vy, vz
+        return
+    # Ad_T (ω, v) = (R ω, p × (R ω) + R v).
+    px, py, pz = T[0, 3], T[1, 3], T[2, 3]
+    rw = np.empty(3)
+    rv = np.empty(3)
+    for r in range(3):
+        rw[r] = T[r, 0] * wx + T[r, 1] * wy + T[r, 2] * wz
+        rv[r] = T[r, 0] * vx + T[r, 1] * vy + T[r, 2] * vz
+    out[0], out[1], out[2] = rw[0], rw[1], rw[2]
+    out[3] = py * rw[2] - pz * rw[1] + rv[0]
+    out[4] = pz * rw[0] - px * rw[2] + rv[1]
+    out[5] = px * rw[1] - py * rw[0] + rv[2]
+
+
+@jit
+def newton_raphson(
+    frames: Floats,
+    revolute: Bools,
+    pitch: Floats,
+    mimic: Floats,
+    params: Floats,
+    target: Floats,
+    q0: Floats,
+    body: bool,
+    eps_omega: float,
+    eps_v: float,
+    max_iterations: int,
+    record: bool,
+    qs: Floats,
+    poses: Floats,
+    twists: Floats,
+) -> tuple[int, bool]:
+    """Run the iteration from ``q0``; iterate i is written to row i (row 0 when not ``record``).
+
+    Args:
+        frames: ``(k + 2, 4, 4)`` G₁, the tool frame, K₁…Kₖ of the tip model.
+        revolute: ``(k,)`` True for revolute joints.
+        pitch: ``(k,)`` screw pitches [m/rad].
+        mimic: ``(k, n + 1)`` the map [A | b] from the variables to the moving joints.
+        params: ``(P_SIZE,)`` of :mod:`robokin._kernels._lm` (only ``P_MIMIC`` is read).
+        target: ``(4, 4)`` T_sd.
+        q0: ``(n,)`` θ⁰ [rad or m].
+        body: Body form (else space form).
+        eps_omega: εω [rad].
+        eps_v: εv [m].
+        max_iterations: Maximum number of updates.
+        record: Keep every iterate (``qs``, ``poses``, ``twists`` then have max_iterations + 1
+            rows), else only the last one (one row).
+        qs: ``(rows, n)`` θⁱ (written).
+        poses: ``(rows, 4, 4)`` T_sb(θⁱ) (written).
+        twists: ``(rows, 6)`` the error twists (written).
+
+    Returns:
+        ``(i, converged)``: the number of updates performed and whether the test was met.
+    """
+    n = q0.shape[0]
+    k = revolute.shape[0]
+    qi = np.empty(k)
+    raw = np.empty((4, 4))
+    js_raw = np.empty((6, k))
+    jac = np.empty((6, n))
+    q = q0.copy()
+    i = 0
+    while True:
+        row = i if record else 0
+        T = poses[row]
+        _pose_jacobian(frames, revolute, pitch, mimic, params, q, qi, raw, T, js_raw, jac)
+        twist = twists[row]
+        _error_twist(T, target, body, twist)
+        qs[row] = q
+        w_norm = math.sqrt(twist[0] * twist[0] + twist[1] * twist[1] + twist[2] * twist[2])
+        v_norm = math.sqrt(twist[3] * twist[3] + twist[4] * twist[4] + twist[5] * twist[5])
+        converged = w_norm <= eps_omega and v_norm <= eps_v
+        if converged or i >= max_iterations:
+            return i, converged
+        if body:
+            space_to_body(T, jac)
+        step = np.linalg.pinv(jac) @ np.ascontiguousarray(twist)
+        for c in range(n):
+            q[c] = q[c] + step[c]
+        i += 1
