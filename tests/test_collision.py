@@ -229,8 +229,11 @@ def test_missing_collision_library_names_the_extra(monkeypatch: pytest.MonkeyPat
     try:
         with pytest.raises(ImportError, match=r"robokin\[collision\]") as info:
             importlib.import_module("robokin.collision")
-        assert isinstance(info.value, rk.RobokinError)
-        assert type(info.value).__name__ == CollisionDependencyError.__name__
+        error = info.value
+        assert isinstance(error, rk.RobokinError)
+        assert isinstance(error, rk.MissingDependencyError)
+        assert type(error).__name__ == CollisionDependencyError.__name__
+        assert (error.package, error.extra) == ("coal", "collision")
     finally:
         for key in [k for k in sys.modules if k.startswith("robokin.collision")]:
             del sys.modules[key]

@@ -2,25 +2,25 @@
 
 from __future__ import annotations
 
-from ..errors import InputError, RobokinError, RobokinWarning
+from ..errors import InputError, MissingDependencyError, RobokinWarning
 
 __all__ = ["CollisionDependencyError", "CollisionWarning", "SRDFError"]
 
 
-class CollisionDependencyError(RobokinError, ImportError):
+class CollisionDependencyError(MissingDependencyError):
     """The collision library robokin uses (coal) is not installed.
 
+    A :class:`robokin.MissingDependencyError` (the one class of every missing extra) whose
+    message names the extra: ``pip install "robokin[collision]"``.
+
     Attributes:
+        package: The missing distribution (``"coal"``).
         extra: The pip extra that installs it (``"collision"``).
+        feature: ``"robokin.collision (collision checking)"``.
     """
 
-    def __init__(self, missing: str, extra: str = "collision") -> None:
-        self.extra = extra
-        super().__init__(
-            f"robokin.collision needs the collision library {missing!r}, which is not installed; "
-            f"install it with: pip install 'robokin[{extra}]' (or: pip install coal)",
-            name=missing,
-        )
+    def __init__(self, missing: str = "coal", extra: str = "collision") -> None:
+        super().__init__(missing, extra, "robokin.collision (collision checking)")
 
 
 class SRDFError(InputError):
