@@ -549,10 +549,13 @@ def test_box_separation_known_answers() -> None:
     from robokin._kernels._collision import _box_separation
 
     def gap(center_b: tuple[float, float, float], axes_b: np.ndarray, enough: float = np.inf) -> float:
-        centers = np.array([(0.0, 0.0, 0.0), center_b])
-        axes = np.stack((np.eye(3), axes_b))
-        bounds = np.full((2, 4), 0.5)
-        return float(_box_separation(centers, axes, bounds, 0, 1, enough))
+        # Two pieces: their boxes are rows 2 and 3 of the placements; half extents 0.5.
+        placed = np.zeros((4, 4, 3))
+        placed[2, :3], placed[3, :3] = np.eye(3), axes_b
+        placed[3, 3] = center_b
+        local = np.zeros((2, 2, 4, 4))
+        local[:, 1, 3, :3] = 0.5
+        return float(_box_separation(placed, local, 0, 1, enough))
 
     assert gap((2.0, 0.0, 0.0), np.eye(3)) == pytest.approx(1.0)
     # Box b turned 45° about z: its corner reaches x = 2 − √2/2, so the gap is 1.5 − √2/2.
@@ -586,7 +589,7 @@ def test_box_separation_known_answers() -> None:
 
 def _broad(checker: CollisionChecker, q: np.ndarray, full: bool) -> tuple[np.ndarray, list[int]]:
     """The kernel's lower bounds ``(P,)`` and candidate pairs of one configuration."""
-    _, _, lower, order, count = checker._broad_one(np.asarray(q, dtype=float), full)
+    _, lower, order, count = checker._broad_one(np.asarray(q, dtype=float), full)
     return lower.copy(), order[:count].tolist()
 
 
@@ -641,7 +644,7 @@ from robokin.collision import CollisionChecker
 
 checker = CollisionChecker(planar_arm(), obstacles=[BLOCK], padding=0.01)
 q = np.random.default_rng(5).uniform(-np.pi, np.pi, (40, 3))
-single = [checker._broad_one(x, True)[2].tolist() for x in q]
+single = [checker._broad_one(x, True)[1].tolist() for x in q]
 distance = checker.min_distance(q)
 json.dump(
     {

@@ -40,43 +40,43 @@ _PARALLEL = 1e-6
 
 
 @jit
-def _box_separation(
-    center: FloatArray, axes: FloatArray, bounds: FloatArray, a: int, b: int, enough: float
-) -> float:
+def _box_separation(placed: FloatArray, local: FloatArray, a: int, b: int, enough: float) -> float:
     """Largest separating-axis gap [m] of the boxes of pieces a and b (≤ 0 if they overlap).
 
     Args:
-        center: ``(G, 3)`` box centres in the base frame [m].
-        axes: ``(G, 3, 3)`` box axes in the base frame, as columns.
-        bounds: ``(G, 4)`` half extents ``(3,)`` [m] (then the sphere radius, unused here).
+        placed: ``(2G, 4, 3)`` placements (see :func:`broad_phase`); box g is at row G + g.
+        local: ``(G, 2, 4, 4)`` piece constants; ``local[g, 1, 3, :3]`` are box g's half extents.
         a: Index of the first piece.
         b: Index of the second piece.
         enough: Stop at the first axis whose gap exceeds this [m] (``inf``: try all 15); the
             value returned is then a smaller lower bound, still above ``enough``.
     """
-    t0 = center[b, 0] - center[a, 0]
-    t1 = center[b, 1] - center[a, 1]
-    t2 = center[b, 2] - center[a, 2]
+    count = local.shape[0]
+    ia = count + a
+    ib = count + b
+    t0 = placed[ib, 3, 0] - placed[ia, 3, 0]
+    t1 = placed[ib, 3, 1] - placed[ia, 3, 1]
+    t2 = placed[ib, 3, 2] - placed[ia, 3, 2]
     best = -math.inf
     for k in range(15):
         if k < 3:
-            x, y, z = axes[a, 0, k], axes[a, 1, k], axes[a, 2, k]
+            x, y, z = placed[ia, 0, k], placed[ia, 1, k], placed[ia, 2, k]
         elif k < 6:
-            x, y, z = axes[b, 0, k - 3], axes[b, 1, k - 3], axes[b, 2, k - 3]
+            x, y, z = placed[ib, 0, k - 3], placed[ib, 1, k - 3], placed[ib, 2, k - 3]
         else:
             i = (k - 6) // 3
             j = (k - 6) % 3
-            x = axes[a, 1, i] * axes[b, 2, j] - axes[a, 2, i] * axes[b, 1, j]
-            y = axes[a, 2, i] * axes[b, 0, j] - axes[a, 0, i] * axes[b, 2, j]
-            z = axes[a, 0, i] * axes[b, 1, j] - axes[a, 1, i] * axes[b, 0, j]
+            x = placed[ia, 1, i] * placed[ib, 2, j] - placed[ia, 2, i] * placed[ib, 1, j]
+            y = placed[ia, 2, i] * placed[ib, 0, j] - placed[ia, 0, i] * placed[ib, 2, j]
+            z = placed[ia, 0, i] * placed[ib, 1, j] - placed[ia, 1, i] * placed[ib, 0, j]
             norm = math.sqrt(x * x + y * y + z * z)
             if norm < _PARALLEL:
                 continue
             x, y, z = x / norm, y / norm, z / norm
         gap = abs(t0 * x + t1 * y + t2 * z)
         for c in range(3):
-            gap -= bounds[a, c] * abs(axes[a, 0, c] * x + axes[a, 1, c] * y + axes[a, 2, c] * z)
-            gap -= bounds[b, c] * abs(axes[b, 0, c] * x + axes[b, 1, c] * y + axes[b, 2, c] * z)
+            gap -= local[a, 1, 3, c] * abs(placed[ia, 0, c] * x + placed[ia, 1, c] * y + placed[ia, 2, c] * z)
+            gap -= local[b, 1, 3, c] * abs(placed[ib, 0, c] * x + placed[ib, 1, c] * y + placed[ib, 2, c] * z)
         if gap > best:
             best = gap
             if best > enough:
@@ -86,20 +86,21 @@ def _box_separation(
 
 @jit
 def _compose(
-    frames: FloatArray, f: int, local: FloatArray, g: int, s: int, rot: FloatArray, pos: FloatArray
+    frames: FloatArray, f: int, local: FloatArray, g: int, s: int, placed: FloatArray, h: int
 ) -> None:
-    """``rot[g], pos[g]`` ← rotation and translation of ``frames[f] @ local[g, s]`` (rigid).
+    """``placed[h]`` ← rotation (rows 0–2) and translation (row 3) of ``frames[f] @ local[g, s]``.
 
-    Indices rather than sub-array views: views cost more than this arithmetic in compiled code.
+    Only the first three rows of ``local[g, s]`` are read (rigid transforms). Indices rather than
+    sub-array views: views cost more than this arithmetic in compiled code.
     """
     for i in range(3):
         for j in range(3):
-            rot[g, i, j] = (
+            placed[h, i, j] = (
                 frames[f, i, 0] * local[g, s, 0, j]
                 + frames[f, i, 1] * local[g, s, 1, j]
                 + frames[f, i, 2] * local[g, s, 2, j]
             )
-        pos[g, i] = (
+        placed[h, 3, i] = (
             frames[f, i, 0] * local[g, s, 0, 3]
             + frames[f, i, 1] * local[g, s, 1, 3]
             + frames[f, i, 2] * local[g, s, 2, 3]
@@ -112,12 +113,10 @@ def broad_phase(
     frames: FloatArray,
     parent: IntArray,
     local: FloatArray,
-    bounds: FloatArray,
     pairs: IntArray,
     padding: float,
     full: bool,
-    rot: FloatArray,
-    pos: FloatArray,
+    placed: FloatArray,
     lower: FloatArray,
     order: IntArray,
 ) -> int:
@@ -126,20 +125,21 @@ def broad_phase(
     Args:
         frames: ``(F, 4, 4)`` parent frames in the base frame (link frames of one configuration).
         parent: ``(G,)`` index of each piece's parent in ``frames``; −1 for pieces fixed in the
-            base frame (obstacles), whose ``rot``/``pos`` are left untouched (set once by the
+            base frame (obstacles), whose placement rows are left untouched (set once by the
             caller).
-        local: ``(G, 2, 4, 4)`` per piece: ``T_parent_piece`` (the shape's pose) and
-            ``T_parent_box`` (its bounding box's centre and axes), both constant.
-        bounds: ``(G, 4)`` per piece: box half extents ``(3,)`` and bounding-sphere radius [m]
-            (the sphere is centred on the box centre).
+        local: ``(G, 2, 4, 4)`` per piece, constant: ``T_parent_piece`` (the shape's pose) and
+            ``T_parent_box`` (its bounding box's centre and axes), whose last row (0 0 0 1 in a
+            transform) holds instead the box half extents ``(3,)`` and the radius of the
+            bounding sphere, centred on the box [m].
         pairs: ``(P, 2)`` piece indices of the pairs to bound.
         padding: Pairs whose lower bound is ≤ this [m] are the candidates.
         full: True: the tightest bound of every pair, and every pair ranked (for distance
             queries). False: bounds of pairs beyond ``padding`` stop at the first bound that
             exceeds it, and only the candidates are ranked (for yes/no queries). The candidates,
             their bounds and their order are the same either way.
-        rot: ``(G, 3, 3)`` out: rotation of each piece in the base frame.
-        pos: ``(G, 3)`` out: position of each piece in the base frame [m].
+        placed: ``(2G, 4, 3)`` out: row g < G the placement of piece g in the base frame,
+            rotation in rows 0–2 and position [m] in row 3 (coal's ``setTransform(placed[g, :3],
+            placed[g, 3])``); rows G + g that of its bounding box (scratch).
         lower: ``(P,)`` out: lower bound of each pair's distance [m] (see the module docstring).
         order: ``(P,)`` out: the candidates by increasing lower bound (ties by pair index), then
             (if ``full``) the other pairs likewise.
@@ -148,28 +148,27 @@ def broad_phase(
         ``count``: the number of candidates, pairs whose lower bound is ≤ ``padding``.
     """
     count = parent.shape[0]
-    box_rot = np.empty((count, 3, 3))
-    box_pos = np.empty((count, 3))
     for g in range(count):
         f = parent[g]
         if f < 0:
-            box_rot[g] = local[g, 1, :3, :3]
-            box_pos[g] = local[g, 1, :3, 3]
+            for i in range(3):
+                for j in range(3):
+                    placed[count + g, i, j] = local[g, 1, i, j]
+                placed[count + g, 3, i] = local[g, 1, i, 3]
         else:
-            _compose(frames, f, local, g, 0, rot, pos)
-            _compose(frames, f, local, g, 1, box_rot, box_pos)
+            _compose(frames, f, local, g, 0, placed, g)
+            _compose(frames, f, local, g, 1, placed, count + g)
     enough = math.inf if full else padding + CULL_TOLERANCE
     found = 0
     for p in range(pairs.shape[0]):
         a = pairs[p, 0]
         b = pairs[p, 1]
-        dx = box_pos[a, 0] - box_pos[b, 0]
-        dy = box_pos[a, 1] - box_pos[b, 1]
-        dz = box_pos[a, 2] - box_pos[b, 2]
-        bound = math.sqrt(dx * dx + dy * dy + dz * dz) - bounds[a, 3] - bounds[b, 3]
+        dx = placed[count + a, 3, 0] - placed[count + b, 3, 0]
+        dy = placed[count + a, 3, 1] - placed[count + b, 3, 1]
+        dz = placed[count + a, 3, 2] - placed[count + b, 3, 2]
+        bound = math.sqrt(dx * dx + dy * dy + dz * dz) - local[a, 1, 3, 3] - local[b, 1, 3, 3]
         if bound <= enough:
-            box = _box_separation(box_pos, box_rot, bounds, a, b, enough)
-            bound = max(bound, box)
+            bound = max(bound, _box_separation(placed, local, a, b, enough))
         lower[p] = bound - CULL_TOLERANCE
         if lower[p] <= padding:
             # Insertion into the ranked candidates (few, and nearly sorted in practice).
@@ -197,22 +196,18 @@ def broad_phase_batch(
     frames: FloatArray,
     parent: IntArray,
     local: FloatArray,
-    bounds: FloatArray,
     pairs: IntArray,
     padding: float,
     full: bool,
-    rot: FloatArray,
-    pos: FloatArray,
+    placed: FloatArray,
     lower: FloatArray,
     order: IntArray,
     found: IntArray,
 ) -> None:
     """:func:`broad_phase` of N configurations: ``frames`` ``(N, F, 4, 4)``; outputs with a leading N.
 
-    ``rot`` ``(N, G, 3, 3)`` and ``pos`` ``(N, G, 3)`` must hold the fixed pieces' placements in
-    every row; ``found`` ``(N,)`` receives each configuration's candidate count.
+    ``placed`` ``(N, 2G, 4, 3)`` must hold the fixed pieces' placements in every row; ``found``
+    ``(N,)`` receives each configuration's candidate count.
     """
     for i in range(frames.shape[0]):
-        found[i] = broad_phase(
-            frames[i], parent, local, bounds, pairs, padding, full, rot[i], pos[i], lower[i], order[i]
-        )
+        found[i] = broad_phase(frames[i], parent, local, pairs, padding, full, placed[i], lower[i], order[i])

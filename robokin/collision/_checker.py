@@ -291,7 +291,6 @@ class CollisionChecker:
         self._pi, self._pj, self._owner_pair = pi, pj, owner_pair
         self._piece_pairs = np.array([pi, pj], dtype=np.intp).T.reshape(-1, 2).copy()
         count = len(pieces)
-        self._bounds = np.array([[*p.half, p.radius] for p in pieces], dtype=np.float64).reshape(-1, 4)
         # Each piece hangs from its link's frame (chain.link_frames) by constant poses; pieces of
         # obstacles (parent −1) are fixed in the base frame.
         self._parent = np.array([p.frame for p in pieces], dtype=np.intp)
@@ -299,24 +298,23 @@ class CollisionChecker:
         for g, piece in enumerate(pieces):
             local[g, 0] = piece.T_owner_piece
             local[g, 1] = piece.T_owner_box
+            local[g, 1, 3] = (*piece.half, piece.radius)  # the kernel's bounds row
         self._local = local
         self._uses_frames = bool((self._parent >= 0).any())
         self._single_shape = (self._chain.dof,)
         # Pieces fixed in the base frame (obstacles) are placed once, here.
         static = np.flatnonzero(self._parent < 0)
         self._static = frozenset(int(g) for g in static)
-        self._static_rot = np.zeros((count, 3, 3))
-        self._static_pos = np.zeros((count, 3))
-        self._static_rot[static] = local[static, 0, :3, :3]
-        self._static_pos[static] = local[static, 0, :3, 3]
+        self._static_placed = np.zeros((2 * count, 4, 3))
+        self._static_placed[static, :3] = local[static, 0, :3, :3]
+        self._static_placed[static, 3] = local[static, 0, :3, 3]
         # Buffers of the single-configuration path (a checker is not thread-safe).
-        self._rot = self._static_rot.copy()
-        self._pos = self._static_pos.copy()
+        self._placed = self._static_placed.copy()
         self._lower = np.empty(len(pi))
         self._order = np.empty(len(pi), dtype=np.intp)
         # Arguments of the broad-phase kernel around ``full``, bound once (the hot path's calls).
-        self._constants = (self._parent, self._local, self._bounds, self._piece_pairs, self._padding)
-        self._buffers = (self._rot, self._pos, self._lower, self._order)
+        self._constants = (self._parent, self._local, self._piece_pairs, self._padding)
+        self._buffers = (self._placed, self._lower, self._order)
         self._link_frames = self._chain.link_frames
         self._tf = [_transform(p.T_owner_piece) for p in pieces]
         self._collide = [
@@ -391,58 +389,43 @@ class CollisionChecker:
         require_finite(arr, "q")
         return arr, single
 
-    def _broad_one(self, q: FloatArray, full: bool) -> tuple[FloatArray, FloatArray, FloatArray, Any, int]:
-        """Placements ``rot (G, 3, 3)``, ``pos (G, 3)``, lower bounds ``(P,)``, pair order, count.
+    def _broad_one(self, q: FloatArray, full: bool) -> tuple[FloatArray, FloatArray, Any, int]:
+        """Placements ``(2G, 4, 3)``, lower bounds ``(P,)``, pair order ``(P,)`` and candidate count.
 
         ``q`` is one validated configuration; see :func:`robokin._kernels._collision.broad_phase`
         for ``full``. The arrays are the checker's own buffers, overwritten by the next call.
         """
         frames = self._link_frames(q) if self._uses_frames else np.zeros((1, 4, 4))
         count = self._broad_phase(frames, *self._constants, full, *self._buffers)
-        return self._rot, self._pos, self._lower, self._order, int(count)
+        return self._placed, self._lower, self._order, int(count)
 
     def _broad_many(
         self, qb: FloatArray, full: bool
-    ) -> tuple[FloatArray, FloatArray, FloatArray, NDArray[np.intp], NDArray[np.intp]]:
+    ) -> tuple[FloatArray, FloatArray, NDArray[np.intp], NDArray[np.intp]]:
         """:meth:`_broad_one` of ``(N, n)`` configurations, with a leading N on every output."""
         count, pairs = qb.shape[0], len(self._pi)
         frames = self._chain.link_frames(qb) if self._uses_frames else np.zeros((count, 1, 4, 4))
-        rot = np.empty((count, *self._static_rot.shape))
-        pos = np.empty((count, *self._static_pos.shape))
-        rot[:] = self._static_rot
-        pos[:] = self._static_pos
+        placed = np.empty((count, *self._static_placed.shape))
+        placed[:] = self._static_placed
         lower = np.empty((count, pairs))
         order = np.empty((count, pairs), dtype=np.intp)
         found = np.zeros(count, dtype=np.intp)
-        self._broad_phase_batch(
-            frames,
-            self._parent,
-            self._local,
-            self._bounds,
-            self._piece_pairs,
-            self._padding,
-            full,
-            rot,
-            pos,
-            lower,
-            order,
-            found,
-        )
-        return rot, pos, lower, order, found
+        self._broad_phase_batch(frames, *self._constants, full, placed, lower, order, found)
+        return placed, lower, order, found
 
-    def _place(self, rot: FloatArray, pos: FloatArray, fresh: set[int], g: int) -> Any:
-        """Piece ``g``'s coal transform, updated from ``rot``/``pos`` once per configuration.
+    def _place(self, placed: FloatArray, fresh: set[int], g: int) -> Any:
+        """Piece ``g``'s coal transform, updated from ``placed`` once per configuration.
 
         Each piece owns one ``Transform3s`` that is overwritten in place (cheaper than building
         one per query); ``fresh`` holds the pieces already placed for this configuration.
         """
         t = self._tf[g]
         if g not in fresh:
-            t.setTransform(rot[g], pos[g])
+            t.setTransform(placed[g, :3], placed[g, 3])
             fresh.add(g)
         return t
 
-    def _colliding(self, rot: FloatArray, pos: FloatArray, candidates: list[int], first: bool) -> list[int]:
+    def _colliding(self, placed: FloatArray, candidates: list[int], first: bool) -> list[int]:
         """Indices of the colliding owner pairs among ``candidates`` (only the first if ``first``)."""
         found: list[int] = []
         fresh = set(self._static)
@@ -457,10 +440,10 @@ class CollisionChecker:
             a, b = pi[p], pj[p]
             # Each piece's transform is written once per configuration (see _place).
             if a not in fresh:
-                tf[a].setTransform(rot[a], pos[a])
+                tf[a].setTransform(placed[a, :3], placed[a, 3])
                 fresh.add(a)
             if b not in fresh:
-                tf[b].setTransform(rot[b], pos[b])
+                tf[b].setTransform(placed[b, :3], placed[b, 3])
                 fresh.add(b)
             result.clear()
             collide[p](tf[a], tf[b], request, result)
@@ -472,7 +455,7 @@ class CollisionChecker:
         return found
 
     def _closest(
-        self, rot: FloatArray, pos: FloatArray, lower: FloatArray, order: Any, upper_bound: float
+        self, placed: FloatArray, lower: FloatArray, order: Any, upper_bound: float
     ) -> tuple[float, int, FloatArray, FloatArray]:
         """Signed distance, piece pair and closest points of the closest pair of one configuration."""
         fresh = set(self._static)
@@ -485,8 +468,8 @@ class CollisionChecker:
                 break
             result = coal.CollisionResult()
             self._collide[p](
-                self._place(rot, pos, fresh, pi[p]),
-                self._place(rot, pos, fresh, pj[p]),
+                self._place(placed, fresh, pi[p]),
+                self._place(placed, fresh, pj[p]),
                 self._contact_request,
                 result,
             )
@@ -502,8 +485,8 @@ class CollisionChecker:
                 break
             result = coal.DistanceResult()
             self._distance[p](
-                self._place(rot, pos, fresh, pi[p]),
-                self._place(rot, pos, fresh, pj[p]),
+                self._place(placed, fresh, pi[p]),
+                self._place(placed, fresh, pj[p]),
                 self._distance_request,
                 result,
             )
@@ -538,16 +521,16 @@ class CollisionChecker:
             count = self._broad_phase(self._link_frames(q), *self._constants, False, *self._buffers)
             if not count:
                 return False
-            return bool(self._colliding(self._rot, self._pos, self._order[:count].tolist(), True))
+            return bool(self._colliding(self._placed, self._order[:count].tolist(), True))
         qb, single = self._configs(q)
         if single:
-            rot, pos, _, order, count = self._broad_one(qb[0], False)
-            return bool(count) and bool(self._colliding(rot, pos, order[:count].tolist(), True))
-        rots, poss, _, orders, found = self._broad_many(qb, False)
+            placed, _, order, count = self._broad_one(qb[0], False)
+            return bool(count) and bool(self._colliding(placed, order[:count].tolist(), True))
+        placements, _, orders, found = self._broad_many(qb, False)
         out = np.zeros(qb.shape[0], dtype=bool)
         for i in np.flatnonzero(found).tolist():
             candidates = orders[i, : found[i]].tolist()
-            out[i] = bool(self._colliding(rots[i], poss[i], candidates, True))
+            out[i] = bool(self._colliding(placements[i], candidates, True))
         return out
 
     def colliding_pairs(self, q: ArrayLike) -> Any:
@@ -562,14 +545,14 @@ class CollisionChecker:
         """
         qb, single = self._configs(q)
         if single:
-            rot, pos, _, order, count = self._broad_one(qb[0], False)
-            found = sorted(self._colliding(rot, pos, order[:count].tolist(), False))
+            placed, _, order, count = self._broad_one(qb[0], False)
+            found = sorted(self._colliding(placed, order[:count].tolist(), False))
             return tuple(self._pairs[k] for k in found)
-        rots, poss, _, orders, counts = self._broad_many(qb, False)
+        placements, _, orders, counts = self._broad_many(qb, False)
         out = []
         for i in range(qb.shape[0]):
             candidates = orders[i, : counts[i]].tolist()
-            found = sorted(self._colliding(rots[i], poss[i], candidates, False))
+            found = sorted(self._colliding(placements[i], candidates, False))
             out.append(tuple(self._pairs[k] for k in found))
         return tuple(out)
 
@@ -591,19 +574,19 @@ class CollisionChecker:
         if not (isinstance(upper_bound, (int, float)) and upper_bound > 0):
             raise InputError(f"upper_bound must be a positive number [m]; got {upper_bound!r}")
         if single:
-            rot, pos, lower, order, _ = self._broad_one(qb[0], True)
-            d, p, pa, pb = self._closest(rot, pos, lower, order, float(upper_bound))
+            placed, lower, order, _ = self._broad_one(qb[0], True)
+            d, p, pa, pb = self._closest(placed, lower, order, float(upper_bound))
             if p < 0:
                 return Distance(math.inf, None, _NO_POINT, _NO_POINT)
             return Distance(float(d), self._owner_names(p), pa, pb)
-        rots, poss, lowers, orders, _ = self._broad_many(qb, True)
+        placements, lowers, orders, _ = self._broad_many(qb, True)
         count = qb.shape[0]
         distance = np.full(count, np.inf)
         points_a = np.full((count, 3), np.nan)
         points_b = np.full((count, 3), np.nan)
         pairs: list[tuple[str, str] | None] = [None] * count
         for i in range(count):
-            d, p, pa, pb = self._closest(rots[i], poss[i], lowers[i], orders[i], float(upper_bound))
+            d, p, pa, pb = self._closest(placements[i], lowers[i], orders[i], float(upper_bound))
             if p >= 0:
                 distance[i], points_a[i], points_b[i] = d, pa, pb
                 pairs[i] = self._owner_names(p)
