@@ -1,4 +1,7 @@
-"""FK and Jacobian latency (single call) and throughput (batched), MR UR5 and WAM models.
+"""FK, Jacobian and link-frame latency (single call) and throughput (batched), MR UR5 and WAM models.
+
+Every call is one compiled kernel call (``robokin._kernels._poe``); the kernels are compiled (or
+loaded from numba's cache) by the warm-up call before timing, so the figures are steady-state.
 
 Run: ``python benchmarks/bench_core.py`` (or ``python benchmarks/run.py`` for every benchmark).
 Figures are medians of repeated runs; the machine is shared, so compare ratios, not absolutes.
@@ -19,6 +22,7 @@ TARGETS = {
     "jacobian body": (10.0, 1.0),
     "jacobian world": (10.0, 1.0),
     "manipulability": (40.0, 4.0),
+    "link_frames": (10.0, 1.0),
 }
 
 
@@ -51,6 +55,10 @@ def main(argv: list[str] | None = None) -> None:
             "manipulability": (
                 lambda q=q, c=chain: c.manipulability(q),
                 lambda qb=qb, c=chain: c.manipulability(qb),
+            ),
+            "link_frames": (
+                lambda q=q, c=chain: c.link_frames(q),
+                lambda qb=qb, c=chain: c.link_frames(qb),
             ),
         }
         for op, (single, batched) in calls.items():

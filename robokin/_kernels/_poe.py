@@ -76,7 +76,7 @@ WORLD = 2
 
 @jit
 def _start(first: Floats, t: Floats) -> None:
-    """Set ``t`` to G₁ (the running product R₀)."""
+    """Copy the ``(4, 4)`` ``first`` (G₁, the running product R₀, or another frame) into ``t``."""
     for i in range(4):
         for j in range(4):
             t[i, j] = first[i, j]
@@ -150,6 +150,19 @@ def _times(a: Floats, b: Floats, out: Floats) -> None:
 
 
 @jit
+def _times_in_place(t: Floats, b: Floats) -> None:
+    """Replace the rigid ``(4, 4)`` ``t`` by t · b (row by row: a row of the product needs only its own)."""
+    for i in range(3):
+        x = t[i, 0]
+        y = t[i, 1]
+        z = t[i, 2]
+        o = t[i, 3]
+        for j in range(4):
+            t[i, j] = x * b[0, j] + y * b[1, j] + z * b[2, j]
+        t[i, 3] += o
+
+
+@jit
 def tip_pose(first: Floats, steps: Floats, revolute: Bools, pitch: Floats, q: Floats, out: Floats) -> None:
     """Tip pose T(θ) = G₁ Z(θ₁)K₁ ⋯ Z(θₘ)Kₘ.
 
@@ -182,7 +195,7 @@ def running_frames(
     """
     _start(first, out[0])
     for k in range(out.shape[0] - 1):
-        out[k + 1] = out[k]
+        _start(out[k], out[k + 1])
         _advance(out[k + 1], steps[k], revolute[k], pitch[k], q[k])
 
 
@@ -233,11 +246,10 @@ def frame_pose(
             upto = m).
         out: ``(4, 4)`` receives ``T_base_frame``.
     """
-    t = np.empty((4, 4))
-    _start(first, t)
+    _start(first, out)
     for k in range(upto):
-        _advance(t, steps[k], revolute[k], pitch[k], q[k])
-    _times(t, local, out)
+        _advance(out, steps[k], revolute[k], pitch[k], q[k])
+    _times_in_place(out, local)
 
 
 @jit
@@ -263,11 +275,29 @@ def link_poses(
         locals_: ``(L, 4, 4)`` each frame's pose in its joint frame (see :func:`frame_pose`).
         out: ``(L, 4, 4)`` receives the poses ``T_base_frame``.
     """
-    m = q.shape[0]
-    running = np.empty((m + 1, 4, 4))
-    running_frames(first, steps, revolute, pitch, q, running)
-    for i in range(levels.shape[0]):
-        _times(running[levels[i]], locals_[i], out[i])
+    _link_poses(first, steps, revolute, pitch, q, levels, locals_, np.empty((4, 4)), out)
+
+
+@jit
+def _link_poses(
+    first: Floats,
+    steps: Floats,
+    revolute: Bools,
+    pitch: Floats,
+    q: Floats,
+    levels: Ints,
+    locals_: Floats,
+    t: Floats,
+    out: Floats,
+) -> None:
+    """:func:`link_poses` with the running product kept in the scratch ``t`` ``(4, 4)``."""
+    _start(first, t)
+    for k in range(q.shape[0] + 1):
+        for i in range(levels.shape[0]):
+            if levels[i] == k:
+                _times(t, locals_[i], out[i])
+        if k < q.shape[0]:
+            _advance(t, steps[k], revolute[k], pitch[k], q[k])
 
 
 @jit
@@ -353,15 +383,14 @@ def frame_and_jacobian(
         T_out: ``(4, 4)`` receives ``T_base_frame``.
         J_out: ``(6, m)`` receives the Jacobian, rows (ω, v).
     """
-    t = np.empty((4, 4))
-    _start(first, t)
+    _start(first, T_out)
     for k in range(upto):
-        _space_column(t, revolute[k], pitch[k], J_out, k)
-        _advance(t, steps[k], revolute[k], pitch[k], q[k])
+        _space_column(T_out, revolute[k], pitch[k], J_out, k)
+        _advance(T_out, steps[k], revolute[k], pitch[k], q[k])
     for k in range(upto, q.shape[0]):
         for i in range(6):
             J_out[i, k] = 0.0
-    _times(t, local, T_out)
+    _times_in_place(T_out, local)
     if form != SPACE:
         _to_body_or_world(T_out, J_out, form)
 
@@ -424,8 +453,9 @@ def link_poses_batch(
     out: Floats,
 ) -> None:
     """:func:`link_poses` of each row of ``q`` ``(N, m)`` into ``out`` ``(N, L, 4, 4)``."""
+    t = np.empty((4, 4))
     for n in range(q.shape[0]):
-        link_poses(first, steps, revolute, pitch, q[n], levels, locals_, out[n])
+        _link_poses(first, steps, revolute, pitch, q[n], levels, locals_, t, out[n])
 
 
 # ---------------------------------------------------------------------- packed constants
