@@ -893,9 +893,8 @@ class Chain:
             code = _FORM_CODE.get(frame)
             qi = None if code is None else self._single(q)
             if code is not None and qi is not None:
-                t = np.empty((4, 4))
                 jac = np.empty(self._jacobian_shape)
-                if not _tip_jacobians()[code](self._packed, qi, t, jac):
+                if not (_TIP_JACOBIANS or _tip_jacobians())[code](self._packed, qi, jac):
                     self._internal(q)  # raises the error that names the bad input
                 return jac if self._mimic_matrix is None else jac.dot(self._mimic_matrix)
         return self._pose_and_jacobian(q, frame, link)[1]
@@ -928,7 +927,7 @@ class Chain:
             t = np.empty((4, 4))
             jac = np.empty((6, m))
             if local is None:
-                finite = _tip_jacobians()[code](packed, qi, t, jac)
+                finite = kernels().packed_tip_jacobian(packed, qi, code, t, jac)
             else:
                 finite = kernels().packed_frame_jacobian(packed, qi, k, local, code, t, jac)
             if not finite:

@@ -509,21 +509,25 @@ def packed_tip_jacobian(packed: Floats, q: Floats, form: int, T_out: Floats, J_o
 
 
 @jit
-def packed_space_jacobian(packed: Floats, q: Floats, T_out: Floats, J_out: Floats) -> bool:
-    """:func:`packed_tip_jacobian` with ``form=SPACE`` (one argument fewer to pass per call)."""
-    return packed_tip_jacobian(packed, q, SPACE, T_out, J_out)
+def packed_space_jacobian(packed: Floats, q: Floats, J_out: Floats) -> bool:
+    """The tip's space Jacobian alone: :func:`packed_tip_jacobian` with ``form=SPACE``.
+
+    Two arguments fewer to pass per call than :func:`packed_tip_jacobian` (the pose is kept in a
+    scratch frame), for ``Chain.jacobian``.
+    """
+    return packed_tip_jacobian(packed, q, SPACE, np.empty((4, 4)), J_out)
 
 
 @jit
-def packed_body_jacobian(packed: Floats, q: Floats, T_out: Floats, J_out: Floats) -> bool:
-    """:func:`packed_tip_jacobian` with ``form=BODY``."""
-    return packed_tip_jacobian(packed, q, BODY, T_out, J_out)
+def packed_body_jacobian(packed: Floats, q: Floats, J_out: Floats) -> bool:
+    """The tip's body Jacobian alone (see :func:`packed_space_jacobian`)."""
+    return packed_tip_jacobian(packed, q, BODY, np.empty((4, 4)), J_out)
 
 
 @jit
-def packed_world_jacobian(packed: Floats, q: Floats, T_out: Floats, J_out: Floats) -> bool:
-    """:func:`packed_tip_jacobian` with ``form=WORLD``."""
-    return packed_tip_jacobian(packed, q, WORLD, T_out, J_out)
+def packed_world_jacobian(packed: Floats, q: Floats, J_out: Floats) -> bool:
+    """The tip's world-aligned Jacobian alone (see :func:`packed_space_jacobian`)."""
+    return packed_tip_jacobian(packed, q, WORLD, np.empty((4, 4)), J_out)
 
 
 @jit
