@@ -10,8 +10,12 @@ Without EAIK installed the robokin columns are still measured.
   the time per pose of one call on N poses (robokin ``solve_all_batch``; EAIK ``IK_batched``).
   The UR5 (``ur-type``, robokin's fastest closed form) is timed as a baseline of this machine.
 * Arms: a random 6R with a spherical wrist on general positioning axes (robokin
-  ``spherical-wrist``), the Panda with q7 locked (robokin ``free-joint`` → ``spherical-shoulder``;
-  EAIK ``fixed_axes=[(6, q7)]``).
+  ``spherical-wrist``), random 6R arms whose last / first two axes meet and no others (robokin
+  ``search-wrist-pair`` / ``search-shoulder-pair``, the 1-D search; EAIK where it accepts them),
+  the Panda with q7 locked (robokin ``free-joint`` → ``spherical-shoulder``; EAIK
+  ``fixed_axes=[(6, q7)]``). For the 1-D search the robust numerical solver's single solve (one
+  answer from a random seed, not every solution) is timed too, the question being whether the
+  search could serve ``solver="auto"``.
 * Completeness: for N random in-limit configurations q, the share of poses fk(q) whose
   solutions (at q's own free value for 7-DOF arms) include q to 1e-9 rad and to 1e-6 rad, and the
   largest pose error of any returned solution (measured with ``Chain.fk``).
@@ -29,6 +33,7 @@ from benchmarks._common import median_seconds, table
 from robokin.ik import get_solver
 from robokin.ik.analytic._families import SphericalWrist
 from robokin.ik.analytic._redundant import FreeJointSolver
+from robokin.ik.analytic._search import ShoulderPairSearch, WristPairSearch
 
 try:  # a peer, for the side-by-side columns only
     from eaik.IK_HP import HPRobot
@@ -45,6 +50,21 @@ def random_wrist_arm(rng: np.random.Generator) -> robokin.Chain:
         w /= np.linalg.norm(w)
         point = centre if j >= 3 else rng.normal(size=3) * 0.5
         rows.append(np.r_[w, -np.cross(w, point)])
+    home = np.eye(4)
+    home[:3, 3] = rng.normal(size=3)
+    return robokin.Chain.from_screws(np.array(rows), home)
+
+
+def random_pair_arm(rng: np.random.Generator, end: str) -> robokin.Chain:
+    """A 6R arm whose last (``end="wrist"``) or first two axes meet at one point; the rest general."""
+    point = rng.normal(size=3) * 0.3
+    rows = []
+    for j in range(6):
+        w = rng.normal(size=3)
+        w /= np.linalg.norm(w)
+        meets = j >= 4 if end == "wrist" else j < 2
+        on = point if meets else rng.normal(size=3) * 0.5
+        rows.append(np.r_[w, -np.cross(w, on)])
     home = np.eye(4)
     home[:3, 3] = rng.normal(size=3)
     return robokin.Chain.from_screws(np.array(rows), home)
@@ -98,11 +118,17 @@ def main() -> None:
     wrist = SphericalWrist.for_chain(arm)
     free = FreeJointSolver.for_chain(panda)
     ur = get_solver("ur-type").for_chain(ur5)
+    wrist_pair_arm, shoulder_pair_arm = random_pair_arm(rng, "wrist"), random_pair_arm(rng, "shoulder")
+    wrist_pair = WristPairSearch.for_chain(wrist_pair_arm)
+    shoulder_pair = ShoulderPairSearch.for_chain(shoulder_pair_arm)
 
     rows = []
+    robust_rows = []
     for name, chain, solver, q_free in (
         ("ur5 (baseline)", ur5, ur, None),
         ("random 6R, spherical wrist", arm, wrist, None),
+        ("random 6R, wrist pair (1-D search)", wrist_pair_arm, wrist_pair, None),
+        ("random 6R, shoulder pair (1-D search)", shoulder_pair_arm, shoulder_pair, None),
         ("panda, q7 fixed", panda, free, 6),
     ):
         lo, hi = np.maximum(chain.lower, -np.pi), np.minimum(chain.upper, np.pi)
@@ -117,17 +143,36 @@ def main() -> None:
                 lambda s=solver, t=T[0], x=v[0]: s.solve_all(t, free=x), number=20, repeat=repeat
             )
             many = median_seconds(lambda s=solver, t=T, x=v: s.solve_all_batch(t, x), number=1, repeat=repeat)
+        if "1-D search" in name:
+            robust = get_solver("robust").for_chain(chain)
+            seeds = rng.uniform(-np.pi, np.pi, (n_batch, chain.dof))
+            nearest = median_seconds(
+                lambda s=solver, t=T[0], x=seeds[0]: s.solve(t, x), number=20, repeat=repeat
+            )
+            numeric = median_seconds(
+                lambda s=robust, t=T[0], x=seeds[0]: s.solve(t, x), number=5, repeat=repeat
+            )
+            robust_rows.append(
+                (name, f"{nearest * 1e6:.0f}", f"{numeric * 1e6:.0f}", f"{nearest / numeric:.2f}")
+            )
         peer_one = peer_many = float("nan")
         if HPRobot is not None and name != "ur5 (baseline)":
             fixed = None if q_free is None else [(q_free, float(q[0, q_free]))]
-            model = eaik_model(chain, fixed)
-            target = eaik_target(chain, T)
-            peer_one = median_seconds(lambda m=model, t=target[0]: m.IK(t), number=20, repeat=repeat)
-            if q_free is None:
-                peer_many = (
-                    median_seconds(lambda m=model, t=list(target): m.IK_batched(t), number=1, repeat=repeat)
-                    / n_batch
-                )
+            try:
+                model = eaik_model(chain, fixed)
+                target = eaik_target(chain, T)
+                model.IK(target[0])
+            except RuntimeError:  # EAIK has no decomposition for this geometry
+                model = None
+            if model is not None:
+                peer_one = median_seconds(lambda m=model, t=target[0]: m.IK(t), number=20, repeat=repeat)
+                if q_free is None:
+                    peer_many = (
+                        median_seconds(
+                            lambda m=model, t=list(target): m.IK_batched(t), number=1, repeat=repeat
+                        )
+                        / n_batch
+                    )
         rows.append(
             (
                 name,
@@ -147,9 +192,22 @@ def main() -> None:
         )
     )
     print()
+    print(
+        table(
+            "The 1-D search as solve(T, q0) (nearest of every solution) vs the robust numerical solver "
+            "(one answer from a random seed) [µs] (medians)",
+            ("arm", "search solve", "robust solve", "ratio"),
+            robust_rows,
+        )
+    )
+    print()
 
     rows = []
-    arms = [("random 6R, spherical wrist", arm, wrist.solve_all_batch, None)]
+    arms = [
+        ("random 6R, spherical wrist", arm, wrist.solve_all_batch, None),
+        ("random 6R, wrist pair (1-D search)", wrist_pair_arm, wrist_pair.solve_all_batch, None),
+        ("random 6R, shoulder pair (1-D search)", shoulder_pair_arm, shoulder_pair.solve_all_batch, None),
+    ]
     for name in ("panda", "wam"):
         chain = robokin.robots.load(name)
         solver = FreeJointSolver.for_chain(chain)

@@ -85,3 +85,51 @@ def test_out_of_reach_has_no_solution_and_closed_form_arms_use_their_own_solver(
     screws[5, 3:] -= np.cross(screws[5, :3], 0.4 * _unit(np.cross(screws[5, :3], [1.0, 0.0, 0.0])))
     with pytest.raises(NotApplicable, match="do not meet"):
         WristPairSearch.for_chain(robokin.Chain.from_screws(screws, home))
+
+
+@pytest.mark.slow  # minutes of plain Python: run with -m slow
+def test_the_kernel_uncompiled_gives_the_compiled_answers():
+    """The kernel is the one source: run as plain Python (NUMBA_DISABLE_JIT=1) it agrees to 1e-12."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    screws, home, rng = pair_arm(5, "shoulder")
+    chain = robokin.Chain.from_screws(screws, home)
+    T = chain.fk(rng.uniform(-np.pi, np.pi, 6))
+    compiled = ShoulderPairSearch.for_chain(chain).solve_all_batch(T[None])
+    script = (
+        "import json, sys, numpy as np, robokin\n"
+        "from robokin.ik.analytic._search import ShoulderPairSearch\n"
+        "screws, home, T = (np.array(v) for v in json.loads(sys.stdin.read()))\n"
+        "b = ShoulderPairSearch.for_chain(robokin.Chain.from_screws(screws, home)).solve_all_batch(T[None])\n"
+        "print(json.dumps([np.nan_to_num(b.q[0], nan=99.0).tolist(), b.valid[0].tolist()]))\n"
+    )
+    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
+    out = subprocess.run(
+        [sys.executable, "-c", script],
+        input=json.dumps([screws.tolist(), home.tolist(), T.tolist()]),
+        capture_output=True,
+        text=True,
+        env=env,
+        check=True,
+        timeout=600,
+    )
+    q, valid = json.loads(out.stdout)
+    np.testing.assert_array_equal(valid, compiled.valid[0])
+    np.testing.assert_allclose(np.array(q)[valid], compiled.q[0][compiled.valid[0]], atol=1e-12)
+
+
+def test_labels_follow_the_searched_angle_and_every_solution_is_exact():
+    screws, home, rng = pair_arm(6, "wrist")
+    chain = robokin.Chain.from_screws(screws, home)
+    solver = WristPairSearch.for_chain(chain)
+    assert solver.branches[0] == ("search-1",)
+    q = rng.uniform(-np.pi, np.pi, (20, 6))
+    batch = solver.solve_all_batch(chain.fk(q))
+    for i in range(20):
+        rows = batch.q[i][batch.valid[i]]
+        assert batch.valid[i][: len(rows)].all()  # solutions fill the first slots
+        assert np.all(np.diff(rows[:, 3]) > 0)  # ordered by θ4, distinct
+        assert not batch.singular[i][batch.valid[i]].any()  # random poses are regular

@@ -149,6 +149,17 @@ def _rot(k: np.ndarray, t: float) -> np.ndarray:
 
 
 @jit
+def _rv(k: np.ndarray, t: float, v0: float, v1: float, v2: float) -> tuple[float, float, float]:
+    """R(k, θ) v (Rodrigues) for a vector given by its components."""
+    c, s = math.cos(t), math.sin(t)
+    kv = (k[0] * v0 + k[1] * v1 + k[2] * v2) * (1.0 - c)
+    x = k[1] * v2 - k[2] * v1
+    y = k[2] * v0 - k[0] * v2
+    z = k[0] * v1 - k[1] * v0
+    return c * v0 + s * x + kv * k[0], c * v1 + s * y + kv * k[1], c * v2 + s * z + kv * k[2]
+
+
+@jit
 def _circle(k: np.ndarray, v: np.ndarray, h: np.ndarray) -> tuple[float, float, float]:
     """h·R(k, θ) v = α + β cos θ + γ sin θ: ``(α, β, γ)``."""
     kv = k[0] * v[0] + k[1] * v[1] + k[2] * v[2]
@@ -162,10 +173,12 @@ def _circle(k: np.ndarray, v: np.ndarray, h: np.ndarray) -> tuple[float, float, 
 
 @jit
 def _sides(
-    k: np.ndarray, d: np.ndarray, v: np.ndarray, axis: np.ndarray, sign: float, row: float
-) -> np.ndarray:
-    """Rows (k₂ component, squared length / row) of d + R(k, sign·θ) v as [const, cos, sin]."""
-    out = np.empty((2, 3))
+    k: np.ndarray, d: np.ndarray, v: np.ndarray, axis: np.ndarray, sign: float, row: float, out: np.ndarray
+) -> None:
+    """``out (2, 3)``: the k₂ component and squared length / row of d + R(k, sign·θ) v.
+
+    Each row holds [const, cos, sin] coefficients.
+    """
     a, b, g = _circle(k, v, axis)
     ad, bd, gd = _circle(k, v, d)
     dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
@@ -176,91 +189,109 @@ def _sides(
     out[1, 0] = (dd + vv + 2.0 * ad) / row
     out[1, 1] = 2.0 * bd / row
     out[1, 2] = 2.0 * sign * gd / row
-    return out
+
+
+@jit
+def _quadratic(b: float, c: float, roots: np.ndarray, n: int) -> int:
+    """Append the real roots of y² + b y + c to ``roots[n:]``; returns the new count."""
+    disc = b * b - 4.0 * c
+    if disc < 0.0:
+        if disc > -1e-12 * (b * b + abs(c)):  # a double root lost to rounding: keep it
+            disc = 0.0
+        else:
+            return n
+    sq = math.sqrt(disc)
+    # The root away from cancellation first, the other by Vieta.
+    r1 = -0.5 * (b + sq) if b >= 0.0 else -0.5 * (b - sq)
+    roots[n] = r1
+    roots[n + 1] = c / r1 if r1 != 0.0 else 0.0
+    return n + 2
 
 
 @jit
 def _quartic(c4: float, c3: float, c2: float, c1: float, c0: float, roots: np.ndarray) -> int:
-    """Real roots of c4 t⁴ + … + c0 (c4 ≠ 0), Ferrari in complex arithmetic; returns their count."""
+    """Real roots of c4 t⁴ + … + c0 (c4 ≠ 0) by Ferrari's method in real arithmetic; their count.
+
+    The resolvent cubic 8m³ + 8p m² + (2p² − 8r) m − q² of the depressed quartic
+    y⁴ + p y² + q y + r is −q² ≤ 0 at m = 0, so it has a root m ≥ 0 (the largest), and
+    (y² + p/2 + m)² = 2m (y − q/(4m))² splits the quartic into two real quadratics.
+    """
     b, c, d, e = c3 / c4, c2 / c4, c1 / c4, c0 / c4
-    # Depressed quartic y⁴ + p y² + q y + r, t = y − b/4.
     p = c - 3.0 * b * b / 8.0
     q = d - b * c / 2.0 + b * b * b / 8.0
     r = e - b * d / 4.0 + b * b * c / 16.0 - 3.0 * b**4 / 256.0
-    # Resolvent cubic 8m³ + 8p m² + (2p² − 8r) m − q² = 0: m³ + p m² + (p²/4 − r) m − q²/8.
+    # m³ + A m² + B m + C with A = p, B = p²/4 − r, C = −q²/8: its largest real root.
     A, B, C = p, p * p / 4.0 - r, -q * q / 8.0
     Q = (A * A - 3.0 * B) / 9.0
-    Rc = (2.0 * A**3 - 9.0 * A * B + 27.0 * C) / 54.0
-    disc = complex(Rc * Rc - Q**3)
-    sq = disc**0.5
-    u = Rc + sq if Rc >= 0.0 else Rc - sq
-    U = -(u ** (1.0 / 3.0))
-    # Largest-modulus root of the cubic among the three branches of the cube root.
-    best = 0j
-    omega = complex(-0.5, math.sqrt(3.0) / 2.0)
-    for branch in range(3):
-        Ub = U * omega**branch
-        Vb = Q / Ub if Ub != 0 else 0j
-        m = Ub + Vb - A / 3.0
-        if abs(m) > abs(best):
-            best = m
-    n = 0
-    m = best
-    if abs(m) < 1e-300:  # q = 0 and p² = 4r: y² = −p/2 (double roots)
-        s = complex(-p / 2.0) ** 0.5
-        cands = (s, -s, s, -s)
+    R = (2.0 * A**3 - 9.0 * A * B + 27.0 * C) / 54.0
+    if R * R < Q**3:
+        theta = math.acos(max(-1.0, min(1.0, R / math.sqrt(Q**3))))
+        sq = -2.0 * math.sqrt(Q)
+        m = max(
+            sq * math.cos(theta / 3.0),
+            sq * math.cos((theta + 2.0 * math.pi) / 3.0),
+            sq * math.cos((theta - 2.0 * math.pi) / 3.0),
+        )
+        m -= A / 3.0
     else:
-        s2m = (2.0 * m) ** 0.5
-        off = q / (2.0 * s2m)
-        base = p / 2.0 + m
-        d1 = (s2m * s2m - 4.0 * (base + off)) ** 0.5  # y² − √(2m) y + base + off = 0
-        d2 = (s2m * s2m - 4.0 * (base - off)) ** 0.5  # y² + √(2m) y + base − off = 0
-        cands = ((s2m + d1) / 2.0, (s2m - d1) / 2.0, (-s2m + d2) / 2.0, (-s2m - d2) / 2.0)
-    for y in cands:
-        t = y - b / 4.0
-        if abs(t.imag) <= 1e-6 * (1.0 + abs(t.real)):
-            roots[n] = t.real
-            n += 1
+        big = (abs(R) + math.sqrt(R * R - Q**3)) ** (1.0 / 3.0)
+        big = -big if R > 0.0 else big
+        m = big + (Q / big if big != 0.0 else 0.0) - A / 3.0
+    for _ in range(2):  # Newton on the cubic: the closed form loses digits near multiple roots
+        val = ((m + A) * m + B) * m + C
+        der = (3.0 * m + 2.0 * A) * m + B
+        if der != 0.0:
+            m -= val / der
+    ys = np.empty(4)
+    n = 0
+    if m <= 1e-14 * (1.0 + abs(p)):  # q ≈ 0: y⁴ + p y² + r, a quadratic in y²
+        n2 = _quadratic(p, r, ys, 0)
+        for i in range(n2):
+            if ys[i] >= 0.0:
+                roots[n], roots[n + 1] = math.sqrt(ys[i]) - b / 4.0, -math.sqrt(ys[i]) - b / 4.0
+                n += 2
+        return n
+    s2m = math.sqrt(2.0 * m)
+    off = q / (2.0 * s2m)
+    n = _quadratic(-s2m, p / 2.0 + m + off, ys, 0)
+    n = _quadratic(s2m, p / 2.0 + m - off, ys, n)
+    for i in range(n):
+        t = ys[i] - b / 4.0
+        for _ in range(2):  # Newton on the quartic itself
+            val = (((t + b) * t + c) * t + d) * t + e
+            der = ((4.0 * t + 3.0 * b) * t + 2.0 * c) * t + d
+            if der != 0.0 and abs(val / der) < 0.1 * (1.0 + abs(t)):
+                t -= val / der
+        roots[i] = t
     return n
 
 
 @jit
-def _trig_roots(f: np.ndarray, out: np.ndarray) -> int:
+def _trig_roots(f: np.ndarray, out: np.ndarray, ts: np.ndarray) -> int:
     """Zeros of f₀ + f₁ cos φ + f₂ sin φ + f₃ cos 2φ + f₄ sin 2φ on the circle, distinct, in ``out``."""
-    # Shift φ = ψ + φ₀ with |f(φ₀ + π)| largest of four: the quartic in tan(ψ/2) keeps its degree.
-    big, phi0 = -1.0, 0.0
+    # Shift φ = ψ + φ₀ (φ₀ a multiple of π/2) with |f(φ₀ + π)| largest: the quartic in
+    # tan(ψ/2) keeps its degree, so θ = π is not special.
+    values = (f[0] - f[1] + f[3], f[0] - f[2] - f[3], f[0] + f[1] + f[3], f[0] + f[2] - f[3])
+    big, turn = -1.0, 0
     for i in range(4):
-        a = i * math.pi / 2.0 + math.pi
-        v = abs(
-            f[0] + f[1] * math.cos(a) + f[2] * math.sin(a) + f[3] * math.cos(2 * a) + f[4] * math.sin(2 * a)
-        )
-        if v > big:
-            big, phi0 = v, i * math.pi / 2.0
-    c1, s1, c2, s2 = math.cos(phi0), math.sin(phi0), math.cos(2 * phi0), math.sin(2 * phi0)
+        if abs(values[i]) > big:
+            big, turn = abs(values[i]), i
+    if big <= 0.0:
+        return 0
+    c1, s1 = (1.0, 0.0, -1.0, 0.0)[turn], (0.0, 1.0, 0.0, -1.0)[turn]
+    c2 = 1.0 if turn % 2 == 0 else -1.0
+    phi0 = turn * math.pi / 2.0
     a0 = f[0]
     a1 = f[1] * c1 + f[2] * s1
     b1 = f[2] * c1 - f[1] * s1
-    a2 = f[3] * c2 + f[4] * s2
-    b2 = f[4] * c2 - f[3] * s2
-    if big <= 0.0:
-        return 0
-    ts = np.empty(4)
+    a2 = f[3] * c2
+    b2 = f[4] * c2
     count = _quartic(
         a2 - a1 + a0, 2.0 * b1 - 4.0 * b2, 2.0 * a0 - 6.0 * a2, 4.0 * b2 + 2.0 * b1, a2 + a1 + a0, ts
     )
-    scale = abs(f[0]) + abs(f[1]) + abs(f[2]) + abs(f[3]) + abs(f[4])
     n = 0
     for i in range(count):
-        phi = 2.0 * math.atan(ts[i]) + phi0
-        for _ in range(3):  # Newton on the trigonometric form
-            c, s, c2p, s2p = math.cos(phi), math.sin(phi), math.cos(2 * phi), math.sin(2 * phi)
-            val = f[0] + f[1] * c + f[2] * s + f[3] * c2p + f[4] * s2p
-            der = -f[1] * s + f[2] * c - 2.0 * f[3] * s2p + 2.0 * f[4] * c2p
-            if abs(der) > 1e-14 * scale:
-                step = val / der
-                if abs(step) < 0.1:
-                    phi -= step
-        phi = _wrap(phi)
+        phi = _wrap(2.0 * math.atan(ts[i]) + phi0)
         dup = False
         for j in range(n):
             if abs(_wrap(out[j] - phi)) < 1e-9:
@@ -281,14 +312,20 @@ def _column(
     t4: float,
     row: float,
     out: np.ndarray,
+    work: np.ndarray,
 ) -> int:
-    """Subproblem 5 and the error at θ4 = ``t4``: rows ``(θ1, θ2, θ3, e)`` of ``out (4, 4)``; the count."""
-    R4 = _rot(k[3], t4)
-    x = c[3] + _mv(R4, P - c[3])
-    d1, v1 = c[0] - c[1], y - c[0]
-    d3, v3 = c[2] - c[1], x - c[2]
-    L = _sides(k[0], d1, v1, k[1], -1.0, row)  # d₁ + R(k₁, −θ1) v₁
-    Rr = _sides(k[2], d3, v3, k[1], 1.0, row)  # d₃ + R(k₃, θ3) v₃
+    """Subproblem 5 and the error at θ4 = ``t4``: rows ``(θ1, θ2, θ3, e)`` of ``out (4, 4)``; the count.
+
+    ``work`` is an ``(11, 5)`` scratch array (no allocation per call).
+    """
+    x0, x1, x2 = _rv(k[3], t4, P[0] - c[3, 0], P[1] - c[3, 1], P[2] - c[3, 2])
+    d1, v1, d3, v3 = work[0], work[1], work[2], work[3]
+    for i in range(3):
+        d1[i], v1[i], d3[i] = c[0, i] - c[1, i], y[i] - c[0, i], c[2, i] - c[1, i]
+    v3[0], v3[1], v3[2] = x0 + c[3, 0] - c[2, 0], x1 + c[3, 1] - c[2, 1], x2 + c[3, 2] - c[2, 2]
+    L, Rr = work[4:6], work[6:8]
+    _sides(k[0], d1, v1, k[1], -1.0, row, L)  # d₁ + R(k₁, −θ1) v₁
+    _sides(k[2], d3, v3, k[1], 1.0, row, Rr)  # d₃ + R(k₃, θ3) v₃
     detA = L[0, 1] * L[1, 2] - L[0, 2] * L[1, 1]
     detB = Rr[0, 1] * Rr[1, 2] - Rr[0, 2] * Rr[1, 1]
     # Solve the better-conditioned block: u_other = M u_root + m.
@@ -307,14 +344,20 @@ def _column(
     M11 = i10 * keep[0, 2] + i11 * keep[1, 2]
     m0, m1 = i00 * g0 + i01 * g1, i10 * g0 + i11 * g1
     Q00, Q01, Q11 = M00 * M00 + M10 * M10, M00 * M01 + M10 * M11, M01 * M01 + M11 * M11
-    f = np.empty(5)
+    f = work[8]
     f[0] = 0.5 * (Q00 + Q11) + m0 * m0 + m1 * m1 - 1.0
     f[1] = 2.0 * (M00 * m0 + M10 * m1)
     f[2] = 2.0 * (M01 * m0 + M11 * m1)
     f[3] = 0.5 * (Q00 - Q11)
     f[4] = Q01
-    phis = np.empty(4)
-    count = _trig_roots(f, phis)
+    phis = work[9]
+    count = _trig_roots(f, phis, work[10])
+    h0, h1, h2 = _rv(k[3], t4, k[4, 0], k[4, 1], k[4, 2])
+    k6 = k[5]
+    g0 = Rd[0, 0] * k6[0] + Rd[0, 1] * k6[1] + Rd[0, 2] * k6[2]
+    g1 = Rd[1, 0] * k6[0] + Rd[1, 1] * k6[1] + Rd[1, 2] * k6[2]
+    g2 = Rd[2, 0] * k6[0] + Rd[2, 1] * k6[1] + Rd[2, 2] * k6[2]
+    k56 = k[4, 0] * k6[0] + k[4, 1] * k6[1] + k[4, 2] * k6[2]
     n = 0
     for i in range(count):
         cr, sr = math.cos(phis[i]), math.sin(phis[i])
@@ -322,16 +365,22 @@ def _column(
         to = math.atan2(uo1, uo0)
         t1, t3 = (phis[i], to) if first else (to, phis[i])
         # θ2 by subproblem 1: R(k₂, θ2) (d₃ + R(k₃, θ3) v₃) = d₁ + R(k₁, −θ1) v₁.
-        a = d3 + _mv(_rot(k[2], t3), v3)
-        b = d1 + _mv(_rot(k[0], -t1), v1)
+        a0, a1, a2 = _rv(k[2], t3, v3[0], v3[1], v3[2])
+        a0, a1, a2 = a0 + d3[0], a1 + d3[1], a2 + d3[2]
+        b0, b1, b2 = _rv(k[0], -t1, v1[0], v1[1], v1[2])
+        b0, b1, b2 = b0 + d1[0], b1 + d1[1], b2 + d1[2]
         k2 = k[1]
-        ap = a - _dot(a, k2) * k2
-        bp = b - _dot(b, k2) * k2
-        t2 = math.atan2(_dot(k2, _cross(ap, bp)), _dot(ap, bp))
-        R = _mm(_mm(_rot(k[0], t1), _rot(k2, t2)), _mm(_rot(k[2], t3), R4))
-        Rw = _mtm(R, Rd)
+        ak, bk = a0 * k2[0] + a1 * k2[1] + a2 * k2[2], b0 * k2[0] + b1 * k2[1] + b2 * k2[2]
+        a0, a1, a2 = a0 - ak * k2[0], a1 - ak * k2[1], a2 - ak * k2[2]
+        b0, b1, b2 = b0 - bk * k2[0], b1 - bk * k2[1], b2 - bk * k2[2]
+        cx, cy, cz = a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+        t2 = math.atan2(k2[0] * cx + k2[1] * cy + k2[2] * cz, a0 * b0 + a1 * b1 + a2 * b2)
+        # e = (R₁R₂R₃R₄ k₅)·(R_d k₆) − k₅·k₆.
+        u0, u1, u2 = _rv(k[2], t3, h0, h1, h2)
+        u0, u1, u2 = _rv(k2, t2, u0, u1, u2)
+        u0, u1, u2 = _rv(k[0], t1, u0, u1, u2)
         out[n, 0], out[n, 1], out[n, 2] = t1, t2, t3
-        out[n, 3] = _dot(k[4], _mv(Rw, k[5])) - _dot(k[4], k[5])
+        out[n, 3] = u0 * g0 + u1 * g1 + u2 * g2 - k56
         n += 1
     return n
 
@@ -376,6 +425,7 @@ def _bracket(
     double root) each get a start of their own.
     """
     col = np.empty((4, 4))
+    work = np.empty((11, 5))
     a, fa, b, fb = ta, ra[3], tb, rb[3]
     track = ra.copy()
     side = 0
@@ -383,7 +433,7 @@ def _bracket(
     t_best = ta
     for _ in range(_BRACKET):
         t = (a * fb - b * fa) / (fb - fa) if fb != fa else 0.5 * (a + b)
-        m = _column(k, c, P, y, Rd, t, row, col)
+        m = _column(k, c, P, y, Rd, t, row, col, work)
         pick, near = -1, _STEP
         for i in range(m):
             g = _gap(col[i], track)
@@ -445,21 +495,50 @@ def _interval(A: np.ndarray, na: int, B: np.ndarray, nb: int, pair: np.ndarray, 
 def _fk(
     k: np.ndarray, c: np.ndarray, M: np.ndarray, q: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(R (3, 3), p (3,), J (6, 6))``: tip pose and the space Jacobian's rows (ω, tip velocity)."""
+    """``(R (3, 3), p (3,), J (6, 6))``: tip pose and the space Jacobian's rows (ω, tip velocity).
+
+    Product of exponentials: e^[S]θ moves a point x to c + R(k, θ)(x − c).
+    """
     R = np.eye(3)
+    Rj = np.empty((3, 3))
+    tmp = np.empty((3, 3))
     t = np.zeros(3)
     J = np.empty((6, 6))
     for j in range(6):
-        w = _mv(R, k[j])
-        point = _mv(R, c[j]) + t
-        J[:3, j] = w
-        J[3:, j] = _cross(point, w)  # v = −ω × point; the tip's velocity adds ω × p below
-        Rj = _rot(k[j], q[j])
-        t = _mv(R, c[j] - _mv(Rj, c[j])) + t
-        R = _mm(R, Rj)
-    p = _mv(R, M[:3, 3]) + t
+        kj, cj = k[j], c[j]
+        for i in range(3):
+            J[i, j] = R[i, 0] * kj[0] + R[i, 1] * kj[1] + R[i, 2] * kj[2]  # ω = R k
+        p0 = R[0, 0] * cj[0] + R[0, 1] * cj[1] + R[0, 2] * cj[2] + t[0]
+        p1 = R[1, 0] * cj[0] + R[1, 1] * cj[1] + R[1, 2] * cj[2] + t[1]
+        p2 = R[2, 0] * cj[0] + R[2, 1] * cj[1] + R[2, 2] * cj[2] + t[2]
+        # v = −ω × point (the tip's velocity adds ω × p below).
+        J[3, j] = p1 * J[2, j] - p2 * J[1, j]
+        J[4, j] = p2 * J[0, j] - p0 * J[2, j]
+        J[5, j] = p0 * J[1, j] - p1 * J[0, j]
+        cs, sn = math.cos(q[j]), math.sin(q[j])
+        v = 1.0 - cs
+        x, y, z = kj[0], kj[1], kj[2]
+        Rj[0, 0], Rj[0, 1], Rj[0, 2] = cs + x * x * v, x * y * v - z * sn, x * z * v + y * sn
+        Rj[1, 0], Rj[1, 1], Rj[1, 2] = y * x * v + z * sn, cs + y * y * v, y * z * v - x * sn
+        Rj[2, 0], Rj[2, 1], Rj[2, 2] = z * x * v - y * sn, z * y * v + x * sn, cs + z * z * v
+        # t ← R (c − Rj c) + t, R ← R Rj.
+        e0 = cj[0] - (Rj[0, 0] * cj[0] + Rj[0, 1] * cj[1] + Rj[0, 2] * cj[2])
+        e1 = cj[1] - (Rj[1, 0] * cj[0] + Rj[1, 1] * cj[1] + Rj[1, 2] * cj[2])
+        e2 = cj[2] - (Rj[2, 0] * cj[0] + Rj[2, 1] * cj[1] + Rj[2, 2] * cj[2])
+        for i in range(3):
+            t[i] += R[i, 0] * e0 + R[i, 1] * e1 + R[i, 2] * e2
+        for i in range(3):
+            for m in range(3):
+                tmp[i, m] = R[i, 0] * Rj[0, m] + R[i, 1] * Rj[1, m] + R[i, 2] * Rj[2, m]
+        R[:, :] = tmp
+    p = np.empty(3)
+    for i in range(3):
+        p[i] = R[i, 0] * M[0, 3] + R[i, 1] * M[1, 3] + R[i, 2] * M[2, 3] + t[i]
     for j in range(6):
-        J[3:, j] = J[3:, j] + _cross(J[:3, j], p)
+        w0, w1, w2 = J[0, j], J[1, j], J[2, j]
+        J[3, j] += w1 * p[2] - w2 * p[1]
+        J[4, j] += w2 * p[0] - w0 * p[2]
+        J[5, j] += w0 * p[1] - w1 * p[0]
     return _mm(R, M[:3, :3]), p, J
 
 
@@ -547,9 +626,10 @@ def _search_one(
     row = scale if scale > 0.0 else 1.0
     step = 2.0 * math.pi / samples
     cols = np.empty((samples, 4, 4))
+    work = np.empty((11, 5))
     count = np.zeros(samples, np.int64)
     for i in range(samples):
-        count[i] = _column(k, c, P, y, Rd, -math.pi + i * step, row, cols[i])
+        count[i] = _column(k, c, P, y, Rd, -math.pi + i * step, row, cols[i], work)
     cand = np.empty((_CANDIDATES, 4))
     n = 0
     grazes = 0
@@ -590,7 +670,7 @@ def _search_one(
                             clean = False
             if not clean and not last:
                 tm = 0.5 * (ta + tb)
-                m = _column(k, c, P, y, Rd, tm, row, mid_col)
+                m = _column(k, c, P, y, Rd, tm, row, mid_col, work)
                 halved += 1
                 # Right half, then left half on top (processed first).
                 st_t[top + 1, 0], st_t[top + 1, 1] = ta, tm
