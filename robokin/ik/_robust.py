@@ -115,7 +115,9 @@ class RobustSolver(IKSolver):
         max_iterations: Iteration cap of one attempt (one seed).
         max_restarts: Random restarts after the first attempt.
         timeout: Wall-clock budget of one :meth:`solve` (or of a whole :meth:`solve_batch`)
-            [s], or None. A run cut short by it depends on the machine's speed.
+            [s], or None, read between attempts (an attempt, at most ``max_iterations``
+            iterations, is never cut short). A run cut short by it depends on the machine's
+            speed.
         seed: Seed of the random restarts, an integer ≥ 0; equal calls give equal answers.
         enforce_limits: Keep every joint within ``chain.lower``/``chain.upper`` (True or
             False). If False, revolute joints are still wrapped into (−π, π].
