@@ -163,6 +163,8 @@ def test_vendor_ur5_ghosts_share_one_copy_of_each_mesh_in_the_page(driver, tmp_p
         viewer.show_solutions(rng.uniform(-2.0, 2.0, size=(2, 6)))
         viewer.save_html(tmp_path / "ur5.html")
         meshes = sum(1 for _, _, shape in viewer._rig.shapes if shape.shared)
+        triangles = sum(shape.geometry.triangles for _, _, shape in viewer._rig.shapes if shape.shared)
+        reduced = len(viewer._rig.simplified)
     driver.get((tmp_path / "ur5.html").as_uri())
     counts = driver.execute_script(
         """
@@ -171,13 +173,19 @@ def test_vendor_ur5_ghosts_share_one_copy_of_each_mesh_in_the_page(driver, tmp_p
           if (o.isMesh && o.geometry.uuid in viewer.robokinLibrary) { shared.add(o.geometry); users++; }
         });
         viewer.render();
+        var legend = Array.from(document.querySelectorAll('#robokin-legend .robokin-legend-entry'));
         return [Object.keys(viewer.robokinLibrary).length, shared.size, users,
-                viewer.renderer.info.memory.geometries];
+                viewer.renderer.info.render.triangles,
+                legend.filter(function (e) { return e.textContent.indexOf("simplified") >= 0; }).length];
         """
     )
-    library, distinct, users, _ = counts
+    library, distinct, users, drawn, listed = counts
     assert library == distinct == meshes
     assert users == 3 * meshes  # robot and two ghosts draw the same geometry objects
+    # the ghosts draw the simplified meshes too, and the legend states every reduction
+    assert 0 < reduced == listed
+    assert 3 * triangles <= drawn <= 3 * triangles + 100  # + background and label quads
+    assert triangles <= 1500 * meshes
     assert severe_console_entries(driver) == []
 
 

@@ -8,6 +8,7 @@ page. Lengths are in metres, colours are (red, green, blue, alpha) in [0, 1].
 from __future__ import annotations
 
 import colorsys
+import functools
 import math
 import uuid
 from collections.abc import Sequence
@@ -70,7 +71,15 @@ def distinct_colors(k: int, *, saturation: float = 0.75, value: float = 0.95) ->
     return colors
 
 
-def _material(rgba: RGBA, *, vertex_colors: bool = False) -> mg.MeshPhongMaterial:
+def _material(rgba: Sequence[float], *, vertex_colors: bool = False) -> mg.MeshPhongMaterial:
+    # One material (one uuid) per colour: the shapes of a group drawn in one colour (a ghost,
+    # a link) then share one material in the page (``group`` stores each uuid once).
+    r, g, b, a = (float(c) for c in rgba)
+    return _phong((r, g, b, a), vertex_colors)
+
+
+@functools.lru_cache(maxsize=1024)
+def _phong(rgba: RGBA, vertex_colors: bool) -> mg.MeshPhongMaterial:
     alpha = float(rgba[3])
     translucent = alpha < 1.0
     return mg.MeshPhongMaterial(
