@@ -11,35 +11,36 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 import robokin.robots
+from robokin._kernels import _subproblems as ks
 from robokin.errors import SolverError
 from robokin.ik import get_solver
 from robokin.ik.analytic import IKSolutionsBatch
 from robokin.ik.analytic._frames import Affine, axis_frame, cs_mul, turn, unturn
 from robokin.ik.analytic._geometry import common_point, line_distance
-from robokin.ik.analytic._subproblems import MERGE, SCALAR, Scalar, TwoAxes, Vectorised, distance_constants
+from robokin.ik.analytic._subproblems import MERGE, distance_constants, two_axes_constants
 
-VEC = Vectorised(1)
 finite = st.floats(-3.0, 3.0, allow_nan=False, allow_infinity=False)
 
 
-def vec_pick(roots_fn, *args):
-    """Both branches from the vectorised backend, as two scalar tuples."""
-    prepared = roots_fn(*args)
-    out = []
-    for sign in VEC.signs(0):
-        picked = VEC.pick(prepared, sign)
-        out = [tuple(np.broadcast_to(np.asarray(x), (2, 1)).ravel()[k] for x in picked) for k in range(2)]
-    return out
+def trig(a, b, c, tol, ref_c, ref_s, reach=1.0, compiled=True):
+    """The compiled subproblem a cos θ + b sin θ = c (or its uncompiled source)."""
+    fn = ks.trig if compiled else ks.trig.py_func
+    return fn(a, b, c, tol, reach, ref_c, ref_s)
+
+
+def pick(roots, sign):
+    """``(cos θ, sin θ, ok, singular)`` of the + (sign > 0) or − root."""
+    return ks.branch(roots, 0 if sign > 0 else 1)
 
 
 @settings(max_examples=200)
 @given(finite, finite, finite)
 def test_trig_roots_solve_the_equation(a, b, c):
     tol = 1e-12
-    roots = SCALAR.trig(a, b, c, tol, 1.0, 0.0)
+    roots = trig(a, b, c, tol, 1.0, 0.0)
     r = math.hypot(a, b)
     for sign in (1.0, -1.0):
-        cos, sin, ok, _singular = SCALAR.pick(roots, sign)
+        cos, sin, ok, _singular = pick(roots, sign)
         assert math.isfinite(cos)
         assert math.isfinite(sin)
         assert abs(cos * cos + sin * sin - 1.0) < 1e-12
@@ -47,9 +48,11 @@ def test_trig_roots_solve_the_equation(a, b, c):
             assert abs(a * cos + b * sin - c) <= 1e-9 * max(1.0, r)
         # the second root exists unless the two agree to rounding error (or the angle is free)
         assert ok == ((abs(c) <= r + tol) and (sign > 0 or (r > tol and r - abs(c) > tol * MERGE)))
-    # the vectorised backend agrees, branch by branch
-    for sign, (cv, sv, okv, sgv) in zip((1.0, -1.0), vec_pick(VEC.trig, a, b, c, tol, 1.0, 0.0), strict=True):
-        cs, ss, oks, sgs = SCALAR.pick(roots, sign)
+    # the uncompiled source agrees, branch by branch (to the rounding of the two hypot's)
+    source = trig(a, b, c, tol, 1.0, 0.0, compiled=False)
+    for k in range(2):
+        cv, sv, okv, sgv = ks.branch.py_func(source, k)
+        cs, ss, oks, sgs = ks.branch(roots, k)
         assert okv == oks
         assert sgv == sgs
         assert abs(cv - cs) < 1e-15
@@ -60,45 +63,44 @@ def test_trig_roots_solve_the_equation(a, b, c):
 def test_near_double_roots_keep_full_precision(theta):
     # cos θ = c: the roots ±θ lie within the singularity tolerance of merging (flagged singular
     # below θ ≈ √(2e-12)) but are still two roots, as accurate as the rounding of c allows.
-    for backend in (SCALAR, VEC):
-        roots = backend.trig(1.0, 0.0, math.cos(theta), 1e-12, 1.0, 0.0)
+    for compiled in (True, False):
+        roots = trig(1.0, 0.0, math.cos(theta), 1e-12, 1.0, 0.0, compiled=compiled)
         for sign in (1.0, -1.0):
-            cos, sin, ok, singular = (float(np.ravel(x)[0]) for x in backend.pick(roots, sign))
+            cos, sin, ok, singular = pick(roots, sign)
             assert ok
             assert bool(singular) == (theta <= 1.4e-6)
             # cos θ itself carries a rounding error of ~1e-16, worth 1e-16/θ in θ
             assert abs(math.atan2(sin, cos) - sign * theta) <= 4e-16 / theta
     # an exact double root (a slack of rounding size) is one root
-    roots = SCALAR.trig(1.0, 0.0, math.cos(1e-9), 1e-12, 1.0, 0.0)
-    assert SCALAR.pick(roots, 1.0)[2:] == (True, True)
-    assert not SCALAR.pick(roots, -1.0)[2]
+    roots = trig(1.0, 0.0, math.cos(1e-9), 1e-12, 1.0, 0.0)
+    assert pick(roots, 1.0)[2:] == (True, True)
+    assert not pick(roots, -1.0)[2]
 
 
 def test_near_double_square_roots():
     for v, two in ((1e-13, True), (1e-16, False), (-1e-16, False)):
-        root = SCALAR.root(v, 1e-12)
-        m, ok, singular = SCALAR.pick_root(root, 1.0)
+        root = ks.root(v, 1e-12, 1.0)
+        m, ok, singular = ks.root_branch(root, 0)
         assert ok
         assert singular
         assert m == (math.sqrt(v) if two else 0.0)
-        assert SCALAR.pick_root(root, -1.0)[1] == two
+        assert ks.root_branch(root, 1)[1] == two
 
 
 def test_trig_roots_degenerate_cases():
     # double root: flagged singular, reported once
-    roots = SCALAR.trig(1.0, 0.0, 1.0, 1e-12, 1.0, 0.0)
-    assert SCALAR.pick(roots, 1.0) == (1.0, 0.0, True, True)
-    assert not SCALAR.pick(roots, -1.0)[2]
+    roots = trig(1.0, 0.0, 1.0, 1e-12, 1.0, 0.0)
+    assert pick(roots, 1.0) == (1.0, 0.0, True, True)
+    assert not pick(roots, -1.0)[2]
     # free angle: the reference
-    roots = SCALAR.trig(0.0, 0.0, 0.0, 1e-12, 0.6, 0.8)
-    assert SCALAR.pick(roots, 1.0) == (0.6, 0.8, True, True)
+    roots = trig(0.0, 0.0, 0.0, 1e-12, 0.6, 0.8)
+    assert pick(roots, 1.0) == (0.6, 0.8, True, True)
     # no root
-    assert not SCALAR.pick(SCALAR.trig(1.0, 0.0, 1.5, 1e-12, 1.0, 0.0), 1.0)[2]
-    # a split backend keeps both copies of a double root, apart
-    split = Scalar(reach=1e6)
-    roots = split.trig(1.0, 0.0, 1.0 + 1e-9, 1e-12, 1.0, 0.0)
-    _c1, s1, ok1, _ = split.pick(roots, 1.0)
-    _c2, s2, ok2, _ = split.pick(roots, -1.0)
+    assert not pick(trig(1.0, 0.0, 1.5, 1e-12, 1.0, 0.0), 1.0)[2]
+    # a widened reach (idealised axes) keeps both copies of a double root, apart
+    roots = trig(1.0, 0.0, 1.0 + 1e-9, 1e-12, 1.0, 0.0, reach=1e6)
+    _c1, s1, ok1, _ = pick(roots, 1.0)
+    _c2, s2, ok2, _ = pick(roots, -1.0)
     assert ok1
     assert ok2
     assert s1 > 0 > s2
@@ -111,16 +113,14 @@ def test_rotation_angle_subproblem(seed):
     x = rng.normal(size=3)
     theta = rng.uniform(-np.pi, np.pi)
     y = turn(math.cos(theta), math.sin(theta), tuple(x))
-    c, s, free = SCALAR.angle(x[0], x[1], y[0], y[1], 1e-12, 1.0, 0.0)
+    c, s, free = ks.angle(x[0], x[1], y[0], y[1], 1e-12, 1.0, 0.0)
     assert not free
     assert abs(math.atan2(s, c) - theta) < 1e-9 or abs(abs(theta) - np.pi) < 1e-9
-    cv, sv, freev = VEC.angle(
-        np.array([x[0]]), np.array([x[1]]), np.array([y[0]]), np.array([y[1]]), 1e-12, 1.0, 0.0
-    )
-    assert abs(cv[0] - c) < 1e-15
-    assert abs(sv[0] - s) < 1e-15
-    assert not freev[0]
-    assert SCALAR.angle(0.0, 0.0, y[0], y[1], 1e-12, 0.6, 0.8) == (0.6, 0.8, True)
+    cv, sv, freev = ks.angle.py_func(x[0], x[1], y[0], y[1], 1e-12, 1.0, 0.0)
+    assert abs(cv - c) < 1e-15
+    assert abs(sv - s) < 1e-15
+    assert not freev
+    assert ks.angle(0.0, 0.0, y[0], y[1], 1e-12, 0.6, 0.8) == (0.6, 0.8, True)
 
 
 @settings(max_examples=100)
@@ -134,12 +134,13 @@ def test_two_axes_subproblem(seed):
     ta, tb = rng.uniform(-np.pi, np.pi, 2)
     p = rng.normal(size=3)  # the vector before, in base axes
     q = Rotation.from_rotvec(wa * ta).as_matrix() @ Rotation.from_rotvec(wb * tb).as_matrix() @ p
-    sp2 = TwoAxes(fa, fb)
-    prepared = sp2.setup(
-        SCALAR, fb.inverse().const_vector(p), fa.inverse().const_vector(q), float(p @ p), 1e-12
+    constants = np.array(two_axes_constants(fa, fb))
+    prepared = ks.two_axes(
+        constants, 0, *fb.inverse().const_vector(p), *fa.inverse().const_vector(q), float(p @ p), 1e-12, 1.0
     )
     found = []
-    for ca, sa, cb, sb, ok, _ in sp2.branches(SCALAR, prepared, 0, 1e-12, (1.0, 0.0, 1.0, 0.0)):
+    for k in range(2):
+        ca, sa, cb, sb, ok, _ = ks.two_axes_branch(constants, 0, prepared, k, 1e-12, 1.0, 0.0, 1.0, 0.0)
         assert ok
         a_, b_ = math.atan2(sa, ca), math.atan2(sb, cb)
         rot = Rotation.from_rotvec(wa * a_).as_matrix() @ Rotation.from_rotvec(wb * b_).as_matrix()
@@ -228,7 +229,7 @@ def tilted(chain, joint: int, angle: float, seed: int):
 
 
 @pytest.mark.parametrize("approximate", [False, True])
-def test_vectorised_and_scalar_backends_agree_on_whole_solvers(approximate):
+def test_batched_and_single_target_trees_agree_on_whole_solvers(approximate):
     rng = np.random.default_rng(3)
     for name in ["puma560", "stanford", "ur5", "planar3r", "planar2r"]:
         chain = robokin.robots.load(name)
@@ -238,15 +239,27 @@ def test_vectorised_and_scalar_backends_agree_on_whole_solvers(approximate):
         assert solver.approximate == approximate
         q = rng.uniform(np.maximum(chain.lower, -3), np.minimum(chain.upper, 3), (20, chain.dof))
         T = chain.fk(q)
-        a = solver._leaves_scalar(T, None)
-        b = solver._leaves_vectorised(T, None)
-        np.testing.assert_allclose(a[0], b[0], atol=1e-12)
-        assert (a[1] == b[1]).all()
-        assert (a[2] == b[2]).all()
         ref = rng.uniform(-3, 3, (20, chain.dof))  # per-target references (free joints)
-        a = solver._leaves_scalar(T, ref)
-        b = solver._leaves_vectorised(T, ref)
-        np.testing.assert_allclose(a[0], b[0], atol=1e-12)
+        for refs in (None, ref):
+            batch = solver._leaves(T, refs)
+            for i in range(T.shape[0]):
+                one = solver._leaves(T[i : i + 1], None if refs is None else refs[i])
+                for field in ("ok", "singular", "q", "wrapped", "within", "norms"):
+                    np.testing.assert_array_equal(getattr(batch, field)[i], getattr(one, field)[0])
+                # a compact call keeps the leaves with a root, in slot order
+                kept = solver._leaves(T[i : i + 1], None if refs is None else refs[i], compact=True)
+                np.testing.assert_array_equal(kept.slots, np.flatnonzero(batch.ok[i]))
+                np.testing.assert_array_equal(kept.q[0], batch.q[i][batch.ok[i]])
+                np.testing.assert_array_equal(kept.norms[0], batch.norms[i][batch.ok[i]])
+        # the leaves hold the chain's own joint values where they have a root
+        leaves = solver._leaves(T, None)
+        ok = leaves.ok
+        assert ok.any(axis=1).all()
+        if not approximate:
+            assert (leaves.norms[ok][:, 0] < 1e-9).all()  # the 2R arm does not choose its orientation
+            gaps = np.abs(np.angle(np.exp(1j * (leaves.q - q[:, None]))))
+            found = [gaps[i][ok[i]].max(axis=1).min() for i in range(20)]
+            assert max(found) < 1e-9
 
 
 def test_empty_batches_and_read_only_defaults() -> None:

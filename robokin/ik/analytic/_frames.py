@@ -1,24 +1,36 @@
-"""Rigid frames in component form, for the closed-form solvers.
+"""Rigid frames in component form, for preparing the closed-form solvers.
 
-The solvers write every vector as three components (x, y, z), each a Python float (one
-target) or a numpy array (a batch), so the same code serves both backends of
-:mod:`._subproblems`. Each joint gets an *axis frame*: z along its axis, origin on it. In its own
-axis frame a joint's rotation is the plain rotation about z and the subproblems reduce to planar
-formulas; constant :class:`Affine` maps carry vectors from one joint's frame to the next.
+Each joint gets an *axis frame*: z along its axis, origin on it. In its own axis frame a joint's
+rotation is the plain rotation about z and the subproblems reduce to planar formulas; constant
+:class:`Affine` maps carry vectors from one joint's frame to the next. The solvers build these
+maps once per chain and hand them to the compiled branch trees (:func:`pack`, in the layout of
+:mod:`robokin._kernels._closed_form`). :class:`Target` holds target poses in component form
+(each entry a float or an array of the batch shape) for the trees written with numpy.
 
 Everything here is arithmetic only (``+ - *``), so it works for floats and arrays alike.
 """
 
 from __future__ import annotations
 
-import types
 from typing import Any
 
 import numpy as np
 
 from ...typing import FloatArray
 
-__all__ = ["Affine", "Target", "Vec", "axis_frame", "const", "cs_mul", "dot", "swing", "turn", "unturn"]
+__all__ = [
+    "Affine",
+    "Target",
+    "Vec",
+    "axis_frame",
+    "const",
+    "cs_mul",
+    "dot",
+    "pack",
+    "swing",
+    "turn",
+    "unturn",
+]
 
 Vec = tuple[Any, Any, Any]
 """Three components, each a float or an array of the batch shape."""
@@ -70,28 +82,6 @@ class _RigidMap:
     p0: Any
     p1: Any
     p2: Any
-
-    _PER_CLASS = (
-        "point",
-        "vector",
-        "inverse_vector",
-        "turn_point",
-        "unturn_point",
-        "unturn_vectors",
-        "unturn_pair",
-    )
-
-    def __init_subclass__(cls, **kwargs: Any) -> None:
-        # CPython specialises attribute reads per code object, for one type: a method shared by
-        # Affine and Target would see both and fall back to slow reads. Each subclass gets its
-        # own copy of the code, seeing one type only. Measured (UR5 solve_all, CPython 3.11,
-        # medians of interleaved runs): 9.5 % slower with shared methods. That is under the
-        # 10 % bar of issue 13.7 for keeping a micro-optimisation, but over the 5 % by which
-        # issue 13 lets a benchmark figure move, so it stays until a redesign of the hot path.
-        super().__init_subclass__(**kwargs)
-        for name in _RigidMap._PER_CLASS:
-            f = getattr(_RigidMap, name)
-            setattr(cls, name, types.FunctionType(f.__code__.replace(), f.__globals__, name))
 
     def point(self, v: Vec) -> Vec:
         """R v + p."""
@@ -215,6 +205,23 @@ class Affine(_RigidMap):
     def const_vector(self, v: FloatArray) -> Vec:
         """R v for a constant ``(3,)`` vector, as floats."""
         return const(self._r @ np.asarray(v, dtype=np.float64))
+
+    def entries(self) -> tuple[float, ...]:
+        """The 12 entries of the map as the compiled trees read them: R row-major, then p."""
+        return (*(float(x) for x in self._r.ravel()), *(float(x) for x in self._p))
+
+
+def pack(*parts: Any) -> FloatArray:
+    """The constants of a compiled tree: floats, tuples of floats and maps, flattened in order."""
+    out: list[float] = []
+    for part in parts:
+        if isinstance(part, Affine):
+            out.extend(part.entries())
+        elif isinstance(part, tuple | list):
+            out.extend(float(x) for x in part)
+        else:
+            out.append(float(part))
+    return np.array(out, dtype=np.float64)
 
 
 def swing(a: Affine, v: FloatArray | Vec, *, sense: float, point: bool) -> tuple[float, ...]:

@@ -55,18 +55,28 @@ class JointLimits:
         self._checked = np.flatnonzero(~self.revolute | ~contains)
         self.reference = np.where(self.revolute, np.clip(0.0, self.lower, self.upper), 0.0)
         self._lo, self._hi = self.lower - tolerance, self.upper + tolerance
-        # The fast path writes each revolute value as e − ((e − q) mod 2π) ∈ (e − 2π, e]: e = π gives
-        # (−π, π] for ranges containing it; for a range narrower than 2π, e = upper (plus the slack)
-        # gives the one equivalent in range whenever there is one (which is the (−π, π] value if
-        # that fits), so only the lower limit needs checking. Other ranges (one-sided, or wider
-        # than 2π without containing (−π, π]) take the general path.
+        # The fast path of wrap() (see there) applies to ranges containing (−π, π] or narrower than 2π.
         narrow = self.revolute & ~contains & lo_ok & hi_ok & (self._hi - self._lo < _TWO_PI)
-        self._fast = bool(np.all(~self.revolute | contains | narrow))
-        self._edge = np.where(narrow, self._hi, math.pi)
-        self._inside: dict[int, np.ndarray] = {}
+        fast = bool(np.all(~self.revolute | contains | narrow))
+        edge = np.where(narrow, self._hi, math.pi)
+        #: The limits as the compiled :func:`robokin._kernels._closed_form.wrap` reads them.
+        self.table = np.ascontiguousarray(
+            np.stack((self._lo, self._hi, self._start, edge, self.revolute, self._has_start)).astype(
+                np.float64
+            )
+        )
+        self.mode = (1 if fast else 0) | (2 if self._checked.size else 0) | (4 if self.prismatic.size else 0)
 
     def wrap(self, q: FloatArray, *, principal: bool = False) -> tuple[FloatArray, np.ndarray]:
         """Revolute joints into (−π, π] if that is within the limits, else into the limits.
+
+        The fast path writes each revolute value as e − ((e − q) mod 2π) ∈ (e − 2π, e]: e = π
+        gives (−π, π] for ranges containing it; for a range narrower than 2π, e = upper (plus the
+        slack) gives the one equivalent in range whenever there is one (which is the (−π, π] value
+        if that fits), so only the lower limit needs checking. Other ranges (one-sided, or wider
+        than 2π without containing (−π, π]) count equivalents from the lower limit. One compiled
+        implementation (:func:`robokin._kernels._closed_form.wrap`) serves this method and the
+        compiled trees.
 
         Args:
             q: ``(..., n)`` joint values (revolute ones in any 2π range).
@@ -75,51 +85,13 @@ class JointLimits:
         Returns:
             ``(..., n)`` values and ``(...)`` flags "every joint within its limits".
         """
-        if self._fast:
-            return self._wrap_fast(q, principal)
-        wrapped = math.pi - np.mod(math.pi - q, _TWO_PI)
-        if not self._checked.size:  # no limit excludes any value of (−π, π]
-            return wrapped, np.ones(q.shape[:-1], dtype=bool)
-        lo, hi = self._lo, self._hi
-        inside = (wrapped >= lo) & (wrapped <= hi)
-        shifted = wrapped - _TWO_PI * np.floor((wrapped - self._start) / _TWO_PI)
-        fits = inside | (shifted <= hi)
-        out = np.where(inside | ~self._has_start, wrapped, np.where(fits, shifted, wrapped))
-        joint_ok = fits | ~self._has_start
-        if self.prismatic.size:
-            out = np.where(self.revolute, out, q)
-            joint_ok = np.where(self.revolute, joint_ok, (q >= lo) & (q <= hi))
-        return out, np.asarray(np.asarray(joint_ok).all(axis=-1))
+        from ..._kernels._closed_form import wrap_rows
 
-    def _wrap_fast(self, q: FloatArray, principal: bool) -> tuple[FloatArray, np.ndarray]:
-        """:meth:`wrap` for chains whose ranges all contain (−π, π] or are narrower than 2π."""
-        if not self._checked.size:  # every range contains (−π, π]
-            inside = self._all_inside(q.shape[:-1])
-            return (q if principal else math.pi - np.mod(math.pi - q, _TWO_PI)), inside
-        edge = self._edge
-        out = edge - np.mod(edge - q, _TWO_PI)
-        if self.prismatic.size:
-            out = np.where(self.revolute, out, q)
-            fits = (out >= self._lo) & (out <= self._hi)
-        else:
-            fits = out >= self._lo  # out ≤ e = upper + slack by construction
-        within = np.logical_and.reduce(fits, axis=-1)
-        # A value without an in-range equivalent keeps its (−π, π] form.
-        plain = q if principal else math.pi - np.mod(math.pi - q, _TWO_PI)
-        if self.prismatic.size and not principal:
-            plain = np.where(self.revolute, plain, q)
-        return np.where(fits, out, plain), within
-
-    def _all_inside(self, shape: tuple[int, ...]) -> np.ndarray:
-        """All-True flags of ``shape``: read-only and shared for the few rows of one target."""
-        if len(shape) != 1 or shape[0] > 16:
-            return np.ones(shape, dtype=bool)
-        flags = self._inside.get(shape[0])
-        if flags is None:
-            flags = np.ones(shape, dtype=bool)
-            flags.setflags(write=False)
-            self._inside[shape[0]] = flags
-        return flags
+        rows = np.ascontiguousarray(q, dtype=np.float64).reshape(-1, q.shape[-1])
+        out = np.empty_like(rows)
+        within = np.empty(rows.shape[0], dtype=bool)
+        wrap_rows(rows, self.table, self.mode, principal, out, within)
+        return out.reshape(q.shape), within.reshape(q.shape[:-1])
 
     def equivalents(self, row: FloatArray) -> list[list[float]]:
         """Per joint, every in-range 2π-equivalent of a within-limits solution ``(n,)``.

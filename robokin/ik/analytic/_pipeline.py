@@ -1,11 +1,13 @@
 """The closed-form pipeline: branch trees, then one ordered list of stages for one target or many.
 
 A closed-form solver is a *branch tree*: each ± choice of a quadratic-like step (shoulder,
-elbow, wrist) is one level, so a 6R arm has 2³ = 8 leaves. Subclasses write the tree once, in
-:meth:`Pipeline._tree`, against the backends of :mod:`._subproblems` (floats for one target,
-numpy arrays for many). Both entry points — :meth:`Pipeline._one` (one target, floats, only the
-k leaves with a root) and :meth:`Pipeline._block` (N targets, every slot) — then run the same
-stages, in this order, on ``(N, B, n)`` arrays (:meth:`Pipeline._stages`):
+elbow, wrist) is one level, so a 6R arm has 2³ = 8 leaves. The bundled families' trees are
+compiled kernels (:mod:`robokin._kernels._closed_form`; the family prepares their constants and
+sets :attr:`Pipeline._compiled`); a family written with numpy overrides :meth:`Pipeline._tree`
+instead. Both entry points — :meth:`Pipeline._one` (one target, only the k leaves with a root)
+and :meth:`Pipeline._block` (N targets, every slot) — run one kernel call (a target is the batch
+of one) and then the same stages, in this order, on ``(N, B, n)`` arrays
+(:meth:`Pipeline._stages`):
 
 1. **angles**: θ = atan2(sin, cos) of each revolute joint, in (−π, π];
 2. **refine** (approximate geometry only): every leaf of every target by vectorised Newton
@@ -14,23 +16,27 @@ stages, in this order, on ``(N, B, n)`` arrays (:meth:`Pipeline._stages`):
 3. **wrap** revolute joints into their limits (:mod:`._limits`; ``principal`` when the values
    are still atan2's);
 4. **slide** singular leaves outside the limits along their free pair;
-5. **check** every leaf's pose on the true chain (:mod:`._verify`);
+5. **check** every leaf's pose on the true chain;
 6. **polish** (exact geometry) leaves that miss by more than 1e-4 of the tolerances;
 7. **filter** the leaves that miss the target (``position_tolerance`` / ``orientation_tolerance``;
    the position alone for a position task) and, where leaves were changed by steps 2 or 6,
    **dedupe** those that converged onto one solution.
 
-When every leaf of an exact match is already within 1e-4 of the tolerances after step 5 (the
-usual case), steps 6 and 7 have nothing to do and are skipped.
+A compiled tree runs stages 1, 3 and 5 in its kernel call (the same wrap and check kernels the
+stages use). When every leaf of an exact match is then within 1e-4 of the tolerances and none is
+singular outside the limits (the usual case), steps 2, 4, 6 and 7 have nothing to do and the
+kernel's answers are returned as they are; otherwise the stages run on them.
 """
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from abc import abstractmethod
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from types import ModuleType
 from typing import Any, ClassVar, NamedTuple, TypeVar, cast
 
 import numpy as np
@@ -44,9 +50,9 @@ from ._geometry import AxisMatcher, IdealAxes
 from ._limits import JointLimits
 from ._options import AnalyticSettings
 from ._repair import Repair
-from ._subproblems import Ops, Scalar, Vectorised
-from ._tuning import INV_SQRT2, SCALAR_TARGETS, SHARP, SMALL_ROWS
-from ._verify import StackedCheck, fk_components, fk_plan, frobenius_bound, interleave, rotation_angle
+from ._subproblems import Ops, Vectorised
+from ._tuning import INV_SQRT2, SHARP
+from ._verify import StackedCheck, frobenius_bound, rotation_angle
 
 __all__ = ["Emit", "Leaf", "Pipeline"]
 
@@ -66,6 +72,14 @@ def frozen(array: Any) -> Any:
     """``array`` made read-only (returned for chaining)."""
     array.setflags(write=False)
     return array
+
+
+@functools.cache
+def _kernels() -> ModuleType:
+    """The compiled trees and checks (numba is loaded on the first solve, not by ``import robokin``)."""
+    from ..._kernels import _closed_form
+
+    return _closed_form
 
 
 class Found(NamedTuple):
@@ -112,6 +126,25 @@ class _Staged(NamedTuple):
     sharp: bool
 
 
+class _Leaves(NamedTuple):
+    """The leaves of N targets, ``(N, B, ...)`` arrays (B leaves, or the k kept ones of a compact call).
+
+    ``wrapped``, ``within`` and ``norms`` are None for a tree written with numpy (the stages
+    compute them); ``clean`` says that they are final: exact geometry, every leaf with a root
+    within the sharp bounds, none singular outside the limits (stages 2–7 have nothing to do).
+    """
+
+    ok: np.ndarray
+    singular: np.ndarray
+    q: FloatArray
+    wrapped: FloatArray | None
+    within: np.ndarray | None
+    norms: FloatArray | None
+    slots: np.ndarray | None
+    kept: int
+    clean: bool
+
+
 class Pipeline(AnalyticSolver):
     """Base of the closed-form solvers: the branch tree's interface and the shared stages.
 
@@ -148,15 +181,22 @@ class Pipeline(AnalyticSolver):
         self._limits = JointLimits(chain, settings.limit_tolerance)
         self._prismatic = self._limits.prismatic
         self._default_ref = tuple((math.cos(x), math.sin(x)) for x in self._limits.reference)
+        self._default_ref_q = np.ascontiguousarray(self._limits.reference, dtype=np.float64).reshape(
+            1, self._n
+        )
         # On idealised axes, accept roots out of reach by up to ~100× the relative deviation (as
         # clamped seeds): the true chain may reach a target the idealised one just misses, and
         # near a singularity of the arm the deviation reaches the wrist amplified.
         relative = 100.0 * ideal.deviation * max(1.0, 1.0 / ideal.scale) if ideal.approximate else 0.0
         reach = max(1.0, relative / settings.singularity_tolerance)
-        self._scalar = Scalar(reach)
+        self._reach = reach
         self._vectorised = Vectorised(self.depth, reach)
         model = PoEModel.build(np.asarray(chain.screws_space, float), np.asarray(chain.home, float))
-        self._plan = fk_plan(model)
+        # The true chain for the compiled check: G₁, Kₖ, revolute flags, pitches.
+        self._fk = (model.first_frame, model.steps, model.revolute, model.pitch)
+        #: ``(family code, constants)`` of a family whose tree is a compiled kernel
+        #: (:mod:`robokin._kernels._closed_form`); None: the tree is :meth:`_tree`.
+        self._compiled: tuple[int, FloatArray] | None = None
         self._check = StackedCheck(model)
         # Acceptance of a solution: bounds on ‖p − p_target‖ [m] and ‖R − R_target‖_F.
         rotation_bound = math.inf if self.position_only else frobenius_bound(settings.orientation_tolerance)
@@ -194,17 +234,23 @@ class Pipeline(AnalyticSolver):
     def _match(cls: type[_S], chain: Chain, matcher: AxisMatcher, settings: AnalyticSettings) -> _S:
         """Check the geometry with ``matcher`` and build the solver (or raise NotApplicable)."""
 
-    @abstractmethod
     def _tree(self, ops: Ops, target: Target, ref: Sequence[tuple[Any, Any]], emit: Emit) -> None:
-        """The closed form for the idealised axes, calling ``emit`` once per leaf.
+        """The closed form written with numpy, for a family without a compiled tree.
+
+        A family either sets :attr:`_compiled` in its constructor (its tree is a kernel of
+        :mod:`robokin._kernels._closed_form`) or overrides this method.
 
         Args:
-            ops: The backend (floats for one target, arrays for a batch).
-            target: The target poses in component form.
+            ops: The array backend.
+            target: The target poses in component form, arrays ``(N,)``.
             ref: Per joint, the (cos, sin) of the reference value a free joint takes.
-            emit: Receives the leaves in branch order (level 0 slowest); with the vectorised
-                backend it is called once, with arrays that broadcast to ``(2,) * depth + (N,)``.
+            emit: Receives the leaves in branch order (level 0 slowest), called once with arrays
+                that broadcast to ``(2,) * depth + (N,)``.
+
+        Raises:
+            TypeError: The family has neither a compiled tree nor this method.
         """
+        raise TypeError(f"{type(self).__name__} sets no compiled tree and does not override _tree")
 
     # ------------------------------------------------------------------ branch trees
 
@@ -215,18 +261,71 @@ class Pipeline(AnalyticSolver):
             return tuple((math.cos(x), math.sin(x)) for x in ref.tolist())
         return tuple((np.cos(ref[:, j]), np.sin(ref[:, j])) for j in range(self._n))
 
-    def _leaves_scalar(
-        self, T: FloatArray, ref: FloatArray | None
-    ) -> tuple[FloatArray, np.ndarray, np.ndarray]:
-        """One target at a time with floats: ``(values (N, B, 2n), ok (N, B), singular (N, B))``."""
-        rows: list[tuple[Any, ...]] = []
-        for i in range(T.shape[0]):
-            leaves: list[Leaf] = []
-            refs = self._refs(None if ref is None else (ref if ref.ndim == 1 else ref[i]))
-            self._tree(self._scalar, Target(T[i].ravel().tolist()), refs, leaves.append)
-            rows.extend((*v, o, g) for v, o, g in leaves)
-        table = np.array(rows, dtype=np.float64).reshape(T.shape[0], len(self._labels), -1)
-        return table[..., :-2], table[..., -2] != 0.0, table[..., -1] != 0.0
+    def _leaves(self, T: FloatArray, ref: FloatArray | None, *, compact: bool = False) -> _Leaves:
+        """Every leaf of ``(N, 4, 4)`` targets and stage 1 (the angles); see :class:`_Leaves`.
+
+        A compiled tree also wraps the leaves into the limits and checks them in the same kernel
+        call; ``compact`` (one target) moves the leaves with a root to the front.
+        """
+        if self._compiled is None:
+            values, ok, singular = self._leaves_vectorised(T, ref)
+            q = self._angles(values)
+            if compact:
+                rows = ok[0]
+                slots = np.flatnonzero(rows)
+                return _Leaves(
+                    ok[:, rows], singular[:, rows], q[:, rows], None, None, None, slots, slots.size, False
+                )
+            return _Leaves(ok, singular, q, None, None, None, None, int(np.count_nonzero(ok)), False)
+        family, constants = self._compiled
+        n_targets, b, n = T.shape[0], len(self._labels), self._n
+        joints = np.empty((2, n_targets, b, n))
+        flags = np.empty((3, n_targets, b), dtype=bool)
+        norms = np.empty((n_targets, b, 2))
+        slots = np.empty(b, dtype=np.int64)
+        first, steps, revolute, pitch = self._fk
+        count, clean = _kernels().solve(
+            family,
+            constants,
+            T,
+            self._default_ref_q if ref is None else ref.reshape(-1, n),
+            self._reach,
+            first,
+            steps,
+            revolute,
+            pitch,
+            self._limits.table,
+            self._limits.mode,
+            self._sharp,
+            compact,
+            joints,
+            flags,
+            norms,
+            slots,
+        )
+        if compact:
+            return _Leaves(
+                flags[0, :, :count],
+                flags[1, :, :count],
+                joints[0, :, :count],
+                joints[1, :, :count],
+                flags[2, :, :count],
+                norms[:, :count],
+                slots[:count],
+                count,
+                clean and not self.approximate,
+            )
+        return _Leaves(
+            flags[0],
+            flags[1],
+            joints[0],
+            joints[1],
+            flags[2],
+            norms,
+            None,
+            count,
+            clean and not self.approximate,
+        )
 
     def _leaves_vectorised(
         self, T: FloatArray, ref: FloatArray | None
@@ -277,9 +376,9 @@ class Pipeline(AnalyticSolver):
         self,
         T: FloatArray,
         q: FloatArray,
-        values: FloatArray,
         ok: np.ndarray | None,
         singular: np.ndarray,
+        norms: FloatArray | None = None,
         *,
         verify: bool = True,
     ) -> _Staged:
@@ -288,19 +387,20 @@ class Pipeline(AnalyticSolver):
         Args:
             T: The targets.
             q: Stage 1's joint values (not modified).
-            values: The leaves' (cos, sin) pairs ``(N, B, 2n)``.
             ok: Which leaves have a root (None: all of them).
             singular: Their singular flags (not modified).
+            norms: ``(N, B, 2)`` the check of ``q`` already made by the compiled tree (None:
+                stage 5 evaluates it).
             verify: Run stages 5–7 (False: skip the check; the norms are None).
         """
         refined = iterations = None
         if self.approximate:
+            norms = None
             shape = q.shape[:-1]
             ok = np.ones(shape, dtype=bool) if ok is None else ok.copy()
             q, singular = q.copy(), singular.copy()
             refined, iterations = np.zeros(shape, dtype=bool), np.zeros(shape, dtype=np.int64)
             self._refine(T, q, ok, singular, refined, iterations)
-            values = interleave(q)
         q, within = self._limits.wrap(q, principal=not self.approximate)
         stuck = singular & ~within
         if ok is not None:
@@ -308,12 +408,13 @@ class Pipeline(AnalyticSolver):
         if stuck.any():
             q, within = q.copy(), within.copy()
             if self._repair.slide(T, q, stuck, within, self._bounds):
-                values = interleave(q)
+                norms = None
         if not verify:
             if self.approximate and ok is not None:  # refined leaves may meet: list each solution once
                 self._repair.dedupe(q, ok)
             return _Staged(q, ok, singular, within, None, refined, iterations, False)
-        norms = self._norms(values, q, T)
+        if norms is None:
+            norms = self._norms(q, T)
         sharp = norms <= self._sharp
         if ok is not None:  # slots without a root do not count
             sharp |= ~ok[..., None]
@@ -330,7 +431,7 @@ class Pipeline(AnalyticSolver):
             if self._repair.polish(T, q, loose, refined, iterations):
                 rows = np.nonzero(loose)
                 q[rows], within[rows] = self._limits.wrap(q[rows])
-                norms[rows] = self._norms(interleave(q[rows])[:, None], q[rows][:, None], T[rows[0]])[:, 0]
+                norms[rows] = self._norms(q[rows][:, None], T[rows[0]])[:, 0]
                 polished = np.flatnonzero(loose.any(axis=1)).tolist()
         keep = (norms <= self._bounds).all(axis=-1)
         ok = keep if ok is None else ok & keep
@@ -340,30 +441,16 @@ class Pipeline(AnalyticSolver):
             self._repair.dedupe(q, ok, polished)
         return _Staged(q, ok, singular, within, norms, refined, iterations, False)
 
-    def _norms(self, values: FloatArray, q: FloatArray, T: FloatArray) -> FloatArray:
+    def _norms(self, q: FloatArray, T: FloatArray) -> FloatArray:
         """``(N, B, 2)`` ‖p − p_target‖ [m] and ‖R − R_target‖_F of ``(N, B, n)`` solutions.
 
-        ``values`` ``(N, B, 2n)`` holds (cos, sin) per revolute joint as the branch trees emit them.
         The forward kinematics is that of the true chain, never of the idealised axes.
         """
         n_targets, b, n = q.shape
-        rows = n_targets * b
-        if rows <= SMALL_ROWS:
-            target = T[0, :3] if n_targets == 1 else np.repeat(T[:, :3, :], b, axis=0)
-            out: FloatArray = self._check.norms(values.reshape(rows, 2 * n), q.reshape(rows, n), target)
-            return out.reshape(n_targets, b, 2)
-        pose = fk_components(
-            self._plan,
-            values[..., 0::2].transpose(2, 0, 1),
-            values[..., 1::2].transpose(2, 0, 1),
-            q.transpose(2, 0, 1),
-        )
-        goal = T[:, :3, :].reshape(n_targets, 12).T[:, :, None]
-        squares = np.zeros((n_targets, b, 2))
-        for k in range(12):
-            d = pose[k] - goal[k]
-            squares[..., 0 if k % 4 == 3 else 1] += d * d
-        return np.sqrt(squares, out=squares)
+        out = np.empty((n_targets * b, 2))
+        goal = T if b == 1 else np.repeat(T, b, axis=0)
+        _kernels().check(*self._fk, np.ascontiguousarray(goal), np.ascontiguousarray(q.reshape(-1, n)), out)
+        return out.reshape(n_targets, b, 2)
 
     def _angle(self, frobenius: FloatArray, sharp: bool) -> FloatArray:
         """Orientation errors [rad] from ‖R − R_target‖_F (all within 1e-4 of the tolerance: ``sharp``)."""
@@ -375,63 +462,81 @@ class Pipeline(AnalyticSolver):
     # ------------------------------------------------------------------ the two entry points
 
     def _one(self, T: FloatArray, ref: FloatArray | None) -> Found:
-        """Every solution of one ``(4, 4)`` target (``ref``: None or ``(n,)``), with floats.
+        """Every solution of one ``(4, 4)`` target (``ref``: None or ``(n,)``).
 
-        The tree runs on floats and only the k leaves with a root go through the stages, as
-        one ``(1, k, n)`` block; the answer wraps the final read-only arrays without copying.
+        The tree runs as a batch of one and only the k leaves with a root go through the stages,
+        as one ``(1, k, n)`` block. The arrays are not made read-only here (:meth:`solve` only reads
+        them; ``solve_all`` freezes those it returns).
         """
-        leaves: list[Leaf] = []
-        self._tree(self._scalar, Target(T.ravel().tolist()), self._refs(ref), leaves.append)
-        kept = [leaf for leaf in leaves if leaf[1]]
-        count = len(kept)
+        target = T.reshape(1, 4, 4)
+        leaves = self._leaves(target, ref, compact=True)
+        count = leaves.kept
         if not count:
             return self._nothing
-        slots = (
-            self._all_slots if count == len(leaves) else tuple(k for k, leaf in enumerate(leaves) if leaf[1])
-        )
-        flags = [leaf[2] for leaf in kept]
-        # One flat pass over the floats (faster than np.array of a list of tuples).
-        width = 2 * self._n
-        flat = _chained([leaf[0] for leaf in kept])
-        values = np.fromiter(flat, np.float64, count * width).reshape(1, count, width)
-        singular = np.array(flags, dtype=bool)[None] if any(flags) else self._no_flags[count][None]
-        staged = self._stages(T[None], self._angles(values), values, None, singular)
-        q, norms = staged.q[0], cast(FloatArray, staged.norms)  # not None: verified
-        if staged.ok is None:  # every leaf kept
-            norms = frozen(norms[0])
+        if count == len(self._labels):
+            slots = self._all_slots
+        else:
+            slots = tuple(cast(np.ndarray, leaves.slots).tolist())
+        if leaves.clean:  # nothing to repair: the kernel's answers are final
+            norms = cast(FloatArray, leaves.norms)[0]
             return Found(
                 slots,
-                frozen(q),
-                frozen(staged.singular[0]),
-                frozen(staged.within[0]),
+                cast(FloatArray, leaves.wrapped)[0],
+                leaves.singular[0],
+                cast(np.ndarray, leaves.within)[0],
                 norms[:, 0],
-                frozen(self._angle(norms[:, 1], staged.sharp)),
-                self._no_flags[count] if staged.refined is None else frozen(staged.refined[0]),
-                self._no_iterations[count] if staged.iterations is None else frozen(staged.iterations[0]),
+                self._angle(norms[:, 1], True),
+                self._no_flags[count],
+                self._no_iterations[count],
+            )
+        staged = self._stages(target, leaves.q, None, leaves.singular, leaves.norms)
+        q, norms = staged.q[0], cast(FloatArray, staged.norms)  # not None: verified
+        if staged.ok is None:  # every leaf kept
+            norms = norms[0]
+            return Found(
+                slots,
+                q,
+                staged.singular[0],
+                staged.within[0],
+                norms[:, 0],
+                self._angle(norms[:, 1], staged.sharp),
+                self._no_flags[count] if staged.refined is None else staged.refined[0],
+                self._no_iterations[count] if staged.iterations is None else staged.iterations[0],
             )
         rows = np.flatnonzero(staged.ok[0])
-        kept_norms = frozen(norms[0, rows])
+        kept_norms = norms[0, rows]
         refined = np.zeros(count, bool) if staged.refined is None else staged.refined[0]
         iterations = np.zeros(count, np.int64) if staged.iterations is None else staged.iterations[0]
         return Found(
             tuple(slots[i] for i in rows.tolist()),
-            frozen(q[rows]),
-            frozen(staged.singular[0, rows]),
-            frozen(staged.within[0, rows]),
+            q[rows],
+            staged.singular[0, rows],
+            staged.within[0, rows],
             kept_norms[:, 0],
-            frozen(rotation_angle(kept_norms[:, 1])),
-            frozen(refined[rows]),
-            frozen(iterations[rows]),
+            rotation_angle(kept_norms[:, 1]),
+            refined[rows],
+            iterations[rows],
         )
 
     def _block(self, T: FloatArray, ref: FloatArray | None, *, verify: bool = True) -> Block:
         """All branches of ``(N, 4, 4)`` targets (``ref``: None, ``(n,)`` or ``(N, n)``)."""
         n_targets, b = T.shape[0], len(self._labels)
-        if n_targets <= SCALAR_TARGETS:
-            values, ok, singular = self._leaves_scalar(T, ref)
-        else:
-            values, ok, singular = self._leaves_vectorised(T, ref)
-        staged = self._stages(T, self._angles(values), values, ok, singular, verify=verify)
+        leaves = self._leaves(np.ascontiguousarray(T), ref)
+        ok = leaves.ok
+        if leaves.clean and verify:  # nothing to repair: the kernel's answers are final
+            norms = cast(FloatArray, leaves.norms)
+            none = np.zeros((n_targets, b), bool)
+            return Block(
+                cast(FloatArray, leaves.wrapped),
+                ok,
+                leaves.singular & ok,
+                cast(np.ndarray, leaves.within) & ok,
+                norms[..., 0],
+                self._angle(norms[..., 1], True),
+                none,
+                np.zeros((n_targets, b), np.int64),
+            )
+        staged = self._stages(T, leaves.q, ok, leaves.singular, leaves.norms, verify=verify)
         ok = ok if staged.ok is None else staged.ok
         if staged.norms is None:
             pos = ori = np.full((n_targets, b), np.nan)
@@ -443,5 +548,5 @@ class Pipeline(AnalyticSolver):
 
     def _errors_at(self, q: FloatArray, T: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Position [m] and orientation [rad] errors of ``(M, n)`` configurations at ``(M, 4, 4)`` targets."""
-        norms = self._norms(interleave(q)[:, None], q[:, None], T)[:, 0]
+        norms = self._norms(q[:, None], T)[:, 0]
         return norms[:, 0], rotation_angle(norms[:, 1])

@@ -14,62 +14,63 @@ subproblem 3 (turn the tip about axis 2 to distance r from axis 1) gives θ2, su
 
 The 3R arm adds the tool angle φ = θ1 + θ2 + θ3 (each θ signed by its axis direction): the
 point of axis 3 is placed by the 2R solution, and θ3 makes up the orientation.
+
+This module matches the geometry and prepares the constants once per chain; the tree
+itself is compiled (``robokin._kernels._closed_form``: ``_planar_2r``,
+``_planar_3r``), on the subproblems of
+``robokin._kernels._subproblems``.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from typing import Any, ClassVar
+from typing import ClassVar
 
 import numpy as np
 
 from ..._chain import Chain
+from ..._kernels import _closed_form_codes as codes
 from ...typing import FloatArray
 from .._base import register_solver
-from ._frames import Affine, Target, axis_frame, const, cs_mul
+from ._frames import Affine, axis_frame, const, pack
 from ._geometry import AxisMatcher, IdealAxes
 from ._options import AnalyticSettings
-from ._solver import ClosedFormSolver, Emit
-from ._subproblems import Ops, distance_constants
+from ._solver import ClosedFormSolver
+from ._subproblems import distance_constants
 
 __all__ = ["Planar2R", "Planar3R"]
 
 _LABELS = (("lefty",), ("righty",))
 
 
-class _TwoLink:
-    """The 2R position step: joints about parallel axes 1, 2 moving a point p onto targets.
+def _two_link(ideal: IdealAxes, point: FloatArray, tol: float) -> tuple[Affine, tuple[float, ...]]:
+    """The 2R position step: joints about parallel axes 1, 2 moving ``point`` onto targets.
 
-    Works in the axis frame F1 of joint 1 (z along n). The ``+`` branch bends the elbow
-    negatively about axis 2 from the stretched arm (MR's lefty, θ2 = β − π), the ``−`` branch
-    positively (righty, θ2 = π − β).
+    Works in the axis frame F1 of joint 1 (z along n): subproblem 3 about axis 2 gives θ2, the
+    ``+`` branch bending the elbow negatively about axis 2 from the stretched arm (MR's lefty,
+    θ2 = β − π), the ``−`` branch positively (righty, θ2 = π − β); subproblem 1 about axis 1
+    turns the point onto the target's direction.
+
+    Returns:
+        ``(F1, constants)`` in the layout of :func:`robokin._kernels._closed_form._two_link`.
     """
-
-    def __init__(self, ideal: IdealAxes, point: FloatArray, tol: float) -> None:
-        d, p = ideal.directions, ideal.points
-        f1 = axis_frame(d[0], p[0])
-        f2 = axis_frame(d[1], p[1], f1.rotation[:, 0])
-        self.f1_inv = f1.inverse()
-        self.f1 = f1
-        self.f2_in_f1 = f1.inverse() @ f2
-        w = f2.inverse().const_point(point)
-        c = f2.inverse().const_point(p[0])
-        self.w = w
-        self.height = self.f1_inv.const_point(point)[2]
-        self.a, self.b, self.k, r = distance_constants(np.array(w), np.array(c))
-        self.tol_elbow = tol * r
-        self.tol_turn = tol * ideal.scale * ideal.scale
-
-    def solve(self, ops: Ops, point: tuple[Any, Any, Any], ref: Sequence[tuple[Any, Any]], emit: Any) -> None:
-        """Call ``emit(c1, s1, c2, s2, ok, singular)`` per branch for base-frame points."""
-        t = self.f1_inv.point(point)
-        h = self.height  # project onto the plane of motion: replace t_z by the point's height
-        delta2 = t[0] * t[0] + t[1] * t[1] + h * h
-        elbow = ops.trig(self.a, self.b, self.k - 0.5 * delta2, self.tol_elbow, *ref[1])
-        for c2, s2, ok, merged in ops.branches(elbow, 0):
-            x = self.f2_in_f1.turn_point(c2, s2, self.w)
-            c1, s1, free = ops.angle(x[0], x[1], t[0], t[1], self.tol_turn, *ref[0])
-            emit(c1, s1, c2, s2, ok, merged | free)
+    d, p = ideal.directions, ideal.points
+    f1 = axis_frame(d[0], p[0])
+    f2 = axis_frame(d[1], p[1], f1.rotation[:, 0])
+    f1_inv = f1.inverse()
+    w = f2.inverse().const_point(point)
+    a, b, k, r = distance_constants(np.array(w), np.array(f2.inverse().const_point(p[0])))
+    height = f1_inv.const_point(point)[2]  # targets are projected onto the plane of motion
+    return f1, (
+        *f1_inv.entries(),
+        *(f1_inv @ f2).entries(),
+        *w,
+        height,
+        a,
+        b,
+        k,
+        tol * r,
+        tol * ideal.scale * ideal.scale,
+    )
 
 
 @register_solver
@@ -102,7 +103,8 @@ class Planar2R(ClosedFormSolver):
 
     def __init__(self, chain: Chain, ideal: IdealAxes, settings: AnalyticSettings) -> None:
         super().__init__(chain, ideal, settings)
-        self._two = _TwoLink(ideal, ideal.home[:3, 3], settings.singularity_tolerance)
+        _, two = _two_link(ideal, ideal.home[:3, 3], settings.singularity_tolerance)
+        self._compiled = (codes.PLANAR_2R, pack(two))
 
     @classmethod
     def _match(cls, chain: Chain, matcher: AxisMatcher, settings: AnalyticSettings) -> Planar2R:
@@ -111,12 +113,6 @@ class Planar2R(ClosedFormSolver):
         matcher.distinct(0, 1)
         matcher.point_off_axis(matcher.axes.tip, 1, "the tip lies on axis 2, so joint 2 cannot move it")
         return cls(chain, matcher.finish(), settings)
-
-    def _tree(self, ops: Ops, target: Target, ref: Sequence[tuple[Any, Any]], emit: Emit) -> None:
-        def leaf(c1: Any, s1: Any, c2: Any, s2: Any, ok: Any, singular: Any) -> None:
-            emit(((c1, s1, c2, s2), ok, singular))
-
-        self._two.solve(ops, (target.p0, target.p1, target.p2), ref, leaf)
 
     def _refine(
         self,
@@ -184,13 +180,20 @@ class Planar3R(ClosedFormSolver):
         n = d[0]
         tip = home[:3, 3]
         wrist = p[2] + n * (n @ (tip - p[2]))  # the point of axis 3 in the tip's plane
-        self._two = _TwoLink(ideal, wrist, settings.singularity_tolerance)
+        f1, two = _two_link(ideal, wrist, settings.singularity_tolerance)
         rm = home[:3, :3]
-        f1 = self._two.f1
-        self._wrist_tip = const(rm.T @ (wrist - tip))
-        self._e_tip = const(rm.T @ f1.rotation[:, 0])  # F1's x-axis, in tip axes
-        self._f1_inv = Affine(f1.rotation.T)
-        self._axis_signs = const(np.sign(d @ n))
+        # In the layout :func:`robokin._kernels._closed_form._planar_3r` reads: the point of
+        # axis 3 and F1's x-axis in tip axes, F1's axes, the axis signs.
+        self._compiled = (
+            codes.PLANAR_3R,
+            pack(
+                two,
+                const(rm.T @ (wrist - tip)),
+                const(rm.T @ f1.rotation[:, 0]),
+                Affine(f1.rotation.T),
+                const(np.sign(d @ n)),
+            ),
+        )
 
     @classmethod
     def _match(cls, chain: Chain, matcher: AxisMatcher, settings: AnalyticSettings) -> Planar3R:
@@ -199,16 +202,3 @@ class Planar3R(ClosedFormSolver):
         matcher.distinct(0, 1)
         matcher.distinct(1, 2)
         return cls(chain, matcher.finish(), settings)
-
-    def _tree(self, ops: Ops, target: Target, ref: Sequence[tuple[Any, Any]], emit: Emit) -> None:
-        # φ: the turn about n of the tool, R_target Mᵣᵀ, read off F1's x-axis.
-        f = self._f1_inv.vector(target.vector(self._e_tip))
-        phi = (f[0], f[1])
-        g1, g2, g3 = self._axis_signs
-
-        def leaf(c1: Any, s1: Any, c2: Any, s2: Any, ok: Any, singular: Any) -> None:
-            # θ3 = g3 (φ − g1 θ1 − g2 θ2), as (cos, sin).
-            c, s = cs_mul(cs_mul(phi, (c1, -g1 * s1)), (c2, -g2 * s2))
-            emit(((c1, s1, c2, s2, c, g3 * s), ok, singular))
-
-        self._two.solve(ops, target.point(self._wrist_tip), ref, leaf)

@@ -30,7 +30,7 @@ from .._base import IKBatchResult, IKResult, IKSolutions, IKSolutionsBatch, NotA
 from .._joints import length_scale_of
 from ._geometry import AxisMatcher
 from ._options import OPTION_DEFAULTS, AnalyticSettings
-from ._pipeline import Block, Emit, Leaf, Pipeline
+from ._pipeline import Block, Emit, Leaf, Pipeline, frozen
 from ._verify import interleave
 
 __all__ = ["OPTION_DEFAULTS", "AnalyticSettings", "ClosedFormSolver", "Emit", "Leaf"]
@@ -118,14 +118,14 @@ class ClosedFormSolver(Pipeline):
                 refined=columns[2],
             )
         return IKSolutions._trusted(
-            found.q,
+            frozen(found.q),
             labels,
-            found.singular,
-            found.within,
-            found.position_error,
-            found.orientation_error,
+            frozen(found.singular),
+            frozen(found.within),
+            frozen(found.position_error),
+            frozen(found.orientation_error),
             self.name,
-            found.refined,
+            frozen(found.refined),
         )
 
     def _equivalents(

@@ -20,7 +20,6 @@ __all__ = [
     "POLISH_STEPS",
     "RCOND",
     "SAME_LEAF",
-    "SCALAR_TARGETS",
     "SHARP",
     "SMALL_ROWS",
     "TINY",
@@ -28,12 +27,9 @@ __all__ = [
     "TRACK_STEPS",
 ]
 
-#: Checks of up to this many solutions use stacked 4×4 products; more use the component sweep
-#: (measured crossover of the two evaluations in :mod:`._verify`).
+#: Up to this many rows the repair evaluates poses by stacked 4×4 products (:mod:`._verify`), more
+#: by the chain model's batched sweep (measured crossover of the two).
 SMALL_ROWS = 256
-#: Up to this many targets a batch is solved one target at a time with floats; more at once with
-#: numpy arrays (below it the per-call overhead of numpy exceeds the Python arithmetic).
-SCALAR_TARGETS = 8
 #: θ = 2 asin(‖ΔR‖_F / (2√2)) = ‖ΔR‖_F / √2 to a relative θ²/24: the small-angle shortcut.
 INV_SQRT2 = 1.0 / math.sqrt(2.0)
 #: A twist tolerance no step meets: one unconditional Newton–Raphson step of the book solver.

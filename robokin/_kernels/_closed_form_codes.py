@@ -1,0 +1,46 @@
+"""Family codes, constant layouts and thresholds of :mod:`._closed_form`, importable without numba.
+
+The solver modules build their constants when a chain is matched, which happens before any
+solve (and so before numba is loaded); they read the codes from here.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "FREE",
+    "MAP",
+    "MERGE",
+    "PLANAR_2R",
+    "PLANAR_3R",
+    "PUMA_ELBOW",
+    "PUMA_SHOULDER",
+    "STANFORD",
+    "TWO_AXES",
+    "UR",
+    "WRIST",
+]
+
+#: Family codes of :func:`._closed_form.solve`.
+UR = 0
+PUMA_ELBOW = 1
+PUMA_SHOULDER = 2
+STANFORD = 3
+PLANAR_2R = 4
+PLANAR_3R = 5
+#: Entries of one rigid map x ↦ R x + p in the constants: r00 … r22, then p0, p1, p2.
+MAP = 12
+#: Constants of subproblem 2 (:func:`._subproblems.two_axes`): k, 1 − k², 1/√(1 − k²), u₀, u₁, w₀, w₁.
+TWO_AXES = 7
+#: Constants of the spherical wrist (:func:`._closed_form._wrist`): axis 6 and F6's x-axis in tip
+#: axes (3 + 3), axis 6 in F5 (3), subproblem 2 about axes 4, 5, the map F4 → F5 (9) and two rows
+#: of F5 → F6 (6), the tolerance (1).
+WRIST = 6 + 3 + TWO_AXES + 15 + 1
+#: Fraction of the singularity tolerance under which two roots count as one double root. The
+#: singularity tolerance (relative 1e-12 by default) flags roots within about 1e-6 of merging;
+#: within 1e-3 of it (a relative slack of 1e-15, a few rounding errors) they are one root.
+MERGE = 1e-3
+#: Subproblem 1 compares ‖x‖‖y‖ (or ‖x‖) with its tolerance: the angle is free only below 1e-4
+#: of it (1e-16 by default: e.g. a vector of the 1e-10 an exact match may deviate, times one of
+#: the ~5e-8 a merged double root hides). Vectors that are merely short (near a singularity,
+#: e.g. θ5 ≈ 1e-7 of a wrist) still fix the angle to the precision the pose needs.
+FREE = 1e-4

@@ -1,0 +1,166 @@
+"""The compiled closed-form kernels: uncompiled source == compiled code, the limits convention, lazy numba."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import robokin
+import robokin.robots
+from robokin._kernels import _closed_form_codes as codes
+from robokin.ik import get_solver
+from robokin.ik.analytic._limits import JointLimits
+
+# One arm per compiled family; the shoulder-mode PUMA-type arm is built below.
+ARMS = ("ur5", "puma560", "stanford", "planar2r", "planar3r")
+_TWO_PI = 2.0 * math.pi
+
+
+def shoulder_arm() -> robokin.Chain:
+    """A 6R arm with axes 1 and 2 meeting, axes 2 and 3 not parallel, and a spherical wrist."""
+    rows = []
+    for w, point in (
+        ((0.0, 0.0, 1.0), (0.0, 0.0, 0.0)),
+        ((0.0, 1.0, 0.0), (0.0, 0.0, 0.0)),
+        ((1.0, 0.0, 0.3), (0.0, 0.0, 0.4)),
+        ((0.0, 0.0, 1.0), (0.5, 0.0, 0.7)),
+        ((0.0, 1.0, 0.0), (0.5, 0.0, 0.7)),
+        ((0.0, 0.0, 1.0), (0.5, 0.0, 0.7)),
+    ):
+        w = np.array(w) / np.linalg.norm(w)
+        rows.append(np.r_[w, -np.cross(w, point)])
+    home = np.eye(4)
+    home[:3, 3] = (0.5, 0.0, 0.8)
+    return robokin.Chain.from_screws(np.array(rows), home)
+
+
+def _chain(name: str) -> robokin.Chain:
+    return shoulder_arm() if name == "shoulder" else robokin.robots.load(name)
+
+
+def _leaves(name: str, seed: int) -> dict[str, list]:
+    """The compiled trees' leaves of a few random targets (run in this process or a subprocess)."""
+    chain = _chain(name)
+    solver = get_solver(chain.analytic_solver).for_chain(chain)
+    rng = np.random.default_rng(seed)
+    q = rng.uniform(np.maximum(chain.lower, -3), np.minimum(chain.upper, 3), (4, chain.dof))
+    ref = rng.uniform(-3, 3, (4, chain.dof))
+    leaves = solver._leaves(chain.fk(q), ref)
+    return {
+        "family": [solver._compiled[0]],
+        "ok": leaves.ok.tolist(),
+        "singular": leaves.singular.tolist(),
+        "q": leaves.q.tolist(),
+        "wrapped": leaves.wrapped.tolist(),
+        "norms": leaves.norms.tolist(),
+    }
+
+
+def test_the_arms_cover_every_family() -> None:
+    found = {_leaves(name, 0)["family"][0] for name in (*ARMS, "shoulder")}
+    assert found == {
+        codes.UR,
+        codes.PUMA_ELBOW,
+        codes.PUMA_SHOULDER,
+        codes.STANFORD,
+        codes.PLANAR_2R,
+        codes.PLANAR_3R,
+    }
+
+
+def test_kernels_run_uncompiled_with_the_same_results() -> None:
+    script = (
+        "import json, sys; sys.path.insert(0, 'tests'); import test_closed_form_kernels as t; "
+        f"print(json.dumps({{n: t._leaves(n, 1) for n in {[*ARMS, 'shoulder']!r}}}))"
+    )
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    done = subprocess.run(
+        [sys.executable, "-c", script], env=env, cwd=root, capture_output=True, text=True, check=True
+    )
+    uncompiled = json.loads(done.stdout.strip().splitlines()[-1])
+    for name in (*ARMS, "shoulder"):
+        compiled = _leaves(name, 1)
+        for key in ("family", "ok", "singular"):
+            assert uncompiled[name][key] == compiled[key], (name, key)
+        for key in ("q", "wrapped", "norms"):
+            ok = np.array(compiled["ok"])
+            a, b = np.array(uncompiled[name][key])[ok], np.array(compiled[key])[ok]
+            np.testing.assert_allclose(a, b, rtol=0, atol=1e-12, err_msg=f"{name} {key}")
+
+
+def test_shoulder_mode_solves_its_targets() -> None:
+    chain = shoulder_arm()
+    solver = get_solver(chain.analytic_solver).for_chain(chain)
+    assert solver._compiled[0] == codes.PUMA_SHOULDER
+    rng = np.random.default_rng(5)
+    for q in rng.uniform(-3, 3, (20, 6)):
+        found = solver.solve_all(chain.fk(q))
+        gaps = np.abs(np.angle(np.exp(1j * (found.q - q)))).max(axis=1)
+        assert gaps.min() < 1e-9
+        assert (found.position_error < 1e-9).all()
+
+
+limit = st.floats(-7.0, 7.0, allow_nan=False)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.tuples(limit, limit, st.floats(-20.0, 20.0, allow_nan=False)), min_size=1, max_size=6))
+def test_wrap_follows_the_reporting_convention(joints) -> None:
+    lower = np.array([min(a, b) for a, b, _ in joints])
+    upper = np.array([max(a, b) for a, b, _ in joints])
+    q = np.array([x for _, _, x in joints])
+    n = len(joints)
+    screws = np.tile([0.0, 0.0, 1.0, 0.0, 0.0, 0.0], (n, 1))
+    chain = robokin.Chain.from_screws(screws, np.eye(4), lower=lower, upper=upper)
+    limits = JointLimits(chain, 1e-9)
+    out, within = limits.wrap(q)
+    lo, hi = lower - 1e-9, upper + 1e-9
+    # the same angle, modulo 2π
+    np.testing.assert_allclose(np.angle(np.exp(1j * (out - q))), 0.0, atol=1e-9)
+    fits = []
+    for j in range(n):
+        principal = math.pi - (math.pi - q[j]) % _TWO_PI
+        first = lo[j] + (q[j] - lo[j]) % _TWO_PI  # the lowest equivalent at or above lo
+        exists = first <= hi[j] + 1e-12
+        fits.append(exists)
+        if lo[j] <= principal <= hi[j]:
+            assert abs(out[j] - principal) < 1e-12  # (−π, π] first when it is within the limits
+        elif exists:
+            assert lo[j] - 1e-12 <= out[j] <= hi[j] + 1e-12
+        else:
+            assert abs(out[j] - principal) < 1e-12  # no equivalent in range: the principal value
+    assert bool(within) == all(fits)
+
+
+def test_matching_a_closed_form_does_not_load_numba() -> None:
+    script = (
+        "import sys, robokin.robots; from robokin.ik import get_solver; "
+        "c = robokin.robots.load('ur5'); s = get_solver(c.analytic_solver).for_chain(c); "
+        "assert 'numba' not in sys.modules, 'matching loaded numba'; "
+        "s.solve_all(c.fk([0.1] * 6)); assert 'numba' in sys.modules"
+    )
+    subprocess.run([sys.executable, "-c", script], check=True)
+
+
+@pytest.mark.parametrize("name", ARMS)
+def test_a_single_pose_and_its_batch_of_one_agree(name: str) -> None:
+    chain = robokin.robots.load(name)
+    solver = get_solver(chain.analytic_solver).for_chain(chain)
+    rng = np.random.default_rng(2)
+    T = chain.fk(rng.uniform(np.maximum(chain.lower, -3), np.minimum(chain.upper, 3), (10, chain.dof)))
+    batch = solver.solve_all_batch(T)
+    for i in range(10):
+        one = solver.solve_all(T[i])
+        rows = batch.valid[i]
+        np.testing.assert_array_equal(one.q, batch.q[i][rows])
+        np.testing.assert_array_equal(one.position_error, batch.position_error[i][rows])
+        assert one.labels == tuple(label for label, v in zip(batch.labels, rows, strict=True) if v)
