@@ -57,10 +57,10 @@ _CANDIDATES = 96
 # Halvings of a sample interval where the roots do not continue cleanly (folds, fast branches).
 _DEPTH = 8
 # Largest joint motion [rad] across a clean interval.
-_STEP = 0.12
+_STEP = 0.25
 # Bound on e'' per squared joint motion: a same-signed interval with min |e| under
 # _CURVE · motion² is halved (a pair of zeros could hide in it).
-_CURVE = 1.0
+_CURVE = 0.3
 # Newton iterations on the six joints, and the pose residual (relative to the arm's scale)
 # under which a polished candidate is a solution.
 _NEWTON = 12
