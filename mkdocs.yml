@@ -20,6 +20,7 @@ nav:
   - Examples: examples.md
   - Benchmarks: benchmarks.md
   - robokin and its peers: peers.md
+  - Compiled kernels (numba): compiled.md
   - API reference:
       - robokin: api/robokin.md
       - robokin.robots: api/robots.md

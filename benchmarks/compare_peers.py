@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import argparse
 import datetime
+import gc
 import importlib.metadata
 import os
 import platform
@@ -340,12 +341,17 @@ def per_call_us(fns: Sequence[Callable[[Array], Any] | None], qs: Array, repeat:
     for fn in live:
         fn(qs[0])
     samples: dict[int, list[float]] = {id(fn): [] for fn in live}
-    for _ in range(repeat):
-        for fn in live:
-            start = time.perf_counter()
-            for q in qs:
-                fn(q)
-            samples[id(fn)].append((time.perf_counter() - start) / len(qs))
+    gc.collect()
+    gc.disable()  # as timeit does: a collection triggered by one library's garbage hits another's pass
+    try:
+        for _ in range(repeat):
+            for fn in live:
+                start = time.perf_counter()
+                for q in qs:
+                    fn(q)
+                samples[id(fn)].append((time.perf_counter() - start) / len(qs))
+    finally:
+        gc.enable()
     return [np.nan if fn is None else 1e6 * statistics.median(samples[id(fn)]) for fn in fns]
 
 
