@@ -5,6 +5,7 @@ Run: ``python benchmarks/bench_viz.py`` (``--quick``: the vendor UR5 only, 0 and
 Robots: the UR5 and Panda of ``example-robot-data`` with their vendor meshes, and the bundled
 robots. For each ghost count the scene is saved with ``Viewer.save_html`` and opened from
 ``file://`` in Debian's headless Chromium (flags of ``tests/browser.py``, SwiftShader WebGL);
+each load in a fresh browser (cold: no compiled shaders or scripts kept from an earlier page);
 "first frame" is the page's own time from the navigation until its first frame showing the
 whole scene has been drawn and its pixels exist (``viewer.robokinDrawn``), "wall" the time
 ``driver.get`` until then, both the median of ``--repeat`` loads; the load average of the machine
@@ -59,26 +60,29 @@ def _robots(quick: bool, only: list[str] | None) -> dict[str, Chain]:
     return chains
 
 
-def _render_seconds(driver: object, page: Path, repeat: int) -> tuple[float, float]:
-    """Median ``(first frame, wall)`` seconds of ``repeat`` loads of ``page``.
+def _render_seconds(page: Path, repeat: int) -> tuple[float, float, str]:
+    """Median ``(first frame, wall)`` seconds of ``repeat`` cold loads of ``page``, and the renderer.
 
-    "first frame": the page's own clock from the navigation's start until its first frame
-    showing the whole scene has been drawn (``viewer.robokinDrawn``, set after its pixels are
-    read back); "wall": from ``driver.get`` until then, as a user waits.
+    Every load gets a fresh browser (a new profile): a browser that has shown a page before
+    keeps its compiled shaders and scripts, which hides most of the cost. "first frame": the
+    page's own clock from the navigation's start until its first frame showing the whole scene
+    has been drawn (``viewer.robokinDrawn``, set after its pixels are read back); "wall": from
+    ``driver.get`` until then, as a user waits.
     """
     drawn, wall = [], []
+    renderer = ""
     for _ in range(repeat):
-        driver.get("about:blank")  # type: ignore[attr-defined]
-        start = time.perf_counter()
-        driver.get(page.as_uri())  # type: ignore[attr-defined]
-        while True:
-            ms = driver.execute_script("return viewer.robokinDrawn;")  # type: ignore[attr-defined]
-            if ms is not None:
-                break
-            time.sleep(0.05)
-        wall.append(time.perf_counter() - start)
-        drawn.append(float(ms) / 1e3)
-    return statistics.median(drawn), statistics.median(wall)
+        with chromium() as driver:
+            driver.set_page_load_timeout(600)
+            driver.set_script_timeout(600)
+            start = time.perf_counter()
+            driver.get(page.as_uri())
+            while (ms := driver.execute_script("return viewer.robokinDrawn;")) is None:
+                time.sleep(0.05)
+            wall.append(time.perf_counter() - start)
+            drawn.append(float(ms) / 1e3)
+            renderer = str(driver.execute_script("return viewer.robokinRenderer.name;"))
+    return statistics.median(drawn), statistics.median(wall), renderer
 
 
 def _load_average() -> str:
@@ -96,9 +100,8 @@ def main(argv: list[str] | None = None) -> None:
     ghost_counts = tuple(args.ghosts) if args.ghosts else ((0, 8) if args.quick else GHOSTS)
     repeat = 1 if args.quick else args.repeat
     rows = []
-    with tempfile.TemporaryDirectory() as folder, chromium() as driver:
-        driver.set_page_load_timeout(600)
-        driver.set_script_timeout(600)
+    renderer = ""
+    with tempfile.TemporaryDirectory() as folder:
         for name, chain in _robots(args.quick, args.robots).items():
             rng = np.random.default_rng(0)
             lower = np.where(np.isfinite(chain.lower), chain.lower, -np.pi)
@@ -113,7 +116,7 @@ def main(argv: list[str] | None = None) -> None:
                         page = viewer.save_html(Path(folder) / f"{name}_{k}.html")
                 size = page.stat().st_size
                 load = _load_average()
-                seconds, wall = _render_seconds(driver, page, repeat)
+                seconds, wall, renderer = _render_seconds(page, repeat)
                 base_size = base_size or size
                 base_time = base_time or seconds
                 rows.append(
@@ -129,9 +132,8 @@ def main(argv: list[str] | None = None) -> None:
                     )
                 )
                 print(*rows[-1], flush=True)
-        renderer = driver.execute_script("return viewer.robokinRenderer;")
     header = ("robot", "ghosts", "HTML [MB]", "× alone", "first frame [s]", "× alone", "wall [s]", "load avg")
-    title = f"Saved viewer scenes in headless Chromium ({renderer}), median of {repeat} load(s)"
+    title = f"Saved viewer scenes, cold loads in headless Chromium ({renderer}), median of {repeat}"
     print(table(title, header, rows))
 
 
