@@ -133,3 +133,21 @@ def test_labels_follow_the_searched_angle_and_every_solution_is_exact():
         assert batch.valid[i][: len(rows)].all()  # solutions fill the first slots
         assert np.all(np.diff(rows[:, 3]) > 0)  # ordered by θ4, distinct
         assert not batch.singular[i][batch.valid[i]].any()  # random poses are regular
+
+
+def test_a_degenerate_subproblem_moves_the_search_to_the_far_joint():
+    """The Panda with q1 locked: searching next to the shoulder pair leaves joints 5 and 7 parallel
+    in subproblem 5, so the search runs over the far joint, and still finds every drawn pose."""
+    from robokin.ik.analytic._redundant import FreeJointSolver
+
+    panda = robokin.robots.load("panda")
+    solver = FreeJointSolver.for_chain(panda, free_joint=0)
+    assert solver.inner.name == "search-shoulder-pair"
+    assert solver.inner.searched_joint == 5
+    assert "1-D search over joint 6" in solver.inner.match_note
+    rng = np.random.default_rng(3)
+    q = rng.uniform(panda.lower, panda.upper, (60, 7))
+    batch = solver.solve_all_batch(panda.fk(q), q[:, 0])
+    for i in range(60):
+        rows = batch.q[i][batch.valid[i]]
+        assert np.abs((rows - q[i] + np.pi) % (2 * np.pi) - np.pi).max(axis=1).min() <= 1e-9

@@ -313,19 +313,31 @@ def _column(
     row: float,
     out: np.ndarray,
     work: np.ndarray,
+    off: int,
 ) -> int:
-    """Subproblem 5 and the error at θ4 = ``t4``: rows ``(θ1, θ2, θ3, e)`` of ``out (4, 4)``; the count.
+    """Subproblem 5 and the error at a value ``t4`` of the searched joint; the root count.
 
-    ``work`` is an ``(11, 5)`` scratch array (no allocation per call).
+    ``off`` 0: joint 4 is searched, subproblem 5 solves joints 1–3; ``off`` 1: joint 1 is
+    searched (joints 2–4 carry P to e^(−[S₁]θ1) y). Rows of ``out (4, 4)``: the three
+    subproblem-5 angles in joint order, then e. ``work`` is an ``(11, 5)`` scratch array.
     """
-    x0, x1, x2 = _rv(k[3], t4, P[0] - c[3, 0], P[1] - c[3, 1], P[2] - c[3, 2])
+    i0, i1, i2 = off, off + 1, off + 2
+    if off == 0:  # x = e^[S₄]θ4 P, y as given
+        x0, x1, x2 = _rv(k[3], t4, P[0] - c[3, 0], P[1] - c[3, 1], P[2] - c[3, 2])
+        x0, x1, x2 = x0 + c[3, 0], x1 + c[3, 1], x2 + c[3, 2]
+        y0, y1, y2 = y[0], y[1], y[2]
+    else:  # x = P, y ← e^(−[S₁]θ1) y
+        x0, x1, x2 = P[0], P[1], P[2]
+        y0, y1, y2 = _rv(k[0], -t4, y[0] - c[0, 0], y[1] - c[0, 1], y[2] - c[0, 2])
+        y0, y1, y2 = y0 + c[0, 0], y1 + c[0, 1], y2 + c[0, 2]
     d1, v1, d3, v3 = work[0], work[1], work[2], work[3]
     for i in range(3):
-        d1[i], v1[i], d3[i] = c[0, i] - c[1, i], y[i] - c[0, i], c[2, i] - c[1, i]
-    v3[0], v3[1], v3[2] = x0 + c[3, 0] - c[2, 0], x1 + c[3, 1] - c[2, 1], x2 + c[3, 2] - c[2, 2]
+        d1[i], d3[i] = c[i0, i] - c[i1, i], c[i2, i] - c[i1, i]
+    v1[0], v1[1], v1[2] = y0 - c[i0, 0], y1 - c[i0, 1], y2 - c[i0, 2]
+    v3[0], v3[1], v3[2] = x0 - c[i2, 0], x1 - c[i2, 1], x2 - c[i2, 2]
     L, Rr = work[4:6], work[6:8]
-    _sides(k[0], d1, v1, k[1], -1.0, row, L)  # d₁ + R(k₁, −θ1) v₁
-    _sides(k[2], d3, v3, k[1], 1.0, row, Rr)  # d₃ + R(k₃, θ3) v₃
+    _sides(k[i0], d1, v1, k[i1], -1.0, row, L)  # d₁ + R(k₁, −θ1) v₁
+    _sides(k[i2], d3, v3, k[i1], 1.0, row, Rr)  # d₃ + R(k₃, θ3) v₃
     detA = L[0, 1] * L[1, 2] - L[0, 2] * L[1, 1]
     detB = Rr[0, 1] * Rr[1, 2] - Rr[0, 2] * Rr[1, 1]
     # Solve the better-conditioned block: u_other = M u_root + m.
@@ -352,7 +364,10 @@ def _column(
     f[4] = Q01
     phis = work[9]
     count = _trig_roots(f, phis, work[10])
-    h0, h1, h2 = _rv(k[3], t4, k[4, 0], k[4, 1], k[4, 2])
+    if off == 0:
+        h0, h1, h2 = _rv(k[3], t4, k[4, 0], k[4, 1], k[4, 2])
+    else:
+        h0, h1, h2 = k[4, 0], k[4, 1], k[4, 2]
     k6 = k[5]
     g0 = Rd[0, 0] * k6[0] + Rd[0, 1] * k6[1] + Rd[0, 2] * k6[2]
     g1 = Rd[1, 0] * k6[0] + Rd[1, 1] * k6[1] + Rd[1, 2] * k6[2]
@@ -365,20 +380,22 @@ def _column(
         to = math.atan2(uo1, uo0)
         t1, t3 = (phis[i], to) if first else (to, phis[i])
         # θ2 by subproblem 1: R(k₂, θ2) (d₃ + R(k₃, θ3) v₃) = d₁ + R(k₁, −θ1) v₁.
-        a0, a1, a2 = _rv(k[2], t3, v3[0], v3[1], v3[2])
+        a0, a1, a2 = _rv(k[i2], t3, v3[0], v3[1], v3[2])
         a0, a1, a2 = a0 + d3[0], a1 + d3[1], a2 + d3[2]
-        b0, b1, b2 = _rv(k[0], -t1, v1[0], v1[1], v1[2])
+        b0, b1, b2 = _rv(k[i0], -t1, v1[0], v1[1], v1[2])
         b0, b1, b2 = b0 + d1[0], b1 + d1[1], b2 + d1[2]
-        k2 = k[1]
+        k2 = k[i1]
         ak, bk = a0 * k2[0] + a1 * k2[1] + a2 * k2[2], b0 * k2[0] + b1 * k2[1] + b2 * k2[2]
         a0, a1, a2 = a0 - ak * k2[0], a1 - ak * k2[1], a2 - ak * k2[2]
         b0, b1, b2 = b0 - bk * k2[0], b1 - bk * k2[1], b2 - bk * k2[2]
         cx, cy, cz = a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
         t2 = math.atan2(k2[0] * cx + k2[1] * cy + k2[2] * cz, a0 * b0 + a1 * b1 + a2 * b2)
         # e = (R₁R₂R₃R₄ k₅)·(R_d k₆) − k₅·k₆.
-        u0, u1, u2 = _rv(k[2], t3, h0, h1, h2)
+        u0, u1, u2 = _rv(k[i2], t3, h0, h1, h2)
         u0, u1, u2 = _rv(k2, t2, u0, u1, u2)
-        u0, u1, u2 = _rv(k[0], t1, u0, u1, u2)
+        u0, u1, u2 = _rv(k[i0], t1, u0, u1, u2)
+        if off == 1:
+            u0, u1, u2 = _rv(k[0], t4, u0, u1, u2)
         out[n, 0], out[n, 1], out[n, 2] = t1, t2, t3
         out[n, 3] = u0 * g0 + u1 * g1 + u2 * g2 - k56
         n += 1
@@ -417,6 +434,7 @@ def _bracket(
     tb: float,
     cand: np.ndarray,
     n: int,
+    off: int,
 ) -> int:
     """Append the zero of e on the branch from root ``ra`` (θ4 = ta) to ``rb`` (tb), of opposite signs.
 
@@ -433,7 +451,7 @@ def _bracket(
     t_best = ta
     for _ in range(_BRACKET):
         t = (a * fb - b * fa) / (fb - fa) if fb != fa else 0.5 * (a + b)
-        m = _column(k, c, P, y, Rd, t, row, col, work)
+        m = _column(k, c, P, y, Rd, t, row, col, work, off)
         pick, near = -1, _STEP
         for i in range(m):
             g = _gap(col[i], track)
@@ -618,6 +636,7 @@ def _search_one(
     q_out: np.ndarray,
     sing_out: np.ndarray,
     report: np.ndarray,
+    off: int,
 ) -> int:
     """Every solution of one target ``T (4, 4)`` into ``q_out (16, 6)``; returns their count."""
     Rt, pt = T[:3, :3], T[:3, 3]
@@ -629,7 +648,7 @@ def _search_one(
     work = np.empty((11, 5))
     count = np.zeros(samples, np.int64)
     for i in range(samples):
-        count[i] = _column(k, c, P, y, Rd, -math.pi + i * step, row, cols[i], work)
+        count[i] = _column(k, c, P, y, Rd, -math.pi + i * step, row, cols[i], work, off)
     cand = np.empty((_CANDIDATES, 4))
     n = 0
     grazes = 0
@@ -670,7 +689,7 @@ def _search_one(
                             clean = False
             if not clean and not last:
                 tm = 0.5 * (ta + tb)
-                m = _column(k, c, P, y, Rd, tm, row, mid_col, work)
+                m = _column(k, c, P, y, Rd, tm, row, mid_col, work, off)
                 halved += 1
                 # Right half, then left half on top (processed first).
                 st_t[top + 1, 0], st_t[top + 1, 1] = ta, tm
@@ -686,7 +705,7 @@ def _search_one(
             for a in range(na):
                 b = pair[a]
                 if b >= 0 and (A[a, 3] > 0.0) != (B[b, 3] > 0.0):
-                    n = _bracket(k, c, P, y, Rd, row, A[a], B[b], ta, tb, cand, n)
+                    n = _bracket(k, c, P, y, Rd, row, A[a], B[b], ta, tb, cand, n, off)
                 elif b >= 0 and last and min(abs(A[a, 3]), abs(B[b, 3])) < _CURVE * (tb - ta):
                     grazes += 1
                     n = _add(cand, n, A[a], B[b], ta, tb, 0.5)
@@ -734,7 +753,11 @@ def _search_one(
     dq = np.empty(6)
     unresolved = 0
     for ci in range(n):
-        q[0], q[1], q[2], q[3] = cand[ci, 0], cand[ci, 1], cand[ci, 2], cand[ci, 3]
+        # Candidates hold the subproblem-5 joints, then the searched one.
+        if off == 0:
+            q[0], q[1], q[2], q[3] = cand[ci, 0], cand[ci, 1], cand[ci, 2], cand[ci, 3]
+        else:
+            q[0], q[1], q[2], q[3] = cand[ci, 3], cand[ci, 0], cand[ci, 1], cand[ci, 2]
         R4 = _mm(_mm(_rot(k[0], q[0]), _rot(k[1], q[1])), _mm(_rot(k[2], q[2]), _rot(k[3], q[3])))
         q[4], q[5] = _pair_angles(k, _mtm(R4, Rd))
         ok = False
@@ -801,6 +824,7 @@ def search_wrist_pair(
     ok_out: np.ndarray,
     sing_out: np.ndarray,
     report: np.ndarray,
+    off: int,
 ) -> None:
     """Every solution of ``(N, 4, 4)`` targets of a 6R arm whose axes 5 and 6 meet at P.
 
@@ -815,8 +839,11 @@ def search_wrist_pair(
         q_out: ``(N, 16, 6)`` output joint values [rad], in order of θ4.
         ok_out: ``(N, 16)`` output: the slot holds a solution.
         sing_out: ``(N, 16)`` output: the solution is singular (rank-deficient Jacobian).
-        report: ``(N, 3)`` output: candidates polished, grazes examined, candidates that did not
+        report: ``(N, 3)`` output: candidates polished, intervals halved, candidates that did not
             converge.
+        off: 0 searches joint 4 (subproblem 5 on joints 1–3), 1 searches joint 1 (subproblem 5
+            on joints 2–4): the arm's own geometry may make one of the two degenerate (two of
+            the three subproblem-5 axes parallel, as the Panda's joints 5 and 7).
     """
     d = P - M[:3, 3]
     w = np.empty(3)  # P in the tip frame
@@ -826,8 +853,8 @@ def search_wrist_pair(
     qs = np.empty((SLOTS, 6))
     ss = np.zeros(SLOTS, np.bool_)
     for i in range(T.shape[0]):
-        found = _search_one(k, c, M, P, w, T[i], samples, scale, qs, ss, report[i])
-        order[:found] = np.argsort(qs[:found, 3])
+        found = _search_one(k, c, M, P, w, T[i], samples, scale, qs, ss, report[i], off)
+        order[:found] = np.argsort(qs[:found, 3 if off == 0 else 0])
         for s in range(SLOTS):
             if s < found:
                 q_out[i, s] = qs[order[s]]

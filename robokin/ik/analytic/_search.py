@@ -32,7 +32,7 @@ import numpy as np
 
 from ..._chain import Chain
 from ...typing import FloatArray
-from .._base import register_solver
+from .._base import NotApplicable, register_solver
 from ._families import _matrices, self_test
 from ._frames import Target
 from ._geometry import AxisMatcher, IdealAxes
@@ -83,14 +83,14 @@ class _SearchFamily(ClosedFormSolver):
     branches: ClassVar[tuple[tuple[str, ...], ...]] = tuple((f"search-{i + 1}",) for i in range(_SLOTS))
     depth: ClassVar[int] = 4
     _pair: ClassVar[tuple[int, int]]
-    _searched: ClassVar[int]
     _what: ClassVar[str]
     _reversed: ClassVar[bool]
 
     def __init__(
-        self, chain: Chain, ideal: IdealAxes, settings: AnalyticSettings, centre: FloatArray
+        self, chain: Chain, ideal: IdealAxes, settings: AnalyticSettings, centre: FloatArray, off: int = 0
     ) -> None:
         super().__init__(chain, ideal, settings)
+        self._off = off
         k = np.asarray(ideal.directions, dtype=np.float64)
         c = np.asarray(ideal.points, dtype=np.float64)
         home = np.asarray(ideal.home, dtype=np.float64)
@@ -107,8 +107,11 @@ class _SearchFamily(ClosedFormSolver):
         self._centre = np.ascontiguousarray(centre)
         self._scale = float(ideal.scale)
         self.samples = SAMPLES
+        searched = (3 if off == 0 else 0) if not self._reversed else (2 if off == 0 else 5)
+        #: 0-based index of the searched joint (in the chain's own order).
+        self.searched_joint = searched
         self.match_note = (
-            f"{self.match_note}; 1-D search over joint {self._searched + 1} "
+            f"{self.match_note}; 1-D search over joint {searched + 1} "
             f"({SAMPLES} samples, intervals halved where needed)"
         )
 
@@ -116,8 +119,15 @@ class _SearchFamily(ClosedFormSolver):
     def _match(cls, chain: Chain, matcher: AxisMatcher, settings: AnalyticSettings) -> Any:
         matcher.structure("RRRRRR")
         centre = matcher.intersecting(list(cls._pair), cls._what)
-        solver = cls(chain, matcher.finish(), settings, centre)
-        self_test(solver)
+        ideal = matcher.finish()
+        # Search the joint next to the pair; if the arm's axes make subproblem 5 degenerate
+        # there (two of its axes parallel), the joint at the far end.
+        solver = cls(chain, ideal, settings, centre, 0)
+        try:
+            self_test(solver)
+        except NotApplicable:
+            solver = cls(chain, ideal, settings, centre, 1)
+            self_test(solver)
         return solver
 
     def _search(self, T: FloatArray) -> tuple[FloatArray, np.ndarray, np.ndarray, FloatArray]:
@@ -136,7 +146,18 @@ class _SearchFamily(ClosedFormSolver):
         singular = np.empty((n, _SLOTS), dtype=bool)
         report = np.empty((n, 3))
         _kernel()(
-            self._k, self._c, self._home, self._centre, T, SAMPLES, self._scale, q, ok, singular, report
+            self._k,
+            self._c,
+            self._home,
+            self._centre,
+            T,
+            SAMPLES,
+            self._scale,
+            q,
+            ok,
+            singular,
+            report,
+            self._off,
         )
         if self._reversed:
             q = q[..., ::-1]
@@ -178,7 +199,6 @@ class WristPairSearch(_SearchFamily):
     name: ClassVar[str] = "search-wrist-pair"
     auto: ClassVar[bool] = False  # opt in by name: slower than the families auto picks
     _pair = (4, 5)
-    _searched = 3
     _what = "the wrist point"
     _reversed = False
 
@@ -190,6 +210,5 @@ class ShoulderPairSearch(_SearchFamily):
     name: ClassVar[str] = "search-shoulder-pair"
     auto: ClassVar[bool] = False  # opt in by name: slower than the families auto picks
     _pair = (0, 1)
-    _searched = 2
     _what = "the shoulder point"
     _reversed = True
