@@ -202,6 +202,11 @@ def test_missing_dependency_error_is_an_import_error():
     err = MissingDependencyError("meshcat", "viz", "robokin.viz")
     assert isinstance(err, ImportError)
     assert isinstance(err, robokin.RobokinError)
+    assert (err.package, err.extra, err.feature, err.name) == ("meshcat", "viz", "robokin.viz", "meshcat")
+    # One class for every extra: the viewer, the workspace tools and collision share it.
+    from robokin.workspace import MissingDependencyError as WorkspaceMissing
+
+    assert MissingDependencyError is robokin.MissingDependencyError is WorkspaceMissing
 
 
 # --------------------------------------------------------------------------- record and wire

@@ -2,26 +2,9 @@
 
 from __future__ import annotations
 
-from ..errors import RobokinError
+from ..errors import MissingDependencyError, RobokinError
 
 __all__ = ["MissingDependencyError", "ViewerError"]
-
-
-class MissingDependencyError(RobokinError, ImportError):
-    """An optional dependency of robokin is not installed.
-
-    Attributes:
-        package: The missing distribution (e.g. ``"meshcat"``).
-        extra: The robokin extra that installs it (e.g. ``"viz"``).
-    """
-
-    def __init__(self, package: str, extra: str, feature: str) -> None:
-        self.package = package
-        self.extra = extra
-        super().__init__(
-            f"{feature} needs the optional dependency {package!r}, which is not installed; "
-            f'install it with: pip install "robokin[{extra}]"'
-        )
 
 
 class ViewerError(RobokinError):
