@@ -164,3 +164,39 @@ def test_a_single_pose_and_its_batch_of_one_agree(name: str) -> None:
         np.testing.assert_array_equal(one.q, batch.q[i][rows])
         np.testing.assert_array_equal(one.position_error, batch.position_error[i][rows])
         assert one.labels == tuple(label for label, v in zip(batch.labels, rows, strict=True) if v)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.sampled_from(["ur5", "puma560", "stanford", "wam"]), st.booleans())
+def test_nearest_solution_pick_matches_its_definition(seed: int, robot: str, huge: bool) -> None:
+    """pick_nearest / JointLimits.nearest against the formula written with numpy here."""
+    from robokin._kernels._closed_form import pick_nearest
+
+    chain = robokin.robots.load(robot)
+    limits = JointLimits(chain, 1e-9)
+    rng = np.random.default_rng(seed)
+    k, n = int(rng.integers(1, 9)), chain.dof
+    q = rng.uniform(-math.pi, math.pi, (k, n))
+    within = rng.random(k) < 0.5
+    ref = rng.uniform(-8.0, 8.0, n) * (1e200 if huge else 1.0)
+    # reference: each revolute value's 2π-equivalent nearest ref where that is within the limits
+    near = ref + (np.mod(q - ref + math.pi, 2 * math.pi) - math.pi)
+    ok = (near >= chain.lower - 1e-9) & (near <= chain.upper + 1e-9) & limits.revolute
+    expected_q = np.where(ok, near, q)
+    d = expected_q - ref
+    scale = np.abs(d).max()
+    dist = ((d / scale if scale > 1e100 else d) ** 2).sum(axis=1)
+    expected = int(np.argmin(np.where(within, dist, np.inf))) if within.any() else int(np.argmin(dist))
+    out = np.empty_like(q)
+    q_before = q.copy()
+    best, distance = pick_nearest(q, within, ref, limits.table, out)
+    np.testing.assert_array_equal(q, q_before)
+    np.testing.assert_allclose(out, expected_q, rtol=1e-15, atol=1e-12 * (1 + np.abs(ref).max()))
+    np.testing.assert_allclose(limits.nearest(q, ref), out, rtol=0, atol=0)
+    assert dist[best] == pytest.approx(dist[expected], rel=1e-12)
+    assert distance == pytest.approx(dist[expected], rel=1e-12)
+    # a stack of rows, each with its own seed, is the rows one at a time
+    refs = rng.uniform(-8.0, 8.0, (k, 1, n))
+    stacked = limits.nearest(np.broadcast_to(q, (k, k, n)), refs)
+    for i in range(k):
+        np.testing.assert_array_equal(stacked[i], limits.nearest(q, refs[i, 0]))

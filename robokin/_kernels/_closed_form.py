@@ -29,7 +29,7 @@ from ._closed_form_codes import MAP, PLANAR_2R, PUMA_ELBOW, PUMA_SHOULDER, STANF
 from ._jit import jit
 from ._subproblems import angle, branch, root, root_branch, trig, two_axes, two_axes_branch, unit
 
-__all__ = ["check", "solve", "wrap", "wrap_rows"]
+__all__ = ["check", "nearest_rows", "pick_nearest", "solve", "wrap", "wrap_rows"]
 
 Floats = NDArray[np.float64]
 Bools = NDArray[np.bool_]
@@ -808,3 +808,71 @@ def wrap_rows(q: Floats, limits: Floats, mode: int, principal: bool, out: Floats
     """:func:`wrap` of each row of ``q`` ``(M, n)`` into ``out`` ``(M, n)``, the flags into ``within``."""
     for i in range(q.shape[0]):
         within[i] = wrap(q[i], limits, mode, principal, out[i])
+
+
+# ---------------------------------------------------------------------------------- the nearest solution
+
+
+@jit
+def _nearest(x: float, r: float, limits: Floats, j: int) -> float:
+    """Joint j's value ``x`` as its 2π-equivalent nearest ``r`` if that is within the limits."""
+    if limits[4, j] != 0.0:
+        near = r + (np.mod(x - r + math.pi, 2.0 * math.pi) - math.pi)
+        if limits[0, j] <= near <= limits[1, j]:
+            return near
+    return x
+
+
+@jit
+def nearest_rows(q: Floats, ref: Floats, per: int, limits: Floats, out: Floats) -> None:
+    """Each revolute value of ``q`` ``(M, n)`` as its 2π-equivalent nearest a seed, if in limits.
+
+    Row i of ``q`` is compared with row ``i // per`` of ``ref`` ``(R, n)``. The equivalent is
+    r + ((q − r + π) mod 2π − π); it replaces the value only where it lies within the (slackened)
+    limits (rows 0, 1 of ``limits``, as for :func:`wrap`). Prismatic values are copied.
+    """
+    for i in range(q.shape[0]):
+        r = ref[i // per]
+        for j in range(q.shape[1]):
+            out[i, j] = _nearest(q[i, j], r[j], limits, j)
+
+
+@jit
+def pick_nearest(q: Floats, within: Bools, ref: Floats, limits: Floats, out: Floats) -> tuple[int, float]:
+    """The solution nearest ``ref``: in-limit solutions first, else the nearest of all.
+
+    Args:
+        q: ``(k, n)`` solutions, k ≥ 1.
+        within: ``(k,)`` whether each solution is within the limits.
+        ref: ``(n,)`` the seed.
+        limits: The :func:`wrap` table of the chain's limits.
+        out: ``(k, n)`` receives each solution as :func:`nearest_rows` writes it.
+
+    Returns:
+        The index of the chosen row and its squared distance to ``ref`` (in units of the largest
+        |difference| when a difference exceeds 1e100, a seed far beyond any joint range: only
+        the order of the distances matters, and it cannot overflow).
+    """
+    k, n = q.shape
+    scale = 0.0
+    for i in range(k):
+        for j in range(n):
+            out[i, j] = _nearest(q[i, j], ref[j], limits, j)
+            scale = max(scale, abs(out[i, j] - ref[j]))
+    huge = scale > 1e100
+    best_in, best_all = -1, 0
+    d_in, d_all = math.inf, math.inf
+    for i in range(k):
+        s = 0.0
+        for j in range(n):
+            d = out[i, j] - ref[j]
+            if huge:
+                d = d / scale
+            s += d * d
+        if s < d_all:
+            best_all, d_all = i, s
+        if within[i] and s < d_in:
+            best_in, d_in = i, s
+    if best_in >= 0:
+        return best_in, d_in
+    return best_all, d_all

@@ -143,11 +143,24 @@ class JointLimits:
         return best
 
     def nearest(self, q: FloatArray, ref: FloatArray) -> FloatArray:
-        """Each revolute value as its 2π-equivalent nearest ``ref`` (broadcastable), if within limits."""
-        near = ref + (np.mod(q - ref + math.pi, _TWO_PI) - math.pi)
-        ok = (near >= self._lo) & (near <= self._hi)
-        out: FloatArray = np.where(self.revolute & ok if self.prismatic.size else ok, near, q)
-        return out
+        """Each revolute value as its 2π-equivalent nearest ``ref`` (broadcastable), if within limits.
+
+        One compiled implementation (:func:`robokin._kernels._closed_form.nearest_rows`) serves this
+        method and :meth:`ClosedFormSolver.solve`'s choice of the nearest solution.
+        """
+        from ..._kernels._closed_form import nearest_rows
+
+        values = np.asarray(q, dtype=np.float64)
+        seed = np.asarray(ref, dtype=np.float64)
+        n = values.shape[-1]
+        rows = np.ascontiguousarray(values).reshape(-1, n)
+        if seed.ndim == 1:  # one seed for every row
+            seeds, per = seed.reshape(1, n), max(rows.shape[0], 1)
+        else:
+            seeds, per = np.ascontiguousarray(np.broadcast_to(seed, values.shape)).reshape(-1, n), 1
+        out = np.empty_like(rows)
+        nearest_rows(rows, seeds, per, self.table, out)
+        return out.reshape(values.shape)
 
     def same(self, a: FloatArray, b: FloatArray, tolerance: float = 1e-9) -> bool:
         """Whether two configurations agree (revolute joints modulo 2π) within ``tolerance``."""

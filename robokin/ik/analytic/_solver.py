@@ -30,7 +30,7 @@ from .._base import IKBatchResult, IKResult, IKSolutions, IKSolutionsBatch, NotA
 from .._joints import length_scale_of
 from ._geometry import AxisMatcher
 from ._options import OPTION_DEFAULTS, AnalyticSettings
-from ._pipeline import Block, Emit, Leaf, Pipeline, frozen
+from ._pipeline import Block, Emit, Leaf, Pipeline, _kernels, frozen
 from ._verify import interleave
 
 __all__ = ["OPTION_DEFAULTS", "AnalyticSettings", "ClosedFormSolver", "Emit", "Leaf"]
@@ -257,13 +257,11 @@ class ClosedFormSolver(Pipeline):
                 message=message,
                 label=label,
             )
-        q = self._limits.nearest(found.q, start)
-        # Solutions are bounded by the arm's geometry: only a seed can make the distances overflow.
-        dist = _distances(q - start, huge=ref is not None and max(map(abs, start.tolist())) > 1e100)
+        # In-limit solutions first, else the nearest of all; each revolute joint as its
+        # 2π-equivalent nearest the seed where that is within its limits (one compiled call).
+        q = np.empty_like(found.q)
+        best, distance = _kernels().pick_nearest(found.q, found.within, start, self._limits.table, q)
         within = found.within
-        best = int(np.argmin(np.where(within, dist, np.inf)))
-        if not within[best]:  # no solution within the limits: the nearest of all
-            best = int(np.argmin(dist))
         position_error = float(found.position_error[best])
         orientation_error = float(found.orientation_error[best])
         ok = bool(within[best]) and position_error <= self.settings.position_tolerance
@@ -278,11 +276,11 @@ class ClosedFormSolver(Pipeline):
             (ok and found.singular[best])
             or (
                 self.approximate
-                and (not ok or dist[best] > 1e-12)
+                and (not ok or distance > 1e-12)
                 and self._repair.relative_error(T, start, position_only=self.position_only) <= 1e3
             )
         ):
-            tracked = self._repair.track(T, start, float(dist[best]) if ok else math.inf, self._bounds)
+            tracked = self._repair.track(T, start, distance if ok else math.inf, self._bounds)
             if tracked is not None:  # not a leaf of the tree: no branch label
                 answer, position_error, orientation_error, iterations = tracked
                 ok = refined = True
