@@ -29,7 +29,7 @@ from robokin.ik import pose_errors
 
 ROOT = Path(__file__).resolve().parents[1]
 TOOL_URDF = ROOT / "examples" / "data" / "arm_with_tool.urdf"
-TIMEOUT = 120.0
+TIMEOUT = 600.0  # a hang guard: a first run on an empty numba cache compiles the solvers (minutes)
 
 
 def _command() -> list[str]:

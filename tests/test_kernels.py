@@ -287,3 +287,41 @@ def test_numba_is_loaded_only_by_a_compiled_call(code: str) -> None:
     probe = f"import sys\n{code}\nassert 'numba' not in sys.modules, 'numba was imported'\n"
     done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
+
+
+_NO_CACHE_PROBE = """
+import warnings
+import numba
+
+compile_for_real = numba.njit
+
+
+def without_a_cache_directory(*args, cache=False, **kwargs):
+    if cache:  # what numba raises where it finds no writable cache location
+        raise RuntimeError("cannot cache function 'f': no locator available for file 'x.py'")
+    return compile_for_real(*args, **kwargs)
+
+
+numba.njit = without_a_cache_directory
+import numpy as np
+import robokin
+
+chain = robokin.robots.load("ur5")
+with warnings.catch_warnings(record=True) as caught:
+    warnings.simplefilter("always")
+    T = chain.fk(np.full(6, 0.3))
+numba.njit = compile_for_real
+
+expected = robokin.Chain.from_screws(chain.screws_space, chain.home).fk(np.full(6, 0.3))
+assert np.abs(T - expected).max() < 1e-12
+found = [w for w in caught if issubclass(w.category, robokin.RobokinWarning)]
+assert len(found) == 1, [str(w.message) for w in caught]
+assert "NUMBA_CACHE_DIR" in str(found[0].message)
+"""
+
+
+def test_kernels_compile_without_a_writable_cache_and_say_so() -> None:
+    done = subprocess.run(
+        [sys.executable, "-c", _NO_CACHE_PROBE], capture_output=True, text=True, timeout=600
+    )
+    assert done.returncode == 0, done.stderr
