@@ -8,6 +8,7 @@ import os
 import threading
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from types import ModuleType
 from typing import TYPE_CHECKING, Any, Literal, TypeVar
 
 import numpy as np
@@ -40,6 +41,23 @@ _IDENTITY.setflags(write=False)
 _FORM_CODE: dict[str, int] = {"space": 0, "body": 1, "world": 2}
 _FLOAT64 = np.dtype(np.float64)
 _TIP_JACOBIANS: tuple[Callable[..., bool], ...] = ()
+
+
+_DISPATCH: ModuleType | None = None
+
+
+def _dispatch() -> ModuleType:
+    """:mod:`robokin.ik._dispatch`, imported on the first solve and kept (it imports the chain).
+
+    A function-level ``import`` statement costs microseconds per call; the solvers' entry points
+    are called in loops.
+    """
+    global _DISPATCH
+    if _DISPATCH is None:
+        from .ik import _dispatch as module
+
+        _DISPATCH = module
+    return _DISPATCH
 
 
 def _tip_jacobians() -> tuple[Callable[..., bool], ...]:
@@ -833,9 +851,17 @@ class Chain:
         Returns:
             ``(L, 4, 4)`` or ``(..., L, 4, 4)`` transforms, in the order of :attr:`link_names`.
         """
+        count = len(self._link_names)
+        qi = self._single(q)
+        if qi is not None:  # one configuration: one kernel call, the finiteness check inside it
+            frames = np.empty((count, 4, 4))
+            if not kernels().packed_link_poses(
+                self._packed, qi, self._link_levels, self._link_locals, frames
+            ):
+                self._internal(q)  # raises the error that names the bad input
+            return frames
         qi, batch = self._internal(q)
         qb = qi.reshape(-1, qi.shape[-1])
-        count = len(self._link_names)
         out = np.empty((qb.shape[0], count, 4, 4))
         kernels().packed_link_poses_batch(self._model.packed, qb, self._link_levels, self._link_locals, out)
         return out.reshape(*batch, count, 4, 4)
@@ -985,7 +1011,7 @@ class Chain:
             from .collision import collision_free_ik
 
             return collision_free_ik(self, T_base_target, q0, collision, solver=solver, **options)
-        from .ik._dispatch import solve_one
+        solve_one = _dispatch().solve_one
 
         return solve_one(self, T_base_target, q0, solver, options)
 
@@ -1002,7 +1028,7 @@ class Chain:
         Returns:
             An :class:`~robokin.ik.IKBatchResult` with the targets' batch shape.
         """
-        from .ik._dispatch import solve_batch
+        solve_batch = _dispatch().solve_batch
 
         return solve_batch(self, T_base_target, q0, solver, options)
 
@@ -1131,7 +1157,8 @@ class Chain:
     def _ik_all(
         self, T_base_target: ArrayLike, solver: str | IKSolver, options: dict[str, Any]
     ) -> IKSolutions | IKSolutionsBatch:
-        from .ik._dispatch import resolve_solver, solve_all
+        dispatch = _dispatch()
+        resolve_solver, solve_all = dispatch.resolve_solver, dispatch.solve_all
 
         if as_float_array(T_base_target, "T_base_target").ndim < 3:
             return solve_all(self, T_base_target, solver, options)

@@ -567,6 +567,19 @@ def packed_running_frames_batch(packed: Floats, q: Floats, out: Floats) -> None:
 
 
 @jit
+def packed_link_poses(packed: Floats, q: Floats, levels: Ints, locals_: Floats, out: Floats) -> bool:
+    """:func:`link_poses` of one configuration on packed constants: ``out`` ``(L, 4, 4)``.
+
+    Returns:
+        Whether every joint value in ``q`` is finite.
+    """
+    steps = packed[1:]
+    finite = _finite(q)
+    link_poses(packed[0], steps, steps[:, 3, 0], steps[:, 3, 1], q, levels, locals_, out)
+    return finite
+
+
+@jit
 def packed_link_poses_batch(packed: Floats, q: Floats, levels: Ints, locals_: Floats, out: Floats) -> None:
     """:func:`link_poses_batch` on packed constants: ``out`` ``(N, L, 4, 4)``."""
     steps = packed[1:]
