@@ -64,7 +64,7 @@ def _box_targets(chain: Any, bounds: np.ndarray, resolution: float, orientations
     return T.reshape(-1, 4, 4)
 
 
-def throughput(repeat: int, quick: bool) -> None:
+def throughput(repeat: int, quick: bool, res: float = 0.05) -> None:
     ur5 = robots.load("ur5")
     m = 32 if quick else 64
     # A box well inside the reach ball (no voxel is skipped), so every map solves every target.
@@ -73,7 +73,6 @@ def throughput(repeat: int, quick: bool) -> None:
         if quick
         else np.array([[0.1, 0.6], [-0.4, 0.4], [-0.1, 0.4]])
     )
-    res = 0.05
     targets = _box_targets(ur5, bounds, res, m)
     solver = resolve_solver(ur5, "auto", {})
 
@@ -134,7 +133,7 @@ def throughput(repeat: int, quick: bool) -> None:
                         label,
                         workers,
                         f"{n / t:,.0f}",
-                        f"{ref * workers / t:.2f} per worker",
+                        f"{ref / (t * workers):.2f} per worker",
                         speedup,
                     ]
                 )
@@ -221,9 +220,12 @@ def main() -> None:
     parser.add_argument("--only", choices=("throughput", "full", "memory"))
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--quick", action="store_true", help="smaller problems")
+    parser.add_argument(
+        "--resolution", type=float, default=0.05, help="voxel edge of the throughput box [m] (default 0.05)"
+    )
     args = parser.parse_args()
     if args.only in (None, "throughput"):
-        throughput(args.repeat, args.quick)
+        throughput(args.repeat, args.quick, args.resolution)
     if args.only in (None, "memory"):
         memory(args.quick)
     if args.only in (None, "full"):

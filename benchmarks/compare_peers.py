@@ -638,18 +638,39 @@ def main(argv: list[str] | None = None) -> None:
         ik_rows,
     )
     startup = "" if args.no_startup else startup_costs()
+    closed = "" if args.no_ik else closed_form_table(args.quick, skipped)
     print()
     print(speed)
     if not args.no_ik:
         print()
         print(ik)
+    if closed:
+        print()
+        print(closed)
     if startup:
         print()
         print(startup)
     for message in skipped:
         print(message)
     if args.write_docs is not None:
-        write_docs(args.write_docs, speed, ik if not args.no_ik else "", skipped, argv, startup)
+        write_docs(args.write_docs, speed, "\n\n".join(p for p in (ik, closed) if p), skipped, argv, startup)
+
+
+def closed_form_table(quick: bool, skipped: list[str]) -> str:
+    """Closed-form IK, every solution, against EAIK (``benchmarks/peers_closed_form.py``), if installed."""
+    try:
+        import eaik  # noqa: F401
+    except ImportError:
+        skipped.append("EAIK is not installed: no closed-form comparison (pip install eaik)")
+        return ""
+    from benchmarks.peers_closed_form import HEADER, rows
+
+    return table(
+        "Closed-form IK, every solution of one pose and batched per pose, against EAIK (same run; "
+        "ratio = robokin / EAIK, medians of alternating blocks)",
+        list(HEADER),
+        rows(quick=quick),
+    )
 
 
 def write_docs(
