@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 
 from ._closed_form_codes import MAP, PLANAR_2R, PUMA_ELBOW, PUMA_SHOULDER, STANFORD, TWO_AXES, UR
 from ._jit import jit
+from ._poe import advance_by
 from ._subproblems import angle, branch, root, root_branch, trig, two_axes, two_axes_branch, unit
 
 __all__ = ["check", "nearest_rows", "pick_nearest", "solve", "wrap", "wrap_rows"]
@@ -661,18 +662,7 @@ def _errors(
             c = 1.0
             s = 0.0
             shift = q[k]
-        # pose ← pose · Z · K: turn the x and y columns about z, move the origin along z, then K.
-        for i in range(3):
-            x = pose[i, 0]
-            y = pose[i, 1]
-            z = pose[i, 2]
-            a = x * c + y * s
-            b = y * c - x * s
-            o = pose[i, 3] + shift * z
-            pose[i, 0] = a * step[0, 0] + b * step[1, 0] + z * step[2, 0]
-            pose[i, 1] = a * step[0, 1] + b * step[1, 1] + z * step[2, 1]
-            pose[i, 2] = a * step[0, 2] + b * step[1, 2] + z * step[2, 2]
-            pose[i, 3] = a * step[0, 3] + b * step[1, 3] + z * step[2, 3] + o
+        advance_by(pose, step, c, s, shift)  # pose ← pose · Z · K (one source: robokin._kernels._poe)
     position = 0.0
     rotation = 0.0
     for r in range(3):

@@ -84,19 +84,23 @@ def _start(first: Floats, t: Floats) -> None:
 
 @jit
 def _advance(t: Floats, step: Floats, revolute: bool, pitch: float, qk: float) -> None:
-    """Replace ``t`` by t · Z(qk) · step in place (rigid ``(4, 4)`` ``t`` and ``step``; bottom row kept).
-
-    Right-multiplying by Z turns the x and y columns of ``t`` about its z column (revolute) and
-    moves its origin along z; the rows are independent, so each is updated from scalars.
-    """
+    """Replace ``t`` by t · Z(qk) · step in place (rigid ``(4, 4)`` ``t`` and ``step``; bottom row kept)."""
     if revolute:
-        c = math.cos(qk)
-        s = math.sin(qk)
-        shift = pitch * qk
+        advance_by(t, step, math.cos(qk), math.sin(qk), pitch * qk)
     else:
-        c = 1.0
-        s = 0.0
-        shift = qk
+        advance_by(t, step, 1.0, 0.0, qk)
+
+
+@jit
+def advance_by(t: Floats, step: Floats, c: float, s: float, shift: float) -> None:
+    """Replace ``t`` by t · Z · step in place, Z the screw motion given by (cos θ, sin θ) and its shift.
+
+    Right-multiplying by Z turns the x and y columns of ``t`` about its z column by θ (c = cos θ,
+    s = sin θ; 1 and 0 for a prismatic joint) and moves its origin along z by ``shift`` (hθ for a
+    revolute joint of pitch h, the extension for a prismatic one); the rows are independent, so
+    each is updated from scalars. Callers that hold (cos θ, sin θ) already (the closed-form
+    trees' checks) pass them instead of θ.
+    """
     for i in range(3):
         x = t[i, 0]
         y = t[i, 1]
