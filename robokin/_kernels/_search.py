@@ -43,6 +43,9 @@ import math
 import numpy as np
 
 from ._jit import jit
+from ._subproblems import rotate_vector as _rv
+from ._subproblems import three_circles
+from ._subproblems import wrap_angle as _wrap
 
 __all__ = ["search_wrist_pair"]
 
@@ -69,11 +72,6 @@ _CONVERGED = 1e-12
 _SAME = 1e-7
 # A Jacobian pivot ratio under this flags a solution singular.
 _SINGULAR = 1e-9
-
-
-@jit
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 @jit
@@ -149,160 +147,6 @@ def _rot(k: np.ndarray, t: float) -> np.ndarray:
 
 
 @jit
-def _rv(k: np.ndarray, t: float, v0: float, v1: float, v2: float) -> tuple[float, float, float]:
-    """R(k, θ) v (Rodrigues) for a vector given by its components."""
-    c, s = math.cos(t), math.sin(t)
-    kv = (k[0] * v0 + k[1] * v1 + k[2] * v2) * (1.0 - c)
-    x = k[1] * v2 - k[2] * v1
-    y = k[2] * v0 - k[0] * v2
-    z = k[0] * v1 - k[1] * v0
-    return c * v0 + s * x + kv * k[0], c * v1 + s * y + kv * k[1], c * v2 + s * z + kv * k[2]
-
-
-@jit
-def _circle(k: np.ndarray, v: np.ndarray, h: np.ndarray) -> tuple[float, float, float]:
-    """h·R(k, θ) v = α + β cos θ + γ sin θ: ``(α, β, γ)``."""
-    kv = k[0] * v[0] + k[1] * v[1] + k[2] * v[2]
-    par = kv * (k[0] * h[0] + k[1] * h[1] + k[2] * h[2])
-    hv = h[0] * v[0] + h[1] * v[1] + h[2] * v[2]
-    cx = k[1] * v[2] - k[2] * v[1]
-    cy = k[2] * v[0] - k[0] * v[2]
-    cz = k[0] * v[1] - k[1] * v[0]
-    return par, hv - par, h[0] * cx + h[1] * cy + h[2] * cz
-
-
-@jit
-def _sides(
-    k: np.ndarray, d: np.ndarray, v: np.ndarray, axis: np.ndarray, sign: float, row: float, out: np.ndarray
-) -> None:
-    """``out (2, 3)``: the k₂ component and squared length / row of d + R(k, sign·θ) v.
-
-    Each row holds [const, cos, sin] coefficients.
-    """
-    a, b, g = _circle(k, v, axis)
-    ad, bd, gd = _circle(k, v, d)
-    dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
-    vv = v[0] * v[0] + v[1] * v[1] + v[2] * v[2]
-    out[0, 0] = axis[0] * d[0] + axis[1] * d[1] + axis[2] * d[2] + a
-    out[0, 1] = b
-    out[0, 2] = sign * g
-    out[1, 0] = (dd + vv + 2.0 * ad) / row
-    out[1, 1] = 2.0 * bd / row
-    out[1, 2] = 2.0 * sign * gd / row
-
-
-@jit
-def _quadratic(b: float, c: float, roots: np.ndarray, n: int) -> int:
-    """Append the real roots of y² + b y + c to ``roots[n:]``; returns the new count."""
-    disc = b * b - 4.0 * c
-    if disc < 0.0:
-        if disc > -1e-12 * (b * b + abs(c)):  # a double root lost to rounding: keep it
-            disc = 0.0
-        else:
-            return n
-    sq = math.sqrt(disc)
-    # The root away from cancellation first, the other by Vieta.
-    r1 = -0.5 * (b + sq) if b >= 0.0 else -0.5 * (b - sq)
-    roots[n] = r1
-    roots[n + 1] = c / r1 if r1 != 0.0 else 0.0
-    return n + 2
-
-
-@jit
-def _quartic(c4: float, c3: float, c2: float, c1: float, c0: float, roots: np.ndarray) -> int:
-    """Real roots of c4 t⁴ + … + c0 (c4 ≠ 0) by Ferrari's method in real arithmetic; their count.
-
-    The resolvent cubic 8m³ + 8p m² + (2p² − 8r) m − q² of the depressed quartic
-    y⁴ + p y² + q y + r is −q² ≤ 0 at m = 0, so it has a root m ≥ 0 (the largest), and
-    (y² + p/2 + m)² = 2m (y − q/(4m))² splits the quartic into two real quadratics.
-    """
-    b, c, d, e = c3 / c4, c2 / c4, c1 / c4, c0 / c4
-    p = c - 3.0 * b * b / 8.0
-    q = d - b * c / 2.0 + b * b * b / 8.0
-    r = e - b * d / 4.0 + b * b * c / 16.0 - 3.0 * b**4 / 256.0
-    # m³ + A m² + B m + C with A = p, B = p²/4 − r, C = −q²/8: its largest real root.
-    A, B, C = p, p * p / 4.0 - r, -q * q / 8.0
-    Q = (A * A - 3.0 * B) / 9.0
-    R = (2.0 * A**3 - 9.0 * A * B + 27.0 * C) / 54.0
-    if R * R < Q**3:
-        theta = math.acos(max(-1.0, min(1.0, R / math.sqrt(Q**3))))
-        sq = -2.0 * math.sqrt(Q)
-        m = max(
-            sq * math.cos(theta / 3.0),
-            sq * math.cos((theta + 2.0 * math.pi) / 3.0),
-            sq * math.cos((theta - 2.0 * math.pi) / 3.0),
-        )
-        m -= A / 3.0
-    else:
-        big = (abs(R) + math.sqrt(R * R - Q**3)) ** (1.0 / 3.0)
-        big = -big if R > 0.0 else big
-        m = big + (Q / big if big != 0.0 else 0.0) - A / 3.0
-    for _ in range(2):  # Newton on the cubic: the closed form loses digits near multiple roots
-        val = ((m + A) * m + B) * m + C
-        der = (3.0 * m + 2.0 * A) * m + B
-        if der != 0.0:
-            m -= val / der
-    ys = np.empty(4)
-    n = 0
-    if m <= 1e-14 * (1.0 + abs(p)):  # q ≈ 0: y⁴ + p y² + r, a quadratic in y²
-        n2 = _quadratic(p, r, ys, 0)
-        for i in range(n2):
-            if ys[i] >= 0.0:
-                roots[n], roots[n + 1] = math.sqrt(ys[i]) - b / 4.0, -math.sqrt(ys[i]) - b / 4.0
-                n += 2
-        return n
-    s2m = math.sqrt(2.0 * m)
-    off = q / (2.0 * s2m)
-    n = _quadratic(-s2m, p / 2.0 + m + off, ys, 0)
-    n = _quadratic(s2m, p / 2.0 + m - off, ys, n)
-    for i in range(n):
-        t = ys[i] - b / 4.0
-        for _ in range(2):  # Newton on the quartic itself
-            val = (((t + b) * t + c) * t + d) * t + e
-            der = ((4.0 * t + 3.0 * b) * t + 2.0 * c) * t + d
-            if der != 0.0 and abs(val / der) < 0.1 * (1.0 + abs(t)):
-                t -= val / der
-        roots[i] = t
-    return n
-
-
-@jit
-def _trig_roots(f: np.ndarray, out: np.ndarray, ts: np.ndarray) -> int:
-    """Zeros of f₀ + f₁ cos φ + f₂ sin φ + f₃ cos 2φ + f₄ sin 2φ on the circle, distinct, in ``out``."""
-    # Shift φ = ψ + φ₀ (φ₀ a multiple of π/2) with |f(φ₀ + π)| largest: the quartic in
-    # tan(ψ/2) keeps its degree, so θ = π is not special.
-    values = (f[0] - f[1] + f[3], f[0] - f[2] - f[3], f[0] + f[1] + f[3], f[0] + f[2] - f[3])
-    big, turn = -1.0, 0
-    for i in range(4):
-        if abs(values[i]) > big:
-            big, turn = abs(values[i]), i
-    if big <= 0.0:
-        return 0
-    c1, s1 = (1.0, 0.0, -1.0, 0.0)[turn], (0.0, 1.0, 0.0, -1.0)[turn]
-    c2 = 1.0 if turn % 2 == 0 else -1.0
-    phi0 = turn * math.pi / 2.0
-    a0 = f[0]
-    a1 = f[1] * c1 + f[2] * s1
-    b1 = f[2] * c1 - f[1] * s1
-    a2 = f[3] * c2
-    b2 = f[4] * c2
-    count = _quartic(
-        a2 - a1 + a0, 2.0 * b1 - 4.0 * b2, 2.0 * a0 - 6.0 * a2, 4.0 * b2 + 2.0 * b1, a2 + a1 + a0, ts
-    )
-    n = 0
-    for i in range(count):
-        phi = _wrap(2.0 * math.atan(ts[i]) + phi0)
-        dup = False
-        for j in range(n):
-            if abs(_wrap(out[j] - phi)) < 1e-9:
-                dup = True
-        if not dup:
-            out[n] = phi
-            n += 1
-    return n
-
-
-@jit
 def _column(
     k: np.ndarray,
     c: np.ndarray,
@@ -335,35 +179,8 @@ def _column(
         d1[i], d3[i] = c[i0, i] - c[i1, i], c[i2, i] - c[i1, i]
     v1[0], v1[1], v1[2] = y0 - c[i0, 0], y1 - c[i0, 1], y2 - c[i0, 2]
     v3[0], v3[1], v3[2] = x0 - c[i2, 0], x1 - c[i2, 1], x2 - c[i2, 2]
-    L, Rr = work[4:6], work[6:8]
-    _sides(k[i0], d1, v1, k[i1], -1.0, row, L)  # d₁ + R(k₁, −θ1) v₁
-    _sides(k[i2], d3, v3, k[i1], 1.0, row, Rr)  # d₃ + R(k₃, θ3) v₃
-    detA = L[0, 1] * L[1, 2] - L[0, 2] * L[1, 1]
-    detB = Rr[0, 1] * Rr[1, 2] - Rr[0, 2] * Rr[1, 1]
-    # Solve the better-conditioned block: u_other = M u_root + m.
-    if abs(detB) >= abs(detA):
-        if detB == 0.0:
-            return 0
-        keep, other, det, first = L, Rr, detB, True
-    else:
-        keep, other, det, first = Rr, L, detA, False
-    g0, g1 = keep[0, 0] - other[0, 0], keep[1, 0] - other[1, 0]
-    # other_cs · u_o = keep_cs · u_r + g  →  u_o = inv(other_cs) (keep_cs u_r + g).
-    i00, i01, i10, i11 = other[1, 2] / det, -other[0, 2] / det, -other[1, 1] / det, other[0, 1] / det
-    M00 = i00 * keep[0, 1] + i01 * keep[1, 1]
-    M01 = i00 * keep[0, 2] + i01 * keep[1, 2]
-    M10 = i10 * keep[0, 1] + i11 * keep[1, 1]
-    M11 = i10 * keep[0, 2] + i11 * keep[1, 2]
-    m0, m1 = i00 * g0 + i01 * g1, i10 * g0 + i11 * g1
-    Q00, Q01, Q11 = M00 * M00 + M10 * M10, M00 * M01 + M10 * M11, M01 * M01 + M11 * M11
-    f = work[8]
-    f[0] = 0.5 * (Q00 + Q11) + m0 * m0 + m1 * m1 - 1.0
-    f[1] = 2.0 * (M00 * m0 + M10 * m1)
-    f[2] = 2.0 * (M01 * m0 + M11 * m1)
-    f[3] = 0.5 * (Q00 - Q11)
-    f[4] = Q01
-    phis = work[9]
-    count = _trig_roots(f, phis, work[10])
+    # Subproblem 5 (one source: robokin._kernels._subproblems) writes θ1–θ3 of each root.
+    count = three_circles(k[i0], k[i1], k[i2], d1, v1, d3, v3, row, out, work[4:11])
     if off == 0:
         h0, h1, h2 = _rv(k[3], t4, k[4, 0], k[4, 1], k[4, 2])
     else:
@@ -375,28 +192,13 @@ def _column(
     k56 = k[4, 0] * k6[0] + k[4, 1] * k6[1] + k[4, 2] * k6[2]
     n = 0
     for i in range(count):
-        cr, sr = math.cos(phis[i]), math.sin(phis[i])
-        uo0, uo1 = M00 * cr + M01 * sr + m0, M10 * cr + M11 * sr + m1
-        to = math.atan2(uo1, uo0)
-        t1, t3 = (phis[i], to) if first else (to, phis[i])
-        # θ2 by subproblem 1: R(k₂, θ2) (d₃ + R(k₃, θ3) v₃) = d₁ + R(k₁, −θ1) v₁.
-        a0, a1, a2 = _rv(k[i2], t3, v3[0], v3[1], v3[2])
-        a0, a1, a2 = a0 + d3[0], a1 + d3[1], a2 + d3[2]
-        b0, b1, b2 = _rv(k[i0], -t1, v1[0], v1[1], v1[2])
-        b0, b1, b2 = b0 + d1[0], b1 + d1[1], b2 + d1[2]
-        k2 = k[i1]
-        ak, bk = a0 * k2[0] + a1 * k2[1] + a2 * k2[2], b0 * k2[0] + b1 * k2[1] + b2 * k2[2]
-        a0, a1, a2 = a0 - ak * k2[0], a1 - ak * k2[1], a2 - ak * k2[2]
-        b0, b1, b2 = b0 - bk * k2[0], b1 - bk * k2[1], b2 - bk * k2[2]
-        cx, cy, cz = a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
-        t2 = math.atan2(k2[0] * cx + k2[1] * cy + k2[2] * cz, a0 * b0 + a1 * b1 + a2 * b2)
+        t1, t2, t3 = out[i, 0], out[i, 1], out[i, 2]
         # e = (R₁R₂R₃R₄ k₅)·(R_d k₆) − k₅·k₆.
         u0, u1, u2 = _rv(k[i2], t3, h0, h1, h2)
-        u0, u1, u2 = _rv(k2, t2, u0, u1, u2)
+        u0, u1, u2 = _rv(k[i1], t2, u0, u1, u2)
         u0, u1, u2 = _rv(k[i0], t1, u0, u1, u2)
         if off == 1:
             u0, u1, u2 = _rv(k[0], t4, u0, u1, u2)
-        out[n, 0], out[n, 1], out[n, 2] = t1, t2, t3
         out[n, 3] = u0 * g0 + u1 * g1 + u2 * g2 - k56
         n += 1
     return n
