@@ -11,7 +11,7 @@ from scipy.spatial.transform import Rotation
 import robokin
 import robokin.robots
 from robokin.ik import NotApplicable
-from robokin.ik.analytic._families import SphericalShoulder, SphericalWrist, orient_three, rotation_about
+from robokin.ik.analytic._families import SphericalShoulder, SphericalWrist
 from tests.strategies import poe_fk
 
 
@@ -96,25 +96,44 @@ def test_every_branch_is_labelled_and_reaches_the_target():
     assert np.all(sols.position_error < 1e-9)
 
 
+def rotation_about(k, theta):
+    return Rotation.from_rotvec(np.asarray(k) * float(theta)).as_matrix()
+
+
+def orient_three(k, R, ref1, ref3=0.0):
+    """The compiled three-axes orientation: ``(theta (2, 3), ok (2,), singular (2,))``."""
+    from robokin._kernels._subproblems import three_axes_orientation
+
+    out, flags = np.empty((2, 3)), np.empty((2, 2), dtype=bool)
+    three_axes_orientation(k[0], k[1], k[2], np.ascontiguousarray(R), ref1, ref3, out, flags)
+    return out, flags[:, 0], flags[:, 1]
+
+
 def test_wrist_singularity_is_flagged_with_a_representative():
     # Axes 4 and 6 on one line (θ5 = 0 of a PUMA-like wrist): only θ4 + θ6 is fixed.
     rng = np.random.default_rng(8)
     k4 = _unit(rng.normal(size=3))
     k5 = _unit(np.cross(k4, rng.normal(size=3)))
     k = np.array([k4, k5, k4])
-    R = rotation_about(k4, np.array(0.7))
-    theta, ok, singular = orient_three(k, R[None], np.array([[0.25, 0.0, 0.0]]))
-    assert ok[0, 0]
-    assert singular[0, 0]
-    got = rotation_about(k[0], theta[0, 0, 0]) @ rotation_about(k[1], theta[0, 0, 1])
-    got = got @ rotation_about(k[2], theta[0, 0, 2])
+    R = rotation_about(k4, 0.7)
+    theta, ok, singular = orient_three(k, R, 0.25)
+    assert ok[0]
+    assert singular[0]
+    got = (
+        rotation_about(k[0], theta[0, 0])
+        @ rotation_about(k[1], theta[0, 1])
+        @ rotation_about(k[2], theta[0, 2])
+    )
     np.testing.assert_allclose(got, R, atol=1e-9)
-    assert theta[0, 0, 0] == pytest.approx(0.25)  # the free joint keeps its reference
-    # off the singularity nothing is flagged
-    R = rotation_about(k4, np.array(0.7)) @ rotation_about(k5, np.array(0.4))
-    _, ok, singular = orient_three(k, R[None], np.zeros((1, 3)))
-    assert ok[0].all()
-    assert not singular[0].any()
+    assert theta[0, 0] == pytest.approx(0.25)  # the free joint keeps its reference
+    # off the singularity nothing is flagged, and both branches make the rotation
+    R = rotation_about(k4, 0.7) @ rotation_about(k5, 0.4)
+    theta, ok, singular = orient_three(k, R, 0.0)
+    assert ok.all()
+    assert not singular.any()
+    for t in theta:
+        got = rotation_about(k[0], t[0]) @ rotation_about(k[1], t[1]) @ rotation_about(k[2], t[2])
+        np.testing.assert_allclose(got, R, atol=1e-12)
 
 
 def test_out_of_reach_target_has_no_solution():

@@ -390,21 +390,22 @@ def quartic_roots(c4: float, c3: float, c2: float, c1: float, c0: float, slack: 
         der = (3.0 * m + 2.0 * A) * m + B
         if der != 0.0:
             m -= val / der
-    ys = np.empty(4)
     n = 0
     if m <= 1e-14 * (1.0 + abs(p)):  # q ≈ 0: y⁴ + p y² + r, a quadratic in y²
-        n2 = quadratic_roots(p, r, slack, ys, 0)
+        n2 = quadratic_roots(p, r, slack, roots, 0)
+        y2a, y2b = roots[0], roots[1]
         for i in range(n2):
-            if ys[i] >= 0.0:
-                roots[n], roots[n + 1] = math.sqrt(ys[i]) - b / 4.0, -math.sqrt(ys[i]) - b / 4.0
+            y2 = y2a if i == 0 else y2b
+            if y2 >= 0.0:
+                roots[n], roots[n + 1] = math.sqrt(y2) - b / 4.0, -math.sqrt(y2) - b / 4.0
                 n += 2
         return n
     s2m = math.sqrt(2.0 * m)
     off = q / (2.0 * s2m)
-    n = quadratic_roots(-s2m, p / 2.0 + m + off, slack, ys, 0)
-    n = quadratic_roots(s2m, p / 2.0 + m - off, slack, ys, n)
-    for i in range(n):
-        t = ys[i] - b / 4.0
+    n = quadratic_roots(-s2m, p / 2.0 + m + off, slack, roots, 0)
+    n = quadratic_roots(s2m, p / 2.0 + m - off, slack, roots, n)
+    for i in range(n):  # in place: the roots y of the depressed quartic become t = y − b/4
+        t = roots[i] - b / 4.0
         for _ in range(2):  # Newton on the quartic itself
             val = (((t + b) * t + c) * t + d) * t + e
             der = ((4.0 * t + 3.0 * b) * t + 2.0 * c) * t + d
@@ -665,7 +666,7 @@ def three_circles_checked(
         out: ``(4, 3)`` receives (θ1, θ2, θ3) per root.
         ok: ``(4,)`` receives whether each slot holds a root.
         singular: ``(4,)`` receives the singular flags.
-        work: ``(7, 5)`` scratch.
+        work: ``(11, 5)`` scratch.
 
     Returns:
         The number of roots kept (≤ 4).
@@ -679,13 +680,12 @@ def three_circles_checked(
     for i in range(2):
         for j in range(1, 3):
             size = max(size, abs(L[i, j]), abs(Rr[i, j]))
-    roots = np.empty((4, 3))
+    roots = work[7:11]  # (θ1, unused, θ3, singular flag as 0/1) per root
     if max(abs(detA), abs(detB)) > _RANK * size * size:
         count = _eliminate(L, Rr, CLOSED_SLACK, work[5], roots, work[6], work[4])
     else:
         count = _rank_one_pair(L, Rr, roots)
     n = 0
-    flags = np.zeros(4, np.bool_)
     for i in range(count):
         t1, t3 = roots[i, 0], roots[i, 2]
         for _ in range(_POLISH):
@@ -708,25 +708,24 @@ def three_circles_checked(
             ):
                 same = j
         if same >= 0:
-            flags[same] = True
+            roots[same, 3] = 1.0
             continue
         roots[n, 0], roots[n, 2] = t1, t3
-        flags[n] = tangent
+        roots[n, 3] = 1.0 if tangent else 0.0
         n += 1
-    # Kept roots in order of θ1 (insertion sort of at most four).
-    order = np.arange(4)
+    # Kept roots in order of θ1 (insertion sort of at most four rows).
     for i in range(1, n):
         j = i
-        while j > 0 and roots[order[j - 1], 0] > roots[order[j], 0]:
-            order[j - 1], order[j] = order[j], order[j - 1]
+        while j > 0 and roots[j - 1, 0] > roots[j, 0]:
+            for col in range(4):
+                roots[j - 1, col], roots[j, col] = roots[j, col], roots[j - 1, col]
             j -= 1
     for i in range(4):
         if i < n:
-            r = order[i]
-            t2, free = _middle_angle(k1, k2, k3, d1, v1, d3, v3, roots[r, 0], roots[r, 2])
-            out[i, 0], out[i, 1], out[i, 2] = roots[r, 0], t2, roots[r, 2]
+            t2, free = _middle_angle(k1, k2, k3, d1, v1, d3, v3, roots[i, 0], roots[i, 2])
+            out[i, 0], out[i, 1], out[i, 2] = roots[i, 0], t2, roots[i, 2]
             ok[i] = True
-            singular[i] = flags[r] or free
+            singular[i] = roots[i, 3] != 0.0 or free
         else:
             out[i, 0], out[i, 1], out[i, 2] = 0.0, 0.0, 0.0
             ok[i] = False

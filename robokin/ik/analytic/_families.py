@@ -16,18 +16,19 @@ and the position problem is IK-Geo's subproblem 5 (three circles, up to four roo
   (joints 1–3 meet at the shoulder; see :mod:`._redundant`).
 
 Up to 8 solutions, labelled ``("position-i", "wrist-noflip" | "wrist-flip")`` where i numbers
-the roots of subproblem 5 in order of their searched angle (the labels are stable for one
+the roots of subproblem 5 in order of their first angle (the labels are stable for one
 target, not along a path: roots are not continued). A double root (a tangency of the circles)
 and a free angle (axes aligned) are flagged singular, the free joint taking its reference.
 
-The position step is written once in numpy over the batch (one target is a batch of one), so
-the float and array backends of the base class get the same arithmetic.
+The tree is one compiled kernel (:mod:`robokin._kernels._decoupled`, on the subproblems of
+:mod:`robokin._kernels._subproblems`) that also wraps every leaf into the limits and checks it on
+the true chain, for one target or a batch (the batch of one), and for the 7R arms that lock an
+end joint (the locked factor folded into the target in the same call).
 """
 
 from __future__ import annotations
 
-from abc import abstractmethod
-from collections.abc import Sequence
+import functools
 from typing import Any, ClassVar
 
 import numpy as np
@@ -38,66 +39,26 @@ from .._base import NotApplicable, register_solver
 from ._frames import Target
 from ._geometry import AxisMatcher, IdealAxes
 from ._options import AnalyticSettings
-from ._solver import ClosedFormSolver, Emit
-from ._subproblems import Ops, Vectorised, _cross, rotate, sp1, sp2, three_joint_position
+from ._pipeline import _Leaves, frozen
+from ._solver import ClosedFormSolver
 
-__all__ = ["SphericalShoulder", "SphericalWrist", "orient_three", "rotation_about", "self_test"]
+__all__ = ["SphericalShoulder", "SphericalWrist", "self_test"]
 
 _WRIST = ("wrist-noflip", "wrist-flip")
 _BRANCHES = tuple((f"position-{r + 1}", w) for r in range(4) for w in _WRIST)
 # Random configurations a new solver must solve at construction (the degenerate-geometry check).
 _SELF_TEST = 6
+# Placeholders of the lock arguments when no joint is locked.
+_NO_SCREW = np.zeros(6)
+_NO_VALUE = np.zeros(1)
 
 
-def rotation_about(k: FloatArray, theta: FloatArray) -> FloatArray:
-    """``(..., 3, 3)`` R(k, θ) for ``(3,)`` or ``(..., 3)`` unit axes and ``(...)`` angles [rad]."""
-    k = np.asarray(k, dtype=np.float64)
-    theta = np.asarray(theta, dtype=np.float64)
-    c, s = np.cos(theta)[..., None, None], np.sin(theta)[..., None, None]
-    kk = np.broadcast_to(k, (*theta.shape, 3))
-    hat = np.zeros((*theta.shape, 3, 3))
-    hat[..., 0, 1], hat[..., 0, 2], hat[..., 1, 2] = -kk[..., 2], kk[..., 1], -kk[..., 0]
-    hat = hat - np.swapaxes(hat, -1, -2)
-    out: FloatArray = np.eye(3) + s * hat + (1.0 - c) * (hat @ hat)
-    return out
+@functools.cache
+def _kernel() -> Any:
+    """The compiled tree (imported on first use: ``import robokin`` does not load numba)."""
+    from ..._kernels._decoupled import solve
 
-
-def orient_three(k: FloatArray, R: FloatArray, ref: FloatArray) -> tuple[FloatArray, np.ndarray, np.ndarray]:
-    """Three revolute joints on axes through one point: R(k₁, θ1) R(k₂, θ2) R(k₃, θ3) = R.
-
-    Subproblem 2 takes k₃ to R k₃ about k₁, k₂ (two branches); subproblem 1 then gives θ3 from a
-    direction normal to k₃. A free θ1 (k₃ aligned with k₁) takes ``ref[0]``.
-
-    Args:
-        k: ``(3, 3)`` unit axes.
-        R: ``(..., 3, 3)`` rotations.
-        ref: ``(..., 3)`` reference angles [rad] for free joints.
-
-    Returns:
-        ``(theta (..., 2, 3), ok (..., 2), singular (..., 2))``.
-    """
-    batch = R.shape[:-2]
-    k1, k2, k3 = (np.broadcast_to(k[i], (*batch, 3)) for i in range(3))
-    q = np.einsum("...ij,...j->...i", R, k3)
-    angles, status = sp2(k1, k2, k3, q)
-    t1, t2 = angles[..., 0], angles[..., 1]
-    free1 = status[..., 2] & (_tilt(k1, q) <= 1e-12)[..., None]
-    t1 = np.where(free1, ref[..., None, 0], t1)
-    helper = np.eye(3)[int(np.argmin(np.abs(k[2])))]
-    e = helper - (helper @ k[2]) * k[2]
-    e = np.broadcast_to(e / np.linalg.norm(e), (*batch, 2, 3))
-    target = np.einsum("...ij,...j->...i", R, e[..., 0, :])
-    back = rotate(k1[..., None, :], -t1, np.broadcast_to(target[..., None, :], e.shape))
-    back = rotate(k2[..., None, :], -t2, back)
-    t3, free3 = sp1(np.broadcast_to(k3[..., None, :], e.shape), e, back)
-    t3 = np.where(free3, ref[..., None, 2], t3)
-    return np.stack((t1, t2, t3), axis=-1), status[..., 0], status[..., 1] | free3
-
-
-def _tilt(k: FloatArray, q: FloatArray) -> FloatArray:
-    """‖k × q‖ (how far q is from the line of k)."""
-    out: FloatArray = np.linalg.norm(_cross(k, q), axis=-1)
-    return out
+    return solve
 
 
 def self_test(solver: ClosedFormSolver, samples: int = _SELF_TEST, allowed: int = 1) -> None:
@@ -145,16 +106,22 @@ class _Decoupled(ClosedFormSolver):
         self, chain: Chain, ideal: IdealAxes, settings: AnalyticSettings, centre: FloatArray
     ) -> None:
         super().__init__(chain, ideal, settings)
-        d, p = ideal.directions, ideal.points
-        self._k = d.copy()
-        self._c = p.copy()
-        self._centre = np.asarray(centre, dtype=np.float64)
-        self._home = np.asarray(ideal.home, dtype=np.float64)
-        self._home_inv = np.linalg.inv(self._home)
-        scale = ideal.scale
-        # Residual [m²] of subproblem 5's equations under which a root counts (the final check
-        # against the true chain decides): well above rounding, far below any real miss.
-        self._tol5 = 1e-8 * scale * scale
+        scale = float(ideal.scale)
+        row = scale if scale > 0.0 else 1.0
+        # The arm as robokin._kernels._decoupled.tree reads it. The residual [m] of subproblem
+        # 5's equations under which a root counts (the final check against the true chain
+        # decides) is well above rounding, far below any real miss.
+        self._geometry = frozen(
+            np.concatenate(
+                (
+                    np.ravel(ideal.directions),
+                    np.ravel(ideal.points),
+                    np.ravel(ideal.home),
+                    np.ravel(centre),
+                    (1.0 if self._meeting[0] == 0 else 0.0, row, 1e-8 * row),
+                )
+            ).astype(np.float64)
+        )
 
     @classmethod
     def _build(cls, chain: Chain, matcher: AxisMatcher, settings: AnalyticSettings) -> Any:
@@ -166,44 +133,70 @@ class _Decoupled(ClosedFormSolver):
         self_test(solver)
         return solver
 
-    @abstractmethod
-    def _position(self, R: FloatArray, p: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """``(x (N, 3), y (N, 3))``: the point the positioning joints carry, and where it must go."""
+    def _leaves(self, T: FloatArray, ref: FloatArray | None, *, compact: bool = False) -> _Leaves:
+        """Every leaf of ``(N, 4, 4)`` targets in one compiled call (see :meth:`Pipeline._leaves`)."""
+        return self._locked_leaves(T, ref, compact=compact)
 
-    @abstractmethod
-    def _orientation(self, R: FloatArray, R_pos: FloatArray) -> FloatArray:
-        """``(N, 4, 3, 3)``: the rotation the meeting joints must make, per position root."""
+    def _locked_leaves(
+        self,
+        T: FloatArray,
+        ref: FloatArray | None,
+        *,
+        compact: bool = False,
+        lock: int = 0,
+        lock_screw: FloatArray | None = None,
+        lock_values: FloatArray | None = None,
+    ) -> _Leaves:
+        """:meth:`_leaves`, optionally for the 7R arm this 6R arm is with an end joint locked.
 
-    def _tree(self, ops: Ops, target: Target, ref: Sequence[tuple[Any, Any]], emit: Emit) -> None:
-        R, p = _matrices(target)
-        n = R.shape[0]
-        refs = np.stack([np.broadcast_to(np.arctan2(s, c), (n,)) for c, s in ref], axis=-1)
-        x, y = self._position(R, p)
-        mv, mt = list(self._moving), list(self._meeting)
-        pos, ok_p, sing_p = three_joint_position(self._k[mv], self._c[mv], x, y, self._tol5)
-        # (N, 4, 3, 3): rotation of the positioning joints, per root.
-        R_pos = rotation_about(self._k[mv[0]], pos[..., 0])
-        R_pos = R_pos @ rotation_about(self._k[mv[1]], pos[..., 1])
-        R_pos = R_pos @ rotation_about(self._k[mv[2]], pos[..., 2])
-        R_or = self._orientation(R[:, None], R_pos)
-        ori, ok_o, sing_o = orient_three(self._k[mt], R_or, np.broadcast_to(refs[:, None, mt], (n, 4, 3)))
-        leaves = np.empty((n, 4, 2, 6))
-        leaves[..., mv] = pos[:, :, None, :]
-        leaves[..., mt] = ori
-        ok = (ok_p[..., None] & ok_o).reshape(n, 8)
-        singular = (sing_p[..., None] | sing_o).reshape(n, 8)
-        q = leaves.reshape(n, 8, 6)
-        c, s = np.cos(q), np.sin(q)
-        if isinstance(ops, Vectorised):
-            shape = (2, 2, 2, n)
-            values = []
-            for j in range(6):
-                values += [c[..., j].T.reshape(shape), s[..., j].T.reshape(shape)]
-            emit((tuple(values), ok.T.reshape(shape), singular.T.reshape(shape)))
-            return
-        cs = np.stack((c[0], s[0]), axis=-1).reshape(8, 12).tolist()
-        for slot in range(8):
-            emit((tuple(cs[slot]), bool(ok[0, slot]), bool(singular[0, slot])))
+        Args:
+            T: ``(N, 4, 4)`` targets (of the 7R arm when ``lock`` is set).
+            ref: None, ``(n,)`` or ``(N, n)`` values [rad] free joints take.
+            compact: One target: the leaves with a root first.
+            lock: 0 none, 1 the last joint, 2 the first (:mod:`robokin._kernels._decoupled`).
+            lock_screw: ``(6,)`` the locked joint's body (last) or space (first) screw.
+            lock_values: ``(1,)`` or ``(N,)`` its values [rad].
+        """
+        n_targets, b, n = T.shape[0], len(self._labels), self._n
+        joints = np.empty((2, n_targets, b, n))
+        flags = np.empty((3, n_targets, b), dtype=bool)
+        norms = np.empty((n_targets, b, 2))
+        slots = np.empty(b, dtype=np.int64)
+        first, steps, revolute, pitch = self._fk
+        count, clean = _kernel()(
+            self._geometry,
+            lock,
+            _NO_SCREW if lock_screw is None else lock_screw,
+            _NO_VALUE if lock_values is None else lock_values,
+            T,
+            self._default_ref_q if ref is None else ref.reshape(-1, n),
+            first,
+            steps,
+            revolute,
+            pitch,
+            self._limits.table,
+            self._limits.mode,
+            self._sharp,
+            compact,
+            joints,
+            flags,
+            norms,
+            slots,
+        )
+        clean = clean and not self.approximate
+        if compact:
+            return _Leaves(
+                flags[0, :, :count],
+                flags[1, :, :count],
+                joints[0, :, :count],
+                joints[1, :, :count],
+                flags[2, :, :count],
+                norms[:, :count],
+                slots[:count],
+                count,
+                clean,
+            )
+        return _Leaves(flags[0], flags[1], joints[0], joints[1], flags[2], norms, None, count, clean)
 
 
 @register_solver
@@ -225,14 +218,6 @@ class SphericalWrist(_Decoupled):
         solver: SphericalWrist = cls._build(chain, matcher, settings)
         return solver
 
-    def _position(self, R: FloatArray, p: FloatArray) -> tuple[FloatArray, FloatArray]:
-        w = self._home_inv[:3, :3] @ self._centre + self._home_inv[:3, 3]  # W in the tip frame
-        return np.broadcast_to(self._centre, p.shape), np.einsum("nij,j->ni", R, w) + p
-
-    def _orientation(self, R: FloatArray, R_pos: FloatArray) -> FloatArray:
-        out: FloatArray = np.swapaxes(R_pos, -1, -2) @ R @ self._home[:3, :3].T
-        return out
-
 
 @register_solver
 class SphericalShoulder(_Decoupled):
@@ -252,13 +237,3 @@ class SphericalShoulder(_Decoupled):
     def _match(cls, chain: Chain, matcher: AxisMatcher, settings: AnalyticSettings) -> SphericalShoulder:
         solver: SphericalShoulder = cls._build(chain, matcher, settings)
         return solver
-
-    def _position(self, R: FloatArray, p: FloatArray) -> tuple[FloatArray, FloatArray]:
-        # M T⁻¹ S with T⁻¹ S = Rᵀ(S − p).
-        local = np.einsum("nji,nj->ni", R, self._centre - p)
-        x = local @ self._home[:3, :3].T + self._home[:3, 3]
-        return x, np.broadcast_to(self._centre, p.shape)
-
-    def _orientation(self, R: FloatArray, R_pos: FloatArray) -> FloatArray:
-        out: FloatArray = R @ self._home[:3, :3].T @ np.swapaxes(R_pos, -1, -2)
-        return out
