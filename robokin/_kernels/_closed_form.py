@@ -25,12 +25,33 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from ._closed_form_codes import MAP, PLANAR_2R, PUMA_ELBOW, PUMA_SHOULDER, STANFORD, TWO_AXES, UR
+from ._closed_form_codes import (
+    HEADER,
+    MAP,
+    P_ANGLE,
+    P_FAMILY,
+    P_FIRST,
+    P_LEAVES,
+    P_LIMITS,
+    P_MODE,
+    P_N,
+    P_PITCH,
+    P_REACH,
+    P_REVOLUTE,
+    P_SHARP,
+    P_STEPS,
+    PLANAR_2R,
+    PUMA_ELBOW,
+    PUMA_SHOULDER,
+    STANFORD,
+    TWO_AXES,
+    UR,
+)
 from ._jit import jit
 from ._poe import advance_by
 from ._subproblems import angle, branch, root, root_branch, trig, two_axes, two_axes_branch, unit
 
-__all__ = ["check", "nearest_rows", "pick_nearest", "solve", "wrap", "wrap_rows"]
+__all__ = ["check", "nearest_rows", "pick_nearest", "solve", "solve_one", "wrap", "wrap_rows"]
 
 Floats = NDArray[np.float64]
 Bools = NDArray[np.bool_]
@@ -550,6 +571,43 @@ def _planar_3r(
 
 
 @jit
+def _mod_two_pi(d: float) -> float:
+    """``d mod 2π`` in [0, 2π); ``d`` itself when it already lies there (the same float, no division)."""
+    two_pi = 2.0 * math.pi
+    if 0.0 <= d < two_pi:
+        return d
+    return d % two_pi
+
+
+@jit
+def _wrap_joint(x: float, limits: Floats, j: int, mode: int, principal: bool) -> tuple[float, bool]:
+    """Joint j's value ``x`` as :func:`wrap` reports it, and whether it is within its limits."""
+    two_pi = 2.0 * math.pi
+    lo = limits[0, j]
+    hi = limits[1, j]
+    if limits[4, j] == 0.0:  # prismatic: kept, checked
+        return x, lo <= x <= hi
+    plain = x if principal else math.pi - _mod_two_pi(math.pi - x)
+    if (mode & 2) == 0:  # no limit excludes any value of (−π, π]
+        return plain, True
+    if mode & 1:
+        # e − ((e − q) mod 2π) ∈ (e − 2π, e]: e = π gives (−π, π] for ranges containing it;
+        # for a range narrower than 2π, e = upper (plus the slack) gives the one equivalent in
+        # range whenever there is one, so only the lower limit needs checking.
+        edge = limits[3, j]
+        shifted = edge - _mod_two_pi(edge - x)
+        fits = shifted >= lo
+        return (shifted if fits else plain), fits
+    wrapped = math.pi - _mod_two_pi(math.pi - x)
+    if limits[5, j] == 0.0:  # no limit on either side
+        return wrapped, True
+    inside = lo <= wrapped <= hi
+    shifted = wrapped - two_pi * math.floor((wrapped - limits[2, j]) / two_pi)
+    fits = inside or shifted <= hi
+    return (wrapped if inside or not fits else shifted), fits
+
+
+@jit
 def wrap(q: Floats, limits: Floats, mode: int, principal: bool, out: Floats) -> bool:
     """Revolute joints of ``q`` ``(n,)`` into (−π, π] if that is within the limits, else into them.
 
@@ -572,39 +630,11 @@ def wrap(q: Floats, limits: Floats, mode: int, principal: bool, out: Floats) -> 
     Returns:
         Whether every joint is within its limits.
     """
-    two_pi = 2.0 * math.pi
-    checked = (mode & 2) != 0
     within = True
     for j in range(q.shape[0]):
-        x = q[j]
-        lo = limits[0, j]
-        hi = limits[1, j]
-        if limits[4, j] == 0.0:  # prismatic: kept, checked
-            out[j] = x
-            within = within and lo <= x <= hi
-            continue
-        plain = x if principal else math.pi - (math.pi - x) % two_pi
-        if not checked:  # no limit excludes any value of (−π, π]
-            out[j] = plain
-        elif mode & 1:
-            # e − ((e − q) mod 2π) ∈ (e − 2π, e]: e = π gives (−π, π] for ranges containing it;
-            # for a range narrower than 2π, e = upper (plus the slack) gives the one equivalent in
-            # range whenever there is one, so only the lower limit needs checking.
-            edge = limits[3, j]
-            shifted = edge - (edge - x) % two_pi
-            fits = shifted >= lo
-            out[j] = shifted if fits else plain
-            within = within and fits
-        else:
-            wrapped = math.pi - (math.pi - x) % two_pi
-            if limits[5, j] == 0.0:  # no limit on either side
-                out[j] = wrapped
-                continue
-            inside = lo <= wrapped <= hi
-            shifted = wrapped - two_pi * math.floor((wrapped - limits[2, j]) / two_pi)
-            fits = inside or shifted <= hi
-            out[j] = wrapped if inside or not fits else shifted
-            within = within and fits
+        value, fits = _wrap_joint(q[j], limits, j, mode, principal)
+        out[j] = value
+        within = within and fits
     return within
 
 
@@ -615,7 +645,7 @@ def wrap(q: Floats, limits: Floats, mode: int, principal: bool, out: Floats) -> 
 def _tree(
     family: int, c: Floats, T: Floats, ref: Floats, reach: float, values: Floats, oks: Bools, flags: Bools
 ) -> None:
-    """Run ``family``'s branch tree on one target (arguments as for :func:`solve`, one row each)."""
+    """Run ``family``'s branch tree on one target (``c``: the packed constants, see :func:`solve`)."""
     if family == UR:
         _ur(c, T, ref, reach, values, oks, flags)
     elif family == PUMA_ELBOW:
@@ -631,38 +661,65 @@ def _tree(
 
 
 @jit
-def _errors(
-    first: Floats,
+def _unpack(
+    pack: Floats,
+) -> tuple[int, int, int, float, Floats, Floats, Floats, Floats, Floats, int, float, float, float]:
+    """The fields of a packed solver (:data:`._closed_form_codes.HEADER` documents them), as views."""
+    h = pack.shape[0] - HEADER
+    n = int(pack[h + P_N])
+    first = int(pack[h + P_FIRST])
+    steps = int(pack[h + P_STEPS])
+    revolute = int(pack[h + P_REVOLUTE])
+    pitch = int(pack[h + P_PITCH])
+    limits = int(pack[h + P_LIMITS])
+    return (
+        int(pack[h + P_FAMILY]),
+        n,
+        int(pack[h + P_LEAVES]),
+        pack[h + P_REACH],
+        pack[first : first + 16].reshape((4, 4)),
+        pack[steps : steps + 16 * n].reshape((n, 4, 4)),
+        pack[revolute : revolute + n],
+        pack[pitch : pitch + n],
+        pack[limits : limits + 6 * n].reshape((6, n)),
+        int(pack[h + P_MODE]),
+        pack[h + P_SHARP],
+        pack[h + P_SHARP + 1],
+        pack[h + P_ANGLE],
+    )
+
+
+@jit
+def _advance(
+    prefix: Floats,
+    start: int,
     steps: Floats,
-    revolute: Bools,
+    revolute: Floats,
     pitch: Floats,
     values: Floats,
     q: Floats,
-    T: Floats,
-    pose: Floats,
-    out: Floats,
 ) -> None:
-    """``out`` = (‖p − p_target‖ [m], ‖R − R_target‖_F) of one configuration at the target ``T``.
+    """``prefix[k + 1]`` = ``prefix[k]`` · Z(θₖ)Kₖ for k ≥ ``start``: ``prefix[n]`` is the tip pose.
 
-    The pose is T(θ) = G₁ Z(θ₁)K₁ ⋯ Z(θₘ)Kₘ (:func:`._poe.tip_pose`), with each revolute factor
-    Z(θ) built from the (cos θ, sin θ) the tree already holds (``values`` ``(2n,)``) instead of
-    from θ: the branch trees never evaluate a trigonometric function for their check. ``q``
-    ``(n,)`` gives the prismatic extensions and the screw shifts hθ.
+    ``prefix[0]`` holds G₁, and ``prefix[1 … start]`` the products of a configuration that shares
+    its first ``start`` joints with this one (the leaves of one branch share the joints above
+    it). The pose is T(θ) = G₁ Z(θ₁)K₁ ⋯ Z(θₙ)Kₙ (:func:`._poe.tip_pose`), with each revolute
+    factor Z(θ) built from the (cos θ, sin θ) the tree already holds (``values`` ``(2n,)``)
+    instead of from θ: the branch trees never evaluate a trigonometric function for their check.
+    ``q`` ``(n,)`` gives the prismatic extensions and the screw shifts hθ.
     """
-    for i in range(4):
-        for j in range(4):
-            pose[i, j] = first[i, j]
-    for k in range(q.shape[0]):
-        step = steps[k]
-        if revolute[k]:
-            c = values[2 * k]
-            s = values[2 * k + 1]
-            shift = pitch[k] * q[k]
+    for k in range(start, q.shape[0]):
+        pose = prefix[k + 1]
+        pose[:, :] = prefix[k]
+        if revolute[k] != 0.0:
+            advance_by(pose, steps[k], values[2 * k], values[2 * k + 1], pitch[k] * q[k])
         else:
-            c = 1.0
-            s = 0.0
-            shift = q[k]
-        advance_by(pose, step, c, s, shift)  # pose ← pose · Z · K (one source: robokin._kernels._poe)
+            advance_by(pose, steps[k], 1.0, 0.0, q[k])  # one source: robokin._kernels._poe
+
+
+@jit
+def _residual(pose: Floats, T: Floats, out: Floats) -> None:
+    """``out`` = (‖p − p_target‖ [m], ‖R − R_target‖_F) of ``pose`` at the target ``T``."""
     position = 0.0
     rotation = 0.0
     for r in range(3):
@@ -676,19 +733,121 @@ def _errors(
 
 
 @jit
+def _same_joint(values: Floats, a: int, b: int, j: int) -> bool:
+    """Whether leaves ``a`` and ``b`` hold the same (cos, sin) pair for joint j."""
+    return values[a, 2 * j] == values[b, 2 * j] and values[a, 2 * j + 1] == values[b, 2 * j + 1]
+
+
+@jit
+def _target_leaves(
+    pack: Floats,
+    T: Floats,
+    cs: Floats,
+    compact: bool,
+    values: Floats,
+    raw: Floats,
+    wrapped: Floats,
+    oks: Bools,
+    singular: Bools,
+    within: Bools,
+    norms: Floats,
+    slots: NDArray[np.int64],
+    last: Floats,
+    fits: Bools,
+    prefix: Floats,
+) -> tuple[int, bool]:
+    """Every leaf of one target: the tree, then each leaf's angles, wrap and pose check.
+
+    Args:
+        pack: The packed solver (see :func:`solve`).
+        T: ``(4, 4)`` the target pose.
+        cs: ``(n, 2)`` (cos, sin) of the reference values a free joint takes.
+        compact: Move the leaves with a root to the front (in slot order); skip the others.
+        values: ``(B, 2n)`` scratch: the tree's (cos, sin) pairs.
+        raw: ``(B, n)`` receives the joint values, revolute ones atan2(sin, cos) in (−π, π].
+        wrapped: ``(B, n)`` receives them wrapped into the limits.
+        oks: ``(B,)`` receives whether each leaf has a root.
+        singular: ``(B,)`` receives whether it is singular.
+        within: ``(B,)`` receives whether it is within the limits.
+        norms: ``(B, 2)`` receives ‖p − p_target‖ [m] and ‖R − R_target‖_F of each leaf with a
+            root at its wrapped values (0 for the others).
+        slots: ``(B,)`` receives the slots of the kept leaves (``compact``).
+        last: ``(2, n)`` scratch: the previous leaf's raw and wrapped values.
+        fits: ``(n,)`` scratch: whether each of them was within its limits.
+        prefix: ``(n + 1, 4, 4)`` scratch for the pose products (:func:`_advance`).
+
+    Returns:
+        ``(k, clean)``: the number of leaves with a root, and whether each is within the sharp
+        bounds and none is singular outside the limits.
+
+    A joint whose (cos, sin) pair equals that of the previous leaf (the leaves of one branch share
+    the joints above it) takes that leaf's angle and wrap, and the pose products of the shared
+    leading joints are kept: the same operations on the same numbers, done once.
+    """
+    family, n, b_count, reach, first, steps, revolute, pitch, limits, mode, sharp_p, sharp_r, _ = _unpack(
+        pack
+    )
+    _tree(family, pack, T, cs, reach, values, oks, singular)
+    prefix[0, :, :] = first
+    k = 0
+    clean = True
+    previous = -1  # the last leaf whose angles are in ``last``
+    posed = -1  # the last leaf whose pose products are in ``prefix``
+    for b in range(b_count):
+        if not oks[b] and compact:
+            continue
+        row = k if compact else b
+        inside = True
+        for j in range(n):
+            if previous < 0 or not _same_joint(values, b, previous, j):
+                if revolute[j] != 0.0:
+                    # Adding 0.0 turns a sine of −0.0 into +0.0; a sine of −1e-17 with a cosine
+                    # of −1 still rounds to −π, which is moved to π: (−π, π], never −π.
+                    x = math.atan2(values[b, 2 * j + 1] + 0.0, values[b, 2 * j])
+                    last[0, j] = math.pi if x == -math.pi else x
+                else:
+                    last[0, j] = values[b, 2 * j]
+                last[1, j], fits[j] = _wrap_joint(last[0, j], limits, j, mode, True)
+            raw[row, j] = last[0, j]
+            wrapped[row, j] = last[1, j]
+            inside = inside and fits[j]
+        previous = b
+        if compact:
+            oks[row] = True
+            singular[row] = singular[b]
+            slots[row] = b
+        within[row] = inside
+        if not oks[row]:
+            norms[row, 0] = 0.0
+            norms[row, 1] = 0.0
+            continue
+        k += 1
+        start = 0
+        if posed >= 0:
+            while start < n and _same_joint(values, b, posed, start):
+                start += 1
+        _advance(prefix, start, steps, revolute, pitch, values[b], wrapped[row])
+        posed = b
+        _residual(prefix[n], T, norms[row])
+        # not (≤): a NaN error is not sharp either.
+        if not (norms[row, 0] <= sharp_p and norms[row, 1] <= sharp_r) or (singular[row] and not inside):
+            clean = False
+    return k, clean
+
+
+@jit
+def _references(ref: Floats, cs: Floats) -> None:
+    """``cs`` ``(n, 2)`` = (cos, sin) of the reference values ``ref`` ``(n,)``."""
+    for j in range(ref.shape[0]):
+        cs[j, 0] = math.cos(ref[j])
+        cs[j, 1] = math.sin(ref[j])
+
+
+@jit
 def solve(
-    family: int,
-    c: Floats,
+    pack: Floats,
     T: Floats,
     ref: Floats,
-    reach: float,
-    first: Floats,
-    steps: Floats,
-    revolute: Bools,
-    pitch: Floats,
-    limits: Floats,
-    mode: int,
-    sharp: Floats,
     compact: bool,
     joints: Floats,
     flags: Bools,
@@ -698,18 +857,13 @@ def solve(
     """Every leaf of N targets: joint values, wrapped into the limits, and pose errors on the true chain.
 
     Args:
-        family: The family code (:mod:`._closed_form_codes`).
-        c: ``(k,)`` the family's constants (layouts in each tree's docstring).
+        pack: The packed solver: the family's constants (from 0, in the layout its tree
+            documents), the true chain (G₁, Kₖ, revolute flags, pitches of
+            :class:`robokin._kinematics.PoEModel`), the :func:`wrap` table of its limits and the
+            scalars of :data:`._closed_form_codes.HEADER` at the end (built by
+            ``robokin.ik.analytic._pipeline.Pipeline``).
         T: ``(N, 4, 4)`` target poses.
         ref: ``(1, n)`` or ``(N, n)`` per joint the value a free joint takes.
-        reach: Factor on the tolerances for roots out of reach (1: exact geometry).
-        first: ``(4, 4)`` G₁ of the true chain (:class:`robokin._kinematics.PoEModel`).
-        steps: ``(n, 4, 4)`` its Kₖ.
-        revolute: ``(n,)`` True for revolute joints.
-        pitch: ``(n,)`` screw pitches [m/rad].
-        limits: ``(6, n)`` the joint limits as :func:`wrap` reads them.
-        mode: :func:`wrap`'s mode bits.
-        sharp: ``(2,)`` bounds on the two errors under which a leaf needs no polishing.
         compact: For one target: move the leaves with a root to the front (in slot order).
         joints: ``(2, N, B, n)`` receives per leaf the joint values, revolute ones atan2(sin, cos)
             in (−π, π] (``joints[0]``), and the same wrapped into the limits (``joints[1]``).
@@ -721,76 +875,126 @@ def solve(
 
     Returns:
         ``(k, sharp)``: the number of leaves with a root (of all targets), and whether every one
-        of them is within ``sharp`` and none is singular outside the limits (the stages of the
-        pipeline then have nothing to repair).
+        of them is within the sharp bounds and none is singular outside the limits (the stages
+        of the pipeline then have nothing to repair).
     """
     b_count = joints.shape[2]
     n = joints.shape[3]
     values = np.empty((b_count, 2 * n))
-    pose = np.empty((4, 4))
+    last = np.empty((2, n))
+    fits = np.empty(n, dtype=np.bool_)
+    prefix = np.empty((n + 1, 4, 4))
+    cs = np.empty((n, 2))
     shared = ref.shape[0] == 1
-    cs = np.empty((n, 2))  # (cos, sin) of the references
     kept = 0
     clean = True
     for i in range(T.shape[0]):
-        oks = flags[0, i]
-        singular = flags[1, i]
         if i == 0 or not shared:
-            for j in range(n):
-                cs[j, 0] = math.cos(ref[i, j])
-                cs[j, 1] = math.sin(ref[i, j])
-        _tree(family, c, T[i], cs, reach, values, oks, singular)
-        k = 0
-        for b in range(b_count):
-            if not oks[b] and compact:
-                continue
-            row = k if compact else b
-            q = joints[0, i, row]
-            for j in range(n):
-                if revolute[j]:
-                    # Adding 0.0 turns a sine of −0.0 into +0.0; a sine of −1e-17 with a cosine
-                    # of −1 still rounds to −π, which is moved to π: (−π, π], never −π.
-                    x = math.atan2(values[b, 2 * j + 1] + 0.0, values[b, 2 * j])
-                    q[j] = math.pi if x == -math.pi else x
-                else:
-                    q[j] = values[b, 2 * j]
-            within = wrap(q, limits, mode, True, joints[1, i, row])
-            if compact:
-                oks[row] = True
-                singular[row] = singular[b]
-                slots[row] = b
-            flags[2, i, row] = within
-            k += 1
-            if not oks[row]:
-                norms[i, row, 0] = 0.0
-                norms[i, row, 1] = 0.0
-                k -= 1
-                continue
-            _errors(first, steps, revolute, pitch, values[b], joints[1, i, row], T[i], pose, norms[i, row])
-            # not (≤): a NaN error is not sharp either.
-            if not (norms[i, row, 0] <= sharp[0] and norms[i, row, 1] <= sharp[1]) or (
-                singular[row] and not within
-            ):
-                clean = False
+            _references(ref[i], cs)
+        k, sharp = _target_leaves(
+            pack,
+            T[i],
+            cs,
+            compact,
+            values,
+            joints[0, i],
+            joints[1, i],
+            flags[0, i],
+            flags[1, i],
+            flags[2, i],
+            norms[i],
+            slots,
+            last,
+            fits,
+            prefix,
+        )
         kept += k
+        clean = clean and sharp
     return kept, clean
 
 
 @jit
-def check(
-    first: Floats, steps: Floats, revolute: Bools, pitch: Floats, T: Floats, q: Floats, norms: Floats
-) -> None:
+def solve_one(
+    pack: Floats, T: Floats, ref: Floats, seed: Floats, q: Floats, errors: Floats, flags: Bools
+) -> tuple[int, int, bool, int, float]:
+    """The leaves with a root of one target, ready to report, and the one nearest a seed.
+
+    The single-pose path of :func:`solve` (the same per-target code), with its answers laid out as
+    the public result holds them.
+
+    Args:
+        pack: The packed solver (see :func:`solve`).
+        T: ``(4, 4)`` the target pose.
+        ref: ``(n,)`` per joint the value a free joint takes.
+        seed: ``(n,)`` the seed to pick the nearest solution for, or ``(0,)`` for none.
+        q: ``(B + 1, n)`` receives the k solutions, wrapped into the limits, in rows 0 … k − 1
+            (in slot order) and, with a seed, the chosen one as :func:`pick_nearest` gives it in
+            row B.
+        errors: ``(3, B)`` receives per solution ‖p − p_target‖ [m], ‖R − R_target‖_F and, when
+            the packed angle factor f is positive, the orientation error f · ‖R − R_target‖_F
+            [rad] (the small-angle form of 2 asin(‖ΔR‖_F / 2√2), f = 1/√2).
+        flags: ``(2, B)`` receives per solution whether it is singular and whether it is within
+            the limits.
+
+    Returns:
+        ``(k, mask, clean, best, distance)``: the number of solutions, the bit mask of their
+        slots, whether they need no repair (as for :func:`solve`), and with a seed the index of
+        the chosen one and its squared distance (as :func:`pick_nearest`; 0 and 0.0 without).
+    """
+    n = ref.shape[0]
+    b_count = q.shape[0] - 1
+    values = np.empty((b_count, 2 * n))
+    raw = np.empty((b_count, n))
+    oks = np.empty(b_count, dtype=np.bool_)
+    norms = np.empty((b_count, 2))
+    slots = np.empty(b_count, dtype=np.int64)
+    last = np.empty((2, n))
+    fits = np.empty(n, dtype=np.bool_)
+    prefix = np.empty((n + 1, 4, 4))
+    cs = np.empty((n, 2))
+    _references(ref, cs)
+    wrapped = q[:b_count]
+    k, clean = _target_leaves(
+        pack, T, cs, True, values, raw, wrapped, oks, flags[0], flags[1], norms, slots, last, fits, prefix
+    )
+    scale = pack[pack.shape[0] - HEADER + P_ANGLE]
+    mask = 0
+    for r in range(k):
+        mask |= 1 << slots[r]
+        errors[0, r] = norms[r, 0]
+        errors[1, r] = norms[r, 1]
+        errors[2, r] = scale * norms[r, 1]
+    best, distance = 0, 0.0
+    if seed.shape[0] == n and k > 0:
+        near = np.empty((k, n))
+        best, distance = pick_nearest(wrapped[:k], flags[1, :k], seed, _limits_of(pack), near)
+        q[b_count] = near[best]
+    return k, mask, clean, best, distance
+
+
+@jit
+def _limits_of(pack: Floats) -> Floats:
+    """The :func:`wrap` table of a packed solver, ``(6, n)`` (a view)."""
+    return _unpack(pack)[8]
+
+
+@jit
+def check(pack: Floats, T: Floats, q: Floats, norms: Floats) -> None:
     """‖p − p_target‖ [m] and ‖R − R_target‖_F of ``(M, n)`` configurations at ``(M, 4, 4)`` targets.
 
-    The chain's constants are as for :func:`solve`; ``norms`` ``(M, 2)`` receives the errors.
+    ``pack`` is a packed solver (see :func:`solve`; only its chain is read); ``norms`` ``(M, 2)``
+    receives the errors.
     """
-    pose = np.empty((4, 4))
-    values = np.empty(2 * q.shape[1])
+    _, n, _, _, first, steps, revolute, pitch, _, _, _, _, _ = _unpack(pack)
+    prefix = np.empty((n + 1, 4, 4))
+    prefix[0, :, :] = first
+    values = np.empty(2 * n)
     for i in range(q.shape[0]):
-        for j in range(q.shape[1]):
+        for j in range(n):
             values[2 * j] = math.cos(q[i, j])
             values[2 * j + 1] = math.sin(q[i, j])
-        _errors(first, steps, revolute, pitch, values, q[i], T[i], pose, norms[i])
+        _advance(prefix, 0, steps, revolute, pitch, values, q[i])
+        _residual(prefix[n], T[i], norms[i])
 
 
 @jit

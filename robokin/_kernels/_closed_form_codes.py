@@ -8,12 +8,25 @@ from __future__ import annotations
 
 __all__ = [
     "FREE",
+    "HEADER",
     "MAP",
     "MERGE",
     "PLANAR_2R",
     "PLANAR_3R",
     "PUMA_ELBOW",
     "PUMA_SHOULDER",
+    "P_ANGLE",
+    "P_FAMILY",
+    "P_FIRST",
+    "P_LEAVES",
+    "P_LIMITS",
+    "P_MODE",
+    "P_N",
+    "P_PITCH",
+    "P_REACH",
+    "P_REVOLUTE",
+    "P_SHARP",
+    "P_STEPS",
     "STANFORD",
     "TWO_AXES",
     "UR",
@@ -27,6 +40,26 @@ PUMA_SHOULDER = 2
 STANFORD = 3
 PLANAR_2R = 4
 PLANAR_3R = 5
+#: A packed solver (:func:`._closed_form.solve`) is one float64 array: the family's constants
+#: from entry 0, then the true chain and its limits, then HEADER scalars, at these positions
+#: counted from the start of the header: the family code (−1: none, the chain only), the number
+#: of joints n, of leaves B, the reach factor, the offsets of G₁ (16 entries), of the Kₖ (16n), of
+#: the revolute flags (n, 1.0 or 0.0), of the pitches (n) and of the limits table (6n), the
+#: limits mode bits, the two sharp bounds (position [m], ‖ΔR‖_F) and the factor turning
+#: ‖ΔR‖_F into the reported orientation error (0: computed outside the kernel).
+P_FAMILY = 0
+P_N = 1
+P_LEAVES = 2
+P_REACH = 3
+P_FIRST = 4
+P_STEPS = 5
+P_REVOLUTE = 6
+P_PITCH = 7
+P_LIMITS = 8
+P_MODE = 9
+P_SHARP = 10
+P_ANGLE = 12
+HEADER = 13
 #: Entries of one rigid map x ↦ R x + p in the constants: r00 … r22, then p0, p1, p2.
 MAP = 12
 #: Constants of subproblem 2 (:func:`._subproblems.two_axes`): k, 1 − k², 1/√(1 − k²), u₀, u₁, w₀, w₁.

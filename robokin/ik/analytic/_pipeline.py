@@ -42,6 +42,7 @@ from typing import Any, ClassVar, NamedTuple, TypeVar, cast
 import numpy as np
 
 from ..._chain import Chain
+from ..._kernels import _closed_form_codes as codes
 from ..._kinematics import PoEModel
 from ...typing import FloatArray
 from .._base import AnalyticSolver
@@ -54,7 +55,7 @@ from ._subproblems import Ops, Vectorised
 from ._tuning import INV_SQRT2, SHARP
 from ._verify import StackedCheck, frobenius_bound, rotation_angle
 
-__all__ = ["Emit", "Leaf", "Pipeline"]
+__all__ = ["Emit", "Fast", "Leaf", "Pipeline"]
 
 _S = TypeVar("_S", bound="Pipeline")
 
@@ -80,6 +81,40 @@ def _kernels() -> ModuleType:
     from ..._kernels import _closed_form
 
     return _closed_form
+
+
+def _solve_one() -> Callable[..., tuple[int, int, bool, int, float]]:
+    """The compiled single-pose kernel, looked up once (it is called in loops)."""
+    global _SOLVE_ONE
+    if _SOLVE_ONE is None:
+        _SOLVE_ONE = _kernels().solve_one
+    return _SOLVE_ONE
+
+
+_SOLVE_ONE: Callable[..., tuple[int, int, bool, int, float]] | None = None
+
+
+class Fast(NamedTuple):
+    """What :meth:`Pipeline._one_fast` returns: the kernel's answers for one target.
+
+    Attributes:
+        kept: k, the number of solutions.
+        mask: The bit mask of their slots (:meth:`Pipeline._labels_of` gives their labels).
+        q: ``(B + 1, n)``: rows 0 … k − 1 the solutions, row B the one nearest the seed.
+        errors: ``(3, B)``: position errors [m], ‖R − R_target‖_F, and the orientation errors
+            [rad] when the kernel's small-angle form applies.
+        flags: ``(2, B)``: singular, within the limits.
+        best: Index of the solution nearest the seed (0 without a seed).
+        distance: Its squared distance to the seed (see ``pick_nearest``).
+    """
+
+    kept: int
+    mask: int
+    q: FloatArray
+    errors: FloatArray
+    flags: np.ndarray
+    best: int
+    distance: float
 
 
 class Found(NamedTuple):
@@ -184,6 +219,8 @@ class Pipeline(AnalyticSolver):
         self._default_ref_q = np.ascontiguousarray(self._limits.reference, dtype=np.float64).reshape(
             1, self._n
         )
+        self._default_ref_row = self._default_ref_q[0]
+        self._no_seed = np.zeros(0)
         # On idealised axes, accept roots out of reach by up to ~100× the relative deviation (as
         # clamped seeds): the true chain may reach a target the idealised one just misses, and
         # near a singularity of the arm the deviation reaches the wrist amplified.
@@ -194,15 +231,13 @@ class Pipeline(AnalyticSolver):
         model = PoEModel.build(np.asarray(chain.screws_space, float), np.asarray(chain.home, float))
         # The true chain for the compiled check: G₁, Kₖ, revolute flags, pitches.
         self._fk = (model.first_frame, model.steps, model.revolute, model.pitch)
-        #: ``(family code, constants)`` of a family whose tree is a compiled kernel
-        #: (:mod:`robokin._kernels._closed_form`); None: the tree is :meth:`_tree`.
-        self._compiled: tuple[int, FloatArray] | None = None
         self._check = StackedCheck(model)
         # Acceptance of a solution: bounds on ‖p − p_target‖ [m] and ‖R − R_target‖_F.
         rotation_bound = math.inf if self.position_only else frobenius_bound(settings.orientation_tolerance)
         self._bounds = frozen(np.array([settings.position_tolerance, rotation_bound]))
         self._sharp = frozen(self._bounds * SHARP)
         self._small_angles = not self.position_only and settings.orientation_tolerance <= 1e-5
+        self._compiled = None
         self._repair = Repair(
             chain,
             model,
@@ -228,6 +263,60 @@ class Pipeline(AnalyticSolver):
             self._no_flags[0],
             self._no_iterations[0],
         )
+
+    @property
+    def _compiled(self) -> tuple[int, FloatArray] | None:
+        """``(family code, constants)`` of a family whose tree is a compiled kernel, or None.
+
+        The codes and constant layouts are those of :mod:`robokin._kernels._closed_form`; None:
+        the tree is :meth:`_tree`. Setting it packs the constants with the true chain, its limits
+        and the tolerances into the one array the kernels read (:attr:`_pack`), and prepares the
+        single-pose path.
+        """
+        return self.__dict__["_compiled_tree"]
+
+    @_compiled.setter
+    def _compiled(self, value: tuple[int, FloatArray] | None) -> None:
+        self.__dict__["_compiled_tree"] = value
+        self._labels_by_mask: dict[int, tuple[tuple[str, ...], ...]] = {}
+        family, constants = (-1, np.zeros(0)) if value is None else value
+        first, steps, revolute, pitch = self._fk
+        n, b = self._n, len(self.branches)
+        parts = [
+            np.asarray(constants, dtype=np.float64).ravel(),
+            np.asarray(first, dtype=np.float64).ravel(),
+            np.asarray(steps, dtype=np.float64).ravel(),
+            np.asarray(revolute, dtype=np.float64).ravel(),
+            np.asarray(pitch, dtype=np.float64).ravel(),
+            self._limits.table.ravel(),
+        ]
+        offsets = np.cumsum([0] + [part.size for part in parts])
+        header = np.zeros(codes.HEADER)
+        header[codes.P_FAMILY] = family
+        header[codes.P_N] = n
+        header[codes.P_LEAVES] = b
+        header[codes.P_REACH] = self._reach
+        for slot, offset in zip(
+            (codes.P_FIRST, codes.P_STEPS, codes.P_REVOLUTE, codes.P_PITCH, codes.P_LIMITS),
+            offsets[1:6],
+            strict=True,
+        ):
+            header[slot] = offset
+        header[codes.P_MODE] = self._limits.mode
+        header[codes.P_SHARP : codes.P_SHARP + 2] = self._sharp
+        header[codes.P_ANGLE] = INV_SQRT2 if self._small_angles else 0.0
+        #: The packed solver the kernels read (:func:`robokin._kernels._closed_form.solve`).
+        self._pack = np.concatenate([*parts, header])
+        #: The single-pose path of :meth:`_one_fast` applies: a compiled tree on exact geometry.
+        self._fast = value is not None and not self.approximate
+
+    def _labels_of(self, mask: int) -> tuple[tuple[str, ...], ...]:
+        """The branch labels of the slots in the bit mask ``mask``, in slot order (memoised)."""
+        labels = self._labels_by_mask.get(mask)
+        if labels is None:
+            labels = tuple(label for k, label in enumerate(self._labels) if mask >> k & 1)
+            self._labels_by_mask[mask] = labels
+        return labels
 
     @classmethod
     @abstractmethod
@@ -277,32 +366,15 @@ class Pipeline(AnalyticSolver):
                     ok[:, rows], singular[:, rows], q[:, rows], None, None, None, slots, slots.size, False
                 )
             return _Leaves(ok, singular, q, None, None, None, None, int(np.count_nonzero(ok)), False)
-        family, constants = self._compiled
         n_targets, b, n = T.shape[0], len(self._labels), self._n
         joints = np.empty((2, n_targets, b, n))
         flags = np.empty((3, n_targets, b), dtype=bool)
         norms = np.empty((n_targets, b, 2))
         slots = np.empty(b, dtype=np.int64)
-        first, steps, revolute, pitch = self._fk
-        count, clean = _kernels().solve(
-            family,
-            constants,
-            T,
-            self._default_ref_q if ref is None else ref.reshape(-1, n),
-            self._reach,
-            first,
-            steps,
-            revolute,
-            pitch,
-            self._limits.table,
-            self._limits.mode,
-            self._sharp,
-            compact,
-            joints,
-            flags,
-            norms,
-            slots,
+        refs = (
+            self._default_ref_q if ref is None else np.ascontiguousarray(ref, dtype=np.float64).reshape(-1, n)
         )
+        count, clean = _kernels().solve(self._pack, T, refs, compact, joints, flags, norms, slots)
         if compact:
             return _Leaves(
                 flags[0, :, :count],
@@ -449,7 +521,7 @@ class Pipeline(AnalyticSolver):
         n_targets, b, n = q.shape
         out = np.empty((n_targets * b, 2))
         goal = T if b == 1 else np.repeat(T, b, axis=0)
-        _kernels().check(*self._fk, np.ascontiguousarray(goal), np.ascontiguousarray(q.reshape(-1, n)), out)
+        _kernels().check(self._pack, np.ascontiguousarray(goal), np.ascontiguousarray(q.reshape(-1, n)), out)
         return out.reshape(n_targets, b, 2)
 
     def _angle(self, frobenius: FloatArray, sharp: bool) -> FloatArray:
@@ -460,6 +532,32 @@ class Pipeline(AnalyticSolver):
         return rotation_angle(frobenius, clamp=not sharp or self.position_only)
 
     # ------------------------------------------------------------------ the two entry points
+
+    def _one_fast(self, T: FloatArray, ref: FloatArray, seed: FloatArray) -> Fast | None:
+        """Every solution of one ``(4, 4)`` target in one kernel call, or None when it needs the stages.
+
+        For a compiled tree on exact geometry (:attr:`_fast`): the kernel
+        (:func:`robokin._kernels._closed_form.solve_one`) runs the tree, wraps and checks the
+        leaves and, with a ``seed`` ``(n,)`` (``(0,)``: none), picks the solution nearest it. When
+        a leaf is not within the sharp bounds or is singular outside the limits (near a
+        singularity), None: :meth:`_one` then runs the stages.
+        """
+        b = len(self._labels)
+        q = np.empty((b + 1, self._n))
+        errors = np.empty((3, b))
+        flags = np.empty((2, b), dtype=bool)
+        count, mask, clean, best, distance = _solve_one()(self._pack, T, ref, seed, q, errors, flags)
+        if not clean:
+            return None
+        return Fast(count, mask, q, errors, flags, best, distance)
+
+    def _angle_of(self, frobenius: FloatArray) -> FloatArray:
+        """Orientation errors [rad] of solutions within the sharp bounds, from ‖R − R_target‖_F.
+
+        The kernel writes the small-angle form when it applies (:attr:`_pack`'s angle factor);
+        this is the general one.
+        """
+        return rotation_angle(frobenius, clamp=self.position_only)
 
     def _one(self, T: FloatArray, ref: FloatArray | None) -> Found:
         """Every solution of one ``(4, 4)`` target (``ref``: None or ``(n,)``).

@@ -97,7 +97,23 @@ class ClosedFormSolver(Pipeline):
         flagged ``singular``. With ``all_equivalents=True`` every in-range 2π-equivalent of a
         revolute joint value is listed too.
         """
-        found = self._one(np.asarray(T_base_target, dtype=np.float64), None)
+        T = np.ascontiguousarray(T_base_target, dtype=np.float64)
+        if self._fast and not self.settings.all_equivalents and T.shape == (4, 4):
+            fast = self._one_fast(T, self._default_ref_row, self._no_seed)
+            if fast is not None:  # one kernel call gave the final answers
+                count = fast.kept
+                q, errors, flags = frozen(fast.q), frozen(fast.errors), frozen(fast.flags)
+                return IKSolutions._trusted(
+                    q[:count],
+                    self._labels_of(fast.mask),
+                    flags[0, :count],
+                    flags[1, :count],
+                    errors[0, :count],
+                    errors[2, :count] if self._small_angles else frozen(self._angle_of(errors[1, :count])),
+                    self.name,
+                    self._no_flags[count],
+                )
+        found = self._one(T, None)
         slots = found.slots
         labels = self._labels if len(slots) == len(self._labels) else tuple(self._labels[k] for k in slots)
         if self.settings.all_equivalents and slots:
@@ -230,10 +246,28 @@ class ClosedFormSolver(Pipeline):
             ``success=False`` with ``q = q0`` (or zeros) when the target is out of reach, and
             the nearest out-of-limit solution with ``success=False`` when none is within limits.
         """
-        T = np.asarray(T_base_target, dtype=np.float64)
-        ref = None if q0 is None else np.asarray(q0, dtype=np.float64)
-        found = self._one(T, ref)
+        T = np.ascontiguousarray(T_base_target, dtype=np.float64)
+        ref = None if q0 is None else np.ascontiguousarray(q0, dtype=np.float64)
         start = np.zeros(self._n) if ref is None else ref
+        if self._fast and T.shape == (4, 4) and start.shape == (self._n,):
+            fast = self._one_fast(T, self._default_ref_row if ref is None else ref, start)
+            if fast is not None and fast.kept:  # one kernel call: the solutions and the nearest
+                best, errors, flags = fast.best, fast.errors, fast.flags
+                return self._nearest_answer(
+                    T,
+                    ref,
+                    start,
+                    fast.q[-1],
+                    bool(flags[1, best]),
+                    float(errors[0, best]),
+                    float(errors[2, best] if self._small_angles else self._angle_of(errors[1, best])),
+                    self._labels_of(fast.mask)[best],
+                    bool(flags[0, best]),
+                    False,
+                    0,
+                    fast.distance,
+                )
+        found = self._one(T, ref)
         if not found.slots:
             message = "the target is out of reach: no closed-form solution exists"
             label: tuple[str, ...] = ()
@@ -261,19 +295,49 @@ class ClosedFormSolver(Pipeline):
         # 2π-equivalent nearest the seed where that is within its limits (one compiled call).
         q = np.empty_like(found.q)
         best, distance = _kernels().pick_nearest(found.q, found.within, start, self._limits.table, q)
-        within = found.within
-        position_error = float(found.position_error[best])
-        orientation_error = float(found.orientation_error[best])
-        ok = bool(within[best]) and position_error <= self.settings.position_tolerance
+        return self._nearest_answer(
+            T,
+            ref,
+            start,
+            q[best],
+            bool(found.within[best]),
+            float(found.position_error[best]),
+            float(found.orientation_error[best]),
+            self._labels[found.slots[best]],
+            bool(found.singular[best]),
+            bool(found.refined[best]),
+            int(found.iterations[best]),
+            distance,
+        )
+
+    def _nearest_answer(
+        self,
+        T: FloatArray,
+        ref: FloatArray | None,
+        start: FloatArray,
+        answer: FloatArray,
+        within: bool,
+        position_error: float,
+        orientation_error: float,
+        label: tuple[str, ...],
+        singular: bool,
+        refined: bool,
+        iterations: int,
+        distance: float,
+    ) -> IKResult:
+        """The :class:`IKResult` of :meth:`solve` from the solution nearest the seed ``start``.
+
+        ``answer`` is that solution (each revolute joint as its 2π-equivalent nearest the seed),
+        ``distance`` its squared distance to the seed; the other arguments are its flags and
+        errors, and ``ref`` the seed as given (None: no seed).
+        """
+        ok = within and position_error <= self.settings.position_tolerance
         if not self.position_only:
             ok = ok and orientation_error <= self.settings.orientation_tolerance
-        refined = bool(found.refined[best])
-        answer, iterations = q[best], int(found.iterations[best])
-        label, singular = self._labels[found.slots[best]], bool(found.singular[best])
         # Near a singularity the representative may lie far from a seed that solves the target
         # too; on approximate geometry a branch may also be lost there: then follow the seed.
         if ref is not None and (
-            (ok and found.singular[best])
+            (ok and singular)
             or (
                 self.approximate
                 and (not ok or distance > 1e-12)
