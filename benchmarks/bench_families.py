@@ -13,7 +13,12 @@ Without EAIK installed the robokin columns are still measured.
   ``spherical-wrist``), random 6R arms whose last / first two axes meet and no others (robokin
   ``search-wrist-pair`` / ``search-shoulder-pair``, the 1-D search; EAIK where it accepts them),
   the Panda with q7 locked (robokin ``free-joint`` → ``spherical-shoulder``; EAIK
-  ``fixed_axes=[(6, q7)]``). For the 1-D search the robust numerical solver's single solve (one
+  ``fixed_axes=[(6, q7)]``).
+* 7-DOF vendor arms with q7 locked, side by side with EAIK locking the same joint at the same
+  value: the Panda and the xArm7 of example-robot-data, the KUKA LBR iiwa 14 R820 of
+  roboticstoolbox's data (``rtbdata``, in the peers' venv). EAIK takes one locked value per
+  model, so the timed batch shares one value (robokin's batch also takes one value per pose,
+  which the completeness rows use). For the 1-D search the robust numerical solver's single solve (one
   answer from a random seed, not every solution) is timed too, the question being whether the
   search could serve ``solver="auto"``.
 * Completeness: for N random in-limit configurations q, the share of poses fk(q) whose
@@ -24,6 +29,8 @@ Without EAIK installed the robokin columns are still measured.
 from __future__ import annotations
 
 import argparse
+import sysconfig
+from pathlib import Path
 
 import numpy as np
 
@@ -84,6 +91,76 @@ def eaik_target(chain: robokin.Chain, T: np.ndarray) -> np.ndarray:
     out = np.array(T, dtype=np.float64)
     out[..., :3, :3] = out[..., :3, :3] @ chain.home[:3, :3].T
     return out
+
+
+def vendor_arms() -> list[tuple[str, robokin.Chain]]:
+    """The 7-DOF vendor arms found on this machine: ``(name, chain)``."""
+    arms = []
+    for key in ("purelib", "platlib"):  # example-robot-data's files (as tests/third_party.py finds them)
+        root = Path(sysconfig.get_paths()[key]) / "cmeel.prefix" / "share" / "example-robot-data"
+        if root.is_dir():
+            break
+    if root.is_dir():
+        dirs = {"example-robot-data": str(root)}
+        for name, urdf, base, tip in (
+            ("panda (erd)", "panda_description/urdf/panda.urdf", "panda_link0", "panda_link8"),
+            ("xarm7 (erd)", "xarm_description/urdf/xarm7.urdf", None, "link_eef"),
+        ):
+            path = root / "robots" / urdf
+            arms.append((name, robokin.Chain.from_urdf(path, base, tip, package_dirs=dirs)))
+    try:
+        import rtbdata  # roboticstoolbox's robot files, a peer's data
+    except ImportError:  # pragma: no cover - robokin's own venv
+        return arms
+    iiwa = Path(rtbdata.__file__).parent / "xacro/kuka_description/kuka_lbr_iiwa/urdf/lbr_iiwa_14_r820.urdf"
+    if iiwa.exists():
+        arms.append(("iiwa 14 (rtbdata)", robokin.Chain.from_urdf(iiwa, "base_link", "tool0")))
+    return arms
+
+
+def locked_rows(n_batch: int, repeat: int, rng: np.random.Generator) -> list[tuple[str, ...]]:
+    """Single and batched times of the vendor 7-DOF arms with q7 locked, robokin vs EAIK."""
+    rows = []
+    for name, chain in vendor_arms():
+        solver = FreeJointSolver.for_chain(chain, free_joint=6)
+        lo, hi = np.maximum(chain.lower, -np.pi), np.minimum(chain.upper, np.pi)
+        q = rng.uniform(lo, hi, (n_batch, chain.dof))
+        value = float(q[0, 6])
+        q[:, 6] = value  # one locked value for the batch (EAIK's model locks one)
+        T = chain.fk(q)
+        values = np.full(n_batch, value)
+        one = median_seconds(
+            lambda s=solver, t=T[0], x=value: s.solve_all(t, free=x), number=20, repeat=repeat
+        )
+        many = median_seconds(
+            lambda s=solver, t=T, x=values: s.solve_all_batch(t, x), number=1, repeat=repeat
+        )
+        peer_one = peer_many = float("nan")
+        if HPRobot is not None:
+            try:
+                model = eaik_model(chain, [(6, value)])
+                target = eaik_target(chain, T)
+                model.IK(target[0])
+            except RuntimeError:  # EAIK has no decomposition for this geometry
+                model = None
+            if model is not None:
+                peer_one = median_seconds(lambda m=model, t=target[0]: m.IK(t), number=20, repeat=repeat)
+                peer_many = (
+                    median_seconds(lambda m=model, t=list(target): m.IK_batched(t), number=1, repeat=repeat)
+                    / n_batch
+                )
+        rows.append(
+            (
+                f"{name}, q7 fixed ({solver.inner.name})",
+                f"{one * 1e6:.0f}",
+                f"{peer_one * 1e6:.0f}",
+                f"{one / peer_one:.1f}" if peer_one == peer_one else "-",
+                f"{many / n_batch * 1e6:.1f}",
+                f"{peer_many * 1e6:.1f}",
+                f"{many / n_batch / peer_many:.2f}" if peer_many == peer_many else "-",
+            )
+        )
+    return rows
 
 
 def completeness(chain, solve_batch, rng, samples: int, free: int | None = None):
@@ -184,6 +261,7 @@ def main() -> None:
                 f"{many / n_batch / peer_many:.2f}" if peer_many == peer_many else "-",
             )
         )
+    rows += locked_rows(n_batch, repeat, rng)
     print(
         table(
             f"Every solution of one pose / per pose of a batch of {n_batch} [µs] (medians)",
@@ -219,6 +297,9 @@ def main() -> None:
                 solver.free_joint,
             )
         )
+    for name, chain in vendor_arms():
+        solver = FreeJointSolver.for_chain(chain, free_joint=6)
+        arms.append((f"{name}, q7 at drawn value", chain, solver.solve_all_batch, 6))
     for name, chain, solve, j in arms:
         strict, loose, worst = completeness(chain, solve, rng, samples, j)
         rows.append((name, f"{strict:.2f}", f"{loose:.2f}", f"{worst:.1e}"))

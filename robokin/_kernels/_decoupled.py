@@ -10,10 +10,6 @@ branch w.
 * **wrist** (axes 4–6 meet at C): x = C, y = T M⁻¹ C; R₄R₅R₆ = (R₁R₂R₃)ᵀ R_T R_Mᵀ.
 * **shoulder** (axes 1–3 meet at C): x = M T⁻¹ C, y = C; R₁R₂R₃ = R_T R_Mᵀ (R₄R₅R₆)ᵀ.
 
-A 7R arm with an end joint locked at v is the same 6R tree on a moved target (``lock``): the
-last joint, T ← T e^(−[B]v) with B its body screw; the first, T ← e^(−[S]v) T with S its space
-screw — folded into the kernel so that a batch of locked values is one call.
-
 :func:`solve` has the outputs and the per-leaf stages of :func:`._closed_form.solve` (angles in
 (−π, π], :func:`._closed_form.wrap` into the limits, the pose errors on the true chain by
 :func:`._poe.tip_pose`), so the pipeline reads both alike.
@@ -29,9 +25,16 @@ from numpy.typing import NDArray
 from ._closed_form import wrap
 from ._jit import jit
 from ._poe import tip_pose
-from ._subproblems import rotate_vector, three_axes_orientation, three_circles_checked
+from ._subproblems import (
+    branch,
+    circle_terms,
+    rotate_vector,
+    three_axes_orientation,
+    three_circles_checked,
+    trig,
+)
 
-__all__ = ["GEOMETRY", "LOCK_FIRST", "LOCK_LAST", "LOCK_NONE", "SLOTS", "solve", "tree"]
+__all__ = ["GEOMETRY", "SEW_GEOMETRY", "SLOTS", "sew_solve", "sew_tree", "solve", "tree"]
 
 Floats = NDArray[np.float64]
 Bools = NDArray[np.bool_]
@@ -40,41 +43,6 @@ Bools = NDArray[np.bool_]
 SLOTS = 8
 #: Floats of the arm's geometry read by :func:`tree`.
 GEOMETRY = 58
-#: ``lock`` codes of :func:`solve`: no locked joint, the last joint, the first joint.
-LOCK_NONE = 0
-LOCK_LAST = 1
-LOCK_FIRST = 2
-
-
-@jit
-def _screw_exp(screw: Floats, theta: float, out: Floats) -> None:
-    """``out (4, 4)`` = e^([S]θ) for a screw (ω, v) with unit ω (MR eq. 3.88)."""
-    w = screw[:3]
-    v0, v1, v2 = screw[3], screw[4], screw[5]
-    c, s = math.cos(theta), math.sin(theta)
-    for j in range(3):
-        e0 = 1.0 if j == 0 else 0.0
-        e1 = 1.0 if j == 1 else 0.0
-        e2 = 1.0 if j == 2 else 0.0
-        r0, r1, r2 = rotate_vector(w, theta, e0, e1, e2)
-        out[0, j], out[1, j], out[2, j] = r0, r1, r2
-    # p = (Iθ + (1 − cos θ)[ω] + (θ − sin θ)[ω]²) v.
-    x0, x1, x2 = w[1] * v2 - w[2] * v1, w[2] * v0 - w[0] * v2, w[0] * v1 - w[1] * v0
-    y0, y1, y2 = w[1] * x2 - w[2] * x1, w[2] * x0 - w[0] * x2, w[0] * x1 - w[1] * x0
-    out[0, 3] = theta * v0 + (1.0 - c) * x0 + (theta - s) * y0
-    out[1, 3] = theta * v1 + (1.0 - c) * x1 + (theta - s) * y1
-    out[2, 3] = theta * v2 + (1.0 - c) * x2 + (theta - s) * y2
-    out[3, 0], out[3, 1], out[3, 2], out[3, 3] = 0.0, 0.0, 0.0, 1.0
-
-
-@jit
-def _product(A: Floats, B: Floats, out: Floats) -> None:
-    """``out (4, 4)`` = A B for homogeneous transforms."""
-    for i in range(3):
-        for j in range(4):
-            out[i, j] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
-        out[i, 3] += A[i, 3]
-    out[3, 0], out[3, 1], out[3, 2], out[3, 3] = 0.0, 0.0, 0.0, 1.0
 
 
 @jit
@@ -196,9 +164,6 @@ def tree(
 @jit
 def solve(
     geometry: Floats,
-    lock: int,
-    lock_screw: Floats,
-    lock_values: Floats,
     T: Floats,
     ref: Floats,
     first: Floats,
@@ -218,10 +183,7 @@ def solve(
 
     Args:
         geometry: The idealised 6R arm, as :func:`tree` reads it.
-        lock: :data:`LOCK_NONE`, :data:`LOCK_LAST` or :data:`LOCK_FIRST` (see the module).
-        lock_screw: ``(6,)`` the locked joint's body screw (last) or space screw (first), (ω, v).
-        lock_values: ``(1,)`` or ``(N,)`` the locked values [rad] (ignored without a lock).
-        T: ``(N, 4, 4)`` target poses (of the 7R arm when a joint is locked).
+        T: ``(N, 4, 4)`` target poses.
         ref: ``(1, 6)`` or ``(N, 6)`` per joint the value a free joint takes [rad].
         first: ``(4, 4)`` G₁ of the true 6R chain (:class:`robokin._kinematics.PoEModel`).
         steps: ``(6, 4, 4)`` its Kₖ.
@@ -241,56 +203,318 @@ def solve(
     """
     scratch = np.empty((30, 5))
     bits = np.empty((4, 4), np.bool_)
-    n = joints.shape[3]
-    q_leaf = np.empty((SLOTS, n))
-    pose = np.empty((4, 4))
-    moved = np.empty((4, 4))
-    E = np.empty((4, 4))
+    q_leaf = np.empty((SLOTS, joints.shape[3]))
     shared = ref.shape[0] == 1
-    shared_lock = lock_values.shape[0] == 1
     kept = 0
     clean = True
     for i in range(T.shape[0]):
-        target = T[i]
-        if lock != LOCK_NONE:
-            if i == 0 or not shared_lock:
-                _screw_exp(lock_screw, -lock_values[0 if shared_lock else i], E)
-            if lock == LOCK_LAST:
-                _product(target, E, moved)
-            else:
-                _product(E, target, moved)
-            target = moved
-        oks = flags[0, i]
-        singular = flags[1, i]
-        tree(geometry, target, ref[0 if shared else i], q_leaf, oks, singular, scratch, bits)
-        count = 0
-        for b in range(SLOTS):
-            if not oks[b] and compact:
-                continue
-            at = count if compact else b
-            q = joints[0, i, at]
-            for j in range(n):
-                x = (q_leaf[b, j] + math.pi) % (2.0 * math.pi) - math.pi
-                # [−π, π) → (−π, π]: −π is moved to π.
-                q[j] = math.pi if x == -math.pi else x
-            within = wrap(q, limits, mode, True, joints[1, i, at])
-            if compact:
-                oks[at] = True
-                singular[at] = singular[b]
-                slots[at] = b
-            flags[2, i, at] = within
-            count += 1
-            if not oks[at]:
-                norms[i, at, 0] = 0.0
-                norms[i, at, 1] = 0.0
-                count -= 1
-                continue
-            tip_pose(first, steps, revolute, pitch, joints[1, i, at], pose)
-            _residual(pose, target, norms[i, at])
-            # not (≤): a NaN error is not sharp either.
-            if not (norms[i, at, 0] <= sharp[0] and norms[i, at, 1] <= sharp[1]) or (
-                singular[at] and not within
-            ):
-                clean = False
+        tree(geometry, T[i], ref[0 if shared else i], q_leaf, flags[0, i], flags[1, i], scratch, bits)
+        count, sharp_i = _stages(
+            q_leaf,
+            T[i],
+            i,
+            first,
+            steps,
+            revolute,
+            pitch,
+            limits,
+            mode,
+            sharp,
+            compact,
+            joints,
+            flags,
+            norms,
+            slots,
+        )
         kept += count
+        clean = clean and sharp_i
+    return kept, clean
+
+
+@jit
+def _stages(
+    q_leaf: Floats,
+    T: Floats,
+    i: int,
+    first: Floats,
+    steps: Floats,
+    revolute: Bools,
+    pitch: Floats,
+    limits: Floats,
+    mode: int,
+    sharp: Floats,
+    compact: bool,
+    joints: Floats,
+    flags: Bools,
+    norms: Floats,
+    slots: NDArray[np.int64],
+) -> tuple[int, bool]:
+    """Target ``i``'s leaves ``q_leaf (8, n)`` [rad] into ``joints``, ``flags``, ``norms`` (:func:`solve`).
+
+    Angles into (−π, π], wrapped into the limits, the pose of each leaf with a root checked against
+    ``T``. Returns the number of leaves with a root and whether all are sharp (as :func:`solve`).
+    """
+    n = joints.shape[3]
+    pose = np.empty((4, 4))
+    oks = flags[0, i]
+    singular = flags[1, i]
+    count = 0
+    clean = True
+    for b in range(SLOTS):
+        if not oks[b] and compact:
+            continue
+        at = count if compact else b
+        q = joints[0, i, at]
+        for j in range(n):
+            x = (q_leaf[b, j] + math.pi) % (2.0 * math.pi) - math.pi
+            # [−π, π) → (−π, π]: −π is moved to π.
+            q[j] = math.pi if x == -math.pi else x
+        within = wrap(q, limits, mode, True, joints[1, i, at])
+        if compact:
+            oks[at] = True
+            singular[at] = singular[b]
+            slots[at] = b
+        flags[2, i, at] = within
+        if not oks[at]:
+            norms[i, at, 0] = 0.0
+            norms[i, at, 1] = 0.0
+            continue
+        count += 1
+        tip_pose(first, steps, revolute, pitch, joints[1, i, at], pose)
+        _residual(pose, T, norms[i, at])
+        # not (≤): a NaN error is not sharp either.
+        if not (norms[i, at, 0] <= sharp[0] and norms[i, at, 1] <= sharp[1]) or (singular[at] and not within):
+            clean = False
+    return count, clean
+
+
+# ---------------------------------------------------------------------------------- SEW arms
+
+#: Floats of a shoulder–elbow–wrist arm's geometry read by :func:`sew_tree`.
+SEW_GEOMETRY = 21 + 21 + 16 + 3 * 4 + 2
+
+
+@jit
+def _unit3(v: Floats) -> float:
+    """Normalise ``v`` ``(3,)`` in place; returns its former length."""
+    n = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+    if n > 0.0:
+        v[0], v[1], v[2] = v[0] / n, v[1] / n, v[2] / n
+    return n
+
+
+@jit
+def _normal_part(v: Floats, u: Floats, out: Floats) -> float:
+    """``out`` = the unit part of ``v`` normal to the unit ``u``; returns that part's length.
+
+    A part of length 0 (v along u) is replaced by a unit vector normal to u (any).
+    """
+    d = v[0] * u[0] + v[1] * u[1] + v[2] * u[2]
+    for i in range(3):
+        out[i] = v[i] - d * u[i]
+    n = _unit3(out)
+    if n <= 1e-300:
+        h = 0 if abs(u[0]) <= abs(u[1]) and abs(u[0]) <= abs(u[2]) else (1 if abs(u[1]) <= abs(u[2]) else 2)
+        for i in range(3):
+            out[i] = (1.0 if i == h else 0.0) - u[h] * u[i]
+        _unit3(out)
+    return n
+
+
+@jit
+def sew_tree(
+    geometry: Floats,
+    T: Floats,
+    psi: float,
+    ref: Floats,
+    q: Floats,
+    ok: Bools,
+    singular: Bools,
+    scratch: Floats,
+    bits: Bools,
+) -> None:
+    """Every solution of a 7R shoulder–elbow–wrist arm at the SEW angle ``psi`` [rad]: ``q (8, 7)``.
+
+    Joints 1–3 turn about the shoulder point S and joints 5–7 about the wrist point W; joint 4 (the
+    elbow) turns about an axis through the elbow point E₀ (at home). Joints 5–7 do not move W, so
+    the wrist centre of the target is W_t = T M⁻¹ W; joints 1–3 keep distances from S, so
+    ‖W_t − S‖ fixes θ4 (subproblem 3, two roots). The elbow E = S + R_s (E₀ − S) then lies on a
+    circle about the line S W_t (its distances from S and W_t are fixed), and the SEW angle picks
+    its point: E − S = α u + ρ (cos ψ n₁ + sin ψ n₂), with u the unit S → W_t, n₁ the unit part
+    of the reference direction normal to u and n₂ = u × n₁. The shoulder rotation R_s is the one
+    taking (W₄ − S, E₀ − S) to (W_t − S, E − S) (W₄: W turned by θ4 at home), and joints 1–3
+    make it (two branches), joints 5–7 the rest R₄ᵀ R_sᵀ R_T R_Mᵀ (two branches). Slot
+    4 i₄ + 2 i_s + i_w. Singular: a near-double root of θ4 (a stretched elbow, where ψ fixes
+    nothing), u along the reference direction (ψ undefined), or a free joint.
+
+    Args:
+        geometry: :data:`SEW_GEOMETRY` floats: unit axis directions ``(7, 3)``, a point on each
+            axis ``(7, 3)`` [m], the home pose M ``(4, 4)``, S, W, E₀ (3 each) [m], the
+            reference direction (3, unit), the length scale [m], the singularity tolerance
+            [m²] of subproblem 3.
+        T: ``(4, 4)`` the target pose.
+        psi: The SEW angle [rad].
+        ref: ``(7,)`` values [rad] free joints take.
+        q: Receives the angles of each leaf.
+        ok: Receives whether the leaf has a root.
+        singular: Receives whether it is singular.
+        scratch: ``(30, 5)`` float scratch.
+        bits: ``(4, 4)`` boolean scratch.
+    """
+    k = geometry[0:21].reshape((7, 3))
+    c = geometry[21:42].reshape((7, 3))
+    home = geometry[42:58].reshape((4, 4))
+    S, W, E0, er = geometry[58:61], geometry[61:64], geometry[64:67], geometry[67:70]
+    tol = geometry[71]
+    Rd = scratch[0:3, :3]  # R_T R_Mᵀ
+    for i in range(3):
+        for j in range(3):
+            Rd[i, j] = T[i, 0] * home[j, 0] + T[i, 1] * home[j, 1] + T[i, 2] * home[j, 2]
+    u = scratch[3, :3]  # S → W_t, then its unit
+    loc = scratch[4, :3]
+    for i in range(3):
+        loc[i] = (
+            home[0, i] * (W[0] - home[0, 3])
+            + home[1, i] * (W[1] - home[1, 3])
+            + home[2, i] * (W[2] - home[2, 3])
+        )
+    for i in range(3):
+        u[i] = T[i, 0] * loc[0] + T[i, 1] * loc[1] + T[i, 2] * loc[2] + T[i, 3] - S[i]
+    d = _unit3(u)
+    # θ4: ‖S − (c₄ + R(k₄, θ4)(W − c₄))‖ = d, i.e. (S − c₄)·R(k₄, θ4)(W − c₄) = (‖p‖² + ‖s‖² − d²)/2.
+    p = scratch[5, :3]
+    sv = scratch[6, :3]
+    for i in range(3):
+        p[i] = W[i] - c[3, i]
+        sv[i] = S[i] - c[3, i]
+    a0, b0, g0 = circle_terms(k[3], p, sv)
+    pp = p[0] * p[0] + p[1] * p[1] + p[2] * p[2]
+    ss = sv[0] * sv[0] + sv[1] * sv[1] + sv[2] * sv[2]
+    elbow = trig(b0, g0, 0.5 * (pp + ss - d * d) - a0, tol, 1.0, math.cos(ref[3]), math.sin(ref[3]))
+    n1 = scratch[7, :3]
+    aligned = _normal_part(er, u, n1) <= 1e-9
+    n2 = scratch[8, :3]
+    n2[0], n2[1], n2[2] = (
+        u[1] * n1[2] - u[2] * n1[1],
+        u[2] * n1[0] - u[0] * n1[2],
+        u[0] * n1[1] - u[1] * n1[0],
+    )
+    cp, sp = math.cos(psi), math.sin(psi)
+    f2 = scratch[9, :3]  # unit direction of E − S normal to u
+    for i in range(3):
+        f2[i] = cp * n1[i] + sp * n2[i]
+    f3 = scratch[10, :3]
+    f3[0], f3[1], f3[2] = (
+        u[1] * f2[2] - u[2] * f2[1],
+        u[2] * f2[0] - u[0] * f2[2],
+        u[0] * f2[1] - u[1] * f2[0],
+    )
+    x = scratch[11, :3]  # E₀ − S
+    for i in range(3):
+        x[i] = E0[i] - S[i]
+    e1, e2, e3 = scratch[12, :3], scratch[13, :3], scratch[14, :3]
+    Rs = scratch[15:18, :3]
+    Rw = scratch[18:21, :3]
+    ori = scratch[21:23, :3]
+    wri = scratch[23:25, :3]
+    fl = bits[0:2, :2]
+    fw = bits[2:4, :2]
+    for i4 in range(2):
+        c4, s4, ok4, sing4 = branch(elbow, i4)
+        t4 = math.atan2(s4, c4)
+        w0, w1, w2 = rotate_vector(k[3], t4, p[0], p[1], p[2])  # W₄ − c₄
+        for i in range(3):
+            e1[i] = (w0, w1, w2)[i] + c[3, i] - S[i]
+        _unit3(e1)
+        stretched = _normal_part(x, e1, e2) <= 1e-9 * geometry[70]
+        e3[0], e3[1], e3[2] = (
+            e1[1] * e2[2] - e1[2] * e2[1],
+            e1[2] * e2[0] - e1[0] * e2[2],
+            e1[0] * e2[1] - e1[1] * e2[0],
+        )
+        # R_s = [u f₂ f₃][e₁ e₂ e₃]ᵀ.
+        for i in range(3):
+            for j in range(3):
+                Rs[i, j] = u[i] * e1[j] + f2[i] * e2[j] + f3[i] * e3[j]
+        three_axes_orientation(k[0], k[1], k[2], Rs, ref[0], ref[2], ori, fl)
+        # R_w = R₄ᵀ R_sᵀ Rd: columns of R_sᵀ Rd turned back about axis 4.
+        for j in range(3):
+            v0 = Rs[0, 0] * Rd[0, j] + Rs[1, 0] * Rd[1, j] + Rs[2, 0] * Rd[2, j]
+            v1 = Rs[0, 1] * Rd[0, j] + Rs[1, 1] * Rd[1, j] + Rs[2, 1] * Rd[2, j]
+            v2 = Rs[0, 2] * Rd[0, j] + Rs[1, 2] * Rd[1, j] + Rs[2, 2] * Rd[2, j]
+            v0, v1, v2 = rotate_vector(k[3], -t4, v0, v1, v2)
+            Rw[0, j], Rw[1, j], Rw[2, j] = v0, v1, v2
+        three_axes_orientation(k[4], k[5], k[6], Rw, ref[4], ref[6], wri, fw)
+        for i_s in range(2):
+            for i_w in range(2):
+                slot = 4 * i4 + 2 * i_s + i_w
+                row = q[slot]
+                row[0], row[1], row[2] = ori[i_s, 0], ori[i_s, 1], ori[i_s, 2]
+                row[3] = t4
+                row[4], row[5], row[6] = wri[i_w, 0], wri[i_w, 1], wri[i_w, 2]
+                ok[slot] = ok4 and fl[i_s, 0] and fw[i_w, 0]
+                singular[slot] = ok[slot] and (sing4 or stretched or aligned or fl[i_s, 1] or fw[i_w, 1])
+
+
+@jit
+def sew_solve(
+    geometry: Floats,
+    T: Floats,
+    psi: Floats,
+    ref: Floats,
+    first: Floats,
+    steps: Floats,
+    revolute: Bools,
+    pitch: Floats,
+    limits: Floats,
+    mode: int,
+    sharp: Floats,
+    compact: bool,
+    joints: Floats,
+    flags: Bools,
+    norms: Floats,
+    slots: NDArray[np.int64],
+) -> tuple[int, bool]:
+    """:func:`solve` for a 7R SEW arm (:func:`sew_tree`) at SEW angles ``psi`` ``(1,)`` or ``(N,)`` [rad].
+
+    The other arguments are as for :func:`solve`, for the 7R chain (``joints (2, N, 8, 7)``).
+    """
+    scratch = np.empty((30, 5))
+    bits = np.empty((4, 4), np.bool_)
+    q_leaf = np.empty((SLOTS, joints.shape[3]))
+    shared = ref.shape[0] == 1
+    one_psi = psi.shape[0] == 1
+    kept = 0
+    clean = True
+    for i in range(T.shape[0]):
+        sew_tree(
+            geometry,
+            T[i],
+            psi[0 if one_psi else i],
+            ref[0 if shared else i],
+            q_leaf,
+            flags[0, i],
+            flags[1, i],
+            scratch,
+            bits,
+        )
+        count, sharp_i = _stages(
+            q_leaf,
+            T[i],
+            i,
+            first,
+            steps,
+            revolute,
+            pitch,
+            limits,
+            mode,
+            sharp,
+            compact,
+            joints,
+            flags,
+            norms,
+            slots,
+        )
+        kept += count
+        clean = clean and sharp_i
     return kept, clean

@@ -50,30 +50,13 @@ from .._base import (
 from . import _families, _search  # noqa: F401  (register the families the locked arms may need)
 from ._options import AnalyticSettings
 
-__all__ = ["FreeJointSolver", "SelfMotion", "locked_target"]
+__all__ = ["FreeJointSolver", "SEWAngleSolver", "SelfMotion", "locked_target"]
 
 # The solver solve() falls back to when no in-limit solution exists near the seed's free value.
 _FALLBACK = "robust"
+_EYE4 = np.eye(4)
 # Seed-value offsets [rad] tried by solve() when no in-limit solution exists at the seed's value.
 _STEPS = (0.0, 0.02, -0.02, 0.05, -0.05, 0.1, -0.1, 0.2, -0.2, 0.4, -0.4, 0.8, -0.8, 1.6, -1.6)
-
-
-def _exp_screw(screw: FloatArray, theta: FloatArray) -> FloatArray:
-    """``(..., 4, 4)`` e^([S]θ) for one unit revolute screw ``(6,)`` (ω, v) and angles ``(...)``."""
-    w, v = screw[:3], screw[3:]
-    theta = np.asarray(theta, dtype=np.float64)
-    c, s = np.cos(theta)[..., None, None], np.sin(theta)[..., None, None]
-    hat = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
-    hat2 = hat @ hat
-    R = np.eye(3) + s * hat + (1.0 - c) * hat2
-    # p = (Iθ + (1 − cos θ)[ω] + (θ − sin θ)[ω]²) v (MR eq. 3.88).
-    t = theta[..., None, None]
-    G = np.eye(3) * t + (1.0 - c) * hat + (t - s) * hat2
-    out = np.zeros((*theta.shape, 4, 4))
-    out[..., :3, :3] = R
-    out[..., :3, 3] = G @ v
-    out[..., 3, 3] = 1.0
-    return out
 
 
 def _adjoint(T: FloatArray) -> FloatArray:
@@ -101,14 +84,70 @@ def locked_target(chain: Chain, joint: int, value: FloatArray, T: FloatArray) ->
     """
     screws = np.asarray(chain.screws_space, dtype=np.float64)
     n = screws.shape[0]
-    if joint == 0:
-        out: FloatArray = _exp_screw(screws[0], -np.asarray(value)) @ T
-        return out
-    if joint == n - 1:
-        body = _adjoint(_inverse(np.asarray(chain.home, dtype=np.float64))) @ screws[-1]
-        out = T @ _exp_screw(body, -np.asarray(value))
-        return out
+    if joint in (0, n - 1):
+        value = np.asarray(value, dtype=np.float64)
+        T = np.asarray(T, dtype=np.float64)
+        shape = np.broadcast_shapes(value.shape, T.shape[:-2])
+        values = np.broadcast_to(value, shape).reshape(-1)
+        targets = np.broadcast_to(T, (*shape, 4, 4)).reshape(-1, 4, 4)
+        return _factor(chain, joint).apply_many(values, targets).reshape(*shape, 4, 4)
     raise InputError(f"locked_target needs an end joint (0 or {n - 1}); got {joint}")
+
+
+class _LockedFactor:
+    """e^(−[X]v) of a locked end joint, for one value or many: its constants prepared once.
+
+    X is the last joint's body screw B = Ad(M⁻¹) S (the target moves as T e^(−[B]v)) or the first
+    joint's space screw (e^(−[S]v) T). With θ = −v, R = I + sin θ [ω] + (1 − cos θ)[ω]² and
+    p = (Iθ + (1 − cos θ)[ω] + (θ − sin θ)[ω]²) v_X (MR eq. 3.88).
+    """
+
+    def __init__(self, screw: FloatArray, right: bool) -> None:
+        w, v = screw[:3], screw[3:]
+        hat = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+        self._hat, self._hat2 = hat, hat @ hat
+        self._v, self._hv, self._h2v = v.copy(), hat @ v, hat @ hat @ v
+        self.right = right
+        # E = I + sin θ · A + (1 − cos θ) · B + θ · C as 4 × 4 blocks (one value: three products).
+        self._a = np.zeros((4, 4))
+        self._a[:3, :3], self._a[:3, 3] = hat, -self._h2v
+        self._b = np.zeros((4, 4))
+        self._b[:3, :3], self._b[:3, 3] = self._hat2, self._hv
+        self._c = np.zeros((4, 4))
+        self._c[:3, 3] = self._v + self._h2v
+
+    def apply(self, value: float, T: FloatArray) -> FloatArray:
+        """The locked target ``(4, 4)`` of one target ``T`` at one value [rad]."""
+        theta = -value
+        E = _EYE4 + math.sin(theta) * self._a + (1.0 - math.cos(theta)) * self._b + theta * self._c
+        out: FloatArray = T @ E if self.right else E @ T
+        return out
+
+    def matrices(self, values: FloatArray) -> FloatArray:
+        """``(N, 4, 4)`` e^(−[X]v) for ``(N,)`` values v [rad]."""
+        theta = -np.asarray(values, dtype=np.float64).reshape(-1)
+        c, s = np.cos(theta)[:, None, None], np.sin(theta)[:, None, None]
+        E = np.zeros((theta.size, 4, 4))
+        E[:, :3, :3] = np.eye(3) + s * self._hat + (1.0 - c) * self._hat2
+        t, c1, s1 = theta[:, None], c[:, :, 0], s[:, :, 0]
+        E[:, :3, 3] = t * self._v + (1.0 - c1) * self._hv + (t - s1) * self._h2v
+        E[:, 3, 3] = 1.0
+        return E
+
+    def apply_many(self, values: FloatArray, T: FloatArray) -> FloatArray:
+        """The locked targets ``(N, 4, 4)`` of ``(N, 4, 4)`` targets at ``(N,)`` values [rad]."""
+        E = self.matrices(values)
+        out: FloatArray = T @ E if self.right else E @ T
+        return out
+
+
+def _factor(chain: Chain, joint: int) -> _LockedFactor:
+    """The locked factor of end joint ``joint`` (0 or dof − 1) of ``chain``."""
+    screws = np.asarray(chain.screws_space, dtype=np.float64)
+    if joint == 0:
+        return _LockedFactor(screws[0], right=False)
+    body = _adjoint(_inverse(np.asarray(chain.home, dtype=np.float64))) @ screws[-1]
+    return _LockedFactor(body, right=True)
 
 
 @dataclass(frozen=True, eq=False)
@@ -158,7 +197,7 @@ class _Locked:
         keep = [k for k in range(chain.dof) if k != joint]
         sub = screws[keep].copy()
         if 0 < joint < chain.dof - 1:  # the later axes turn with the locked joint
-            moved = _exp_screw(screws[joint], np.float64(value))
+            moved = _LockedFactor(screws[joint], right=False).matrices(np.array([-value]))[0]  # e^[S]v
             sub[joint:] = (_adjoint(moved) @ sub[joint:].T).T
             home = moved @ home
         self.chain = Chain.from_screws(sub, home, lower=chain.lower[keep], upper=chain.upper[keep])
@@ -198,6 +237,8 @@ class FreeJointSolver(AnalyticSolver):
         self._locked = locked
         self.inner: IKSolver = locked.solver
         self._end = joint in (0, chain.dof - 1)
+        self._factor = _factor(chain, joint) if self._end else None
+        self._keep = np.array(locked.keep)
         lo, hi = float(chain.lower[joint]), float(chain.upper[joint])
         self._range = (max(lo, -math.pi), min(hi, math.pi)) if hi - lo >= 2 * math.pi else (lo, hi)
         self.reference = min(max(0.0, lo), hi)
@@ -215,8 +256,9 @@ class FreeJointSolver(AnalyticSolver):
             chain: A chain of 7 revolute joints.
             **options: ``free_joint`` (0-based index; default: the last joint, else the first,
                 whichever leaves an arm a closed form covers; a 1-D search only when neither
-                end leaves a closed form); any other option goes to the 6R arm's solver (see
-                :class:`~robokin.ik.analytic.AnalyticSettings`).
+                end leaves a closed form; ``"sew"``: the shoulder–elbow–wrist angle, which
+                returns a :class:`SEWAngleSolver`); any other option goes to the 6R arm's solver
+                (see :class:`~robokin.ik.analytic.AnalyticSettings`).
 
         Raises:
             NotApplicable: Not a 7R chain, or no end joint leaves a solvable 6R arm (the reason
@@ -225,6 +267,8 @@ class FreeJointSolver(AnalyticSolver):
             InputError: A bad ``free_joint`` or option value.
         """
         free = options.pop("free_joint", None)
+        if free == "sew":
+            return SEWAngleSolver.for_chain(chain, **options)  # type: ignore[return-value]
         AnalyticSettings.from_options(cls.name, options)  # unknown options are named as ours
         n = chain.dof
         if chain.screws_space.shape[0] != n:
@@ -259,6 +303,16 @@ class FreeJointSolver(AnalyticSolver):
 
     # ------------------------------------------------------------------ the locked arm
 
+    def _check_value(self, free: Any) -> float:
+        """One free value [rad] as a float (raises InputError when it is not finite)."""
+        try:
+            value = float(free)
+        except (TypeError, ValueError):
+            value = math.nan
+        if not math.isfinite(value):
+            raise InputError(f"free must be a finite joint value [rad]; got {free!r}")
+        return value
+
     def _check_free(self, free: Any) -> FloatArray:
         value = np.asarray(free, dtype=np.float64)
         if not np.all(np.isfinite(value)):
@@ -277,14 +331,15 @@ class FreeJointSolver(AnalyticSolver):
         return locked.solver
 
     def _sub_target(self, value: FloatArray, T: FloatArray) -> FloatArray:
-        if self._end:
-            return locked_target(self.chain, self.free_joint, value, T)
+        """The 6R arm's targets ``(N, 4, 4)`` for ``(N,)`` free values (an end joint)."""
+        if self._factor is not None:
+            return self._factor.apply_many(value, np.asarray(T, dtype=np.float64))
         return np.asarray(T, dtype=np.float64)
 
     def _insert(self, q6: FloatArray, value: Any) -> FloatArray:
-        j = self.free_joint
-        out = np.insert(q6, j, 0.0, axis=-1)
-        out[..., j] = value
+        out = np.empty((*q6.shape[:-1], self.chain.dof))
+        out[..., self._keep] = q6
+        out[..., self.free_joint] = value
         return out
 
     def _free_within(self, value: FloatArray) -> np.ndarray:
@@ -301,22 +356,29 @@ class FreeJointSolver(AnalyticSolver):
             T_base_target: ``(4, 4)`` target pose.
             free: The free joint's value; default :attr:`reference` (0 clipped into its limits).
         """
-        value = self.reference if free is None else float(self._check_free(free))
+        value = self.reference if free is None else self._check_value(free)
         inner = self._inner_for(value)
-        found = inner.solve_all(self._sub_target(np.float64(value), T_base_target))
+        T = np.asarray(T_base_target, dtype=np.float64)
+        found = inner.solve_all(T if self._factor is None else self._factor.apply(value, T))
         k = len(found)
         q = self._insert(np.asarray(found.q).reshape(k, 6), value)
-        within = np.asarray(found.within_limits, bool) & bool(self._free_within(np.float64(value)))
+        q.setflags(write=False)
+        within = np.asarray(found.within_limits, bool)
+        j = self.free_joint
+        if not self.chain.lower[j] - 1e-12 <= value <= self.chain.upper[j] + 1e-12:
+            within = np.zeros(k, bool)
+            within.setflags(write=False)
         refined = found.refined if found.refined is not None else np.zeros(k, bool)
-        return IKSolutions(
-            q=q,
-            labels=found.labels,
-            singular=np.asarray(found.singular, bool),
-            within_limits=within,
-            position_error=np.asarray(found.position_error),
-            orientation_error=np.asarray(found.orientation_error),
-            solver=self.name,
-            refined=np.asarray(refined, bool),
+        # The inner solver's arrays are final and read-only: shared, not copied.
+        return IKSolutions._trusted(
+            q,
+            found.labels,
+            _frozen_bool(found.singular),
+            _frozen_bool(within),
+            _frozen_float(found.position_error),
+            _frozen_float(found.orientation_error),
+            self.name,
+            _frozen_bool(refined),
         )
 
     def solve_all_batch(self, T_base_target: FloatArray, free: Any = None) -> IKSolutionsBatch:
@@ -472,6 +534,24 @@ class FreeJointSolver(AnalyticSolver):
         return SelfMotion(self.free_joint, values, q, valid, within, singular, self.inner.name)
 
 
+def _frozen_bool(a: Any) -> np.ndarray:
+    """``a`` as a read-only bool array (no copy when it already is one)."""
+    out = np.asarray(a, dtype=bool)
+    if out.flags.writeable:
+        out = out.copy()
+        out.setflags(write=False)
+    return out
+
+
+def _frozen_float(a: Any) -> FloatArray:
+    """``a`` as a read-only float64 array (no copy when it already is one)."""
+    out: FloatArray = np.asarray(a, dtype=np.float64)
+    if out.flags.writeable:
+        out = out.copy()
+        out.setflags(write=False)
+    return out
+
+
 def _continue(
     q: FloatArray, valid: np.ndarray, within: np.ndarray, singular: np.ndarray
 ) -> tuple[FloatArray, np.ndarray, np.ndarray, np.ndarray]:
@@ -506,3 +586,261 @@ def _continue(
             singular[i, order],
         )
     return q, valid, within, singular
+
+
+def _sew_kernel() -> Any:
+    """The compiled SEW tree (imported on first use: ``import robokin`` does not load numba)."""
+    from ..._kernels._decoupled import sew_solve
+
+    return sew_solve
+
+
+@register_solver
+class SEWAngleSolver(AnalyticSolver):
+    """Every solution of a 7R shoulder–elbow–wrist arm at a fixed SEW angle ψ (iiwa, Gen3 7-DOF).
+
+    The arm: axes 1–3 meet at the shoulder S, axes 5–7 at the wrist W, joint 4 is the elbow
+    (the point E₀ on its axis nearest S is the elbow point). The SEW angle ψ of a configuration
+    is the angle about the line S → W from the *reference half-plane* — spanned by that line
+    and the reference direction r (``sew_reference``, a base-frame vector) — to the half-plane
+    through the elbow E: with u the unit S → W, n₁ the unit part of r normal to u and
+    n₂ = u × n₁, ψ = atan2((E − S)·n₂, (E − S)·n₁) (the conventional SEW angle of the IK-Geo
+    literature; undefined where S → W is along r, and where the elbow is stretched). Fixing ψ
+    leaves up to 8 solutions: elbow (two roots of θ4) × shoulder (two) × wrist (two), labelled
+    ``("elbow-i", "shoulder-j", "wrist-k")``; the method is in
+    :func:`robokin._kernels._decoupled.sew_tree`. Exact geometry only (a chain matching within
+    tolerance is refused).
+
+    Attributes:
+        reference: ``(3,)`` the unit reference direction r.
+        match_note: The matched geometry and the reference direction.
+    """
+
+    name: ClassVar[str] = "sew-angle"
+    auto: ClassVar[bool] = False  # opt in: chain.ik_all(T, free=ψ, free_joint="sew")
+    free_joint: ClassVar[int] = -1  # SelfMotion.free_joint of a SEW sweep
+    _LABELS: ClassVar[tuple[tuple[str, ...], ...]] = tuple(
+        (f"elbow-{a}", f"shoulder-{b}", f"wrist-{c}") for a in (1, 2) for b in (1, 2) for c in (1, 2)
+    )
+
+    def __init__(self, chain: Chain, ideal: Any, settings: AnalyticSettings, reference: FloatArray) -> None:
+        super().__init__(chain)
+        from ..._kinematics import PoEModel
+        from ._limits import JointLimits
+        from ._tuning import SHARP
+        from ._verify import frobenius_bound
+
+        k, c = np.asarray(ideal.directions, float), np.asarray(ideal.points, float)
+        S, W = c[0].copy(), c[4].copy()
+        E0 = c[3] + ((S - c[3]) @ k[3]) * k[3]  # the point of axis 4 nearest S
+        scale = float(ideal.scale) if ideal.scale > 0 else 1.0
+        self.reference = reference
+        self.settings = settings
+        self._geometry = np.ascontiguousarray(
+            np.concatenate(
+                (
+                    k.ravel(),
+                    c.ravel(),
+                    np.ravel(ideal.home),
+                    S,
+                    W,
+                    E0,
+                    reference,
+                    (scale, 1e-12 * scale * scale),
+                )
+            )
+        )
+        self._geometry.setflags(write=False)
+        self._S, self._W, self._E0, self._k, self._c = S, W, E0, k, c
+        model = PoEModel.build(np.asarray(chain.screws_space, float), np.asarray(chain.home, float))
+        self._fk = (model.first_frame, model.steps, model.revolute, model.pitch)
+        self._limits = JointLimits(chain, settings.limit_tolerance)
+        self._bounds = np.array(
+            [settings.position_tolerance, frobenius_bound(settings.orientation_tolerance)]
+        )
+        self._sharp = self._bounds * SHARP
+        self._ref = np.ascontiguousarray(self._limits.reference, dtype=np.float64).reshape(1, 7)
+        self.match_note = (
+            f"{ideal.note}; SEW angle about S → W from the plane of r = {np.round(reference, 6).tolist()}"
+        )
+
+    @classmethod
+    def for_chain(cls, chain: Chain, **options: Any) -> SEWAngleSolver:
+        """Match a shoulder–elbow–wrist 7R arm.
+
+        Args:
+            chain: A chain of 7 revolute joints.
+            **options: ``sew_reference`` (``(3,)`` base-frame direction r; default: the base axis
+                least aligned with S → W at home), and the closed-form settings
+                (:class:`~robokin.ik.analytic.AnalyticSettings`).
+
+        Raises:
+            NotApplicable: Not a 7R arm, axes 1–3 or 5–7 do not meet in a point, or the geometry
+                matches only approximately.
+            InputError: A bad ``sew_reference``.
+        """
+        from ._geometry import AxisMatcher
+
+        reference = options.pop("sew_reference", None)
+        settings = AnalyticSettings.from_options(cls.name, options)
+        if chain.dof != 7 or any(t is not JointType.REVOLUTE for t in chain.joint_types):
+            raise NotApplicable(cls.name, f"needs 7 revolute joints; the chain has {chain.dof} DOF")
+        matcher = AxisMatcher(cls.name, chain, settings.geometry)
+        matcher.structure("RRRRRRR")
+        S = matcher.intersecting([0, 1, 2], "the shoulder point")
+        W = matcher.intersecting([4, 5, 6], "the wrist point")
+        matcher.point_off_axis(S, 3, "the shoulder point must not lie on the elbow axis")
+        matcher.point_off_axis(W, 3, "the wrist point must not lie on the elbow axis")
+        ideal = matcher.finish()
+        if ideal.approximate:
+            raise NotApplicable(cls.name, f"the SEW solver needs exact geometry ({ideal.note})")
+        if reference is None:
+            u = (W - S) / max(float(np.linalg.norm(W - S)), 1e-300)
+            r = np.eye(3)[int(np.argmin(np.abs(u)))]
+        else:
+            r = np.asarray(reference, dtype=np.float64)
+            if r.shape != (3,) or not np.all(np.isfinite(r)) or np.linalg.norm(r) == 0.0:
+                raise InputError(f"sew_reference must be a nonzero finite (3,) vector; got {reference!r}")
+        return cls(chain, ideal, settings, r / np.linalg.norm(r))
+
+    def sew_angle(self, q: FloatArray) -> FloatArray:
+        """The SEW angle ψ [rad] of configurations ``(..., 7)`` (see the class): ``(...)``."""
+        q = np.asarray(q, dtype=np.float64)
+        flat = q.reshape(-1, 7)
+        out = np.empty(flat.shape[0])
+        for i, row in enumerate(flat):
+            R = np.eye(3)
+            for j in range(3):  # R_s = R(k₁, θ1) R(k₂, θ2) R(k₃, θ3)
+                R = R @ _rotation(self._k[j], row[j])
+            w4 = self._c[3] + _rotation(self._k[3], row[3]) @ (self._W - self._c[3])
+            u = R @ (w4 - self._S)
+            e = R @ (self._E0 - self._S)
+            u = u / np.linalg.norm(u)
+            n1 = self.reference - (self.reference @ u) * u
+            n1 = n1 / np.linalg.norm(n1)
+            out[i] = math.atan2(float(e @ np.cross(u, n1)), float(e @ n1))
+        return out.reshape(q.shape[:-1])
+
+    def _run(self, T: FloatArray, psi: FloatArray, compact: bool) -> tuple[Any, ...]:
+        n_targets = T.shape[0]
+        joints = np.empty((2, n_targets, 8, 7))
+        flags = np.empty((3, n_targets, 8), dtype=bool)
+        norms = np.empty((n_targets, 8, 2))
+        slots = np.empty(8, dtype=np.int64)
+        first, steps, revolute, pitch = self._fk
+        count, _ = _sew_kernel()(
+            self._geometry,
+            np.ascontiguousarray(T, dtype=np.float64),
+            np.ascontiguousarray(psi, dtype=np.float64).reshape(-1),
+            self._ref,
+            first,
+            steps,
+            revolute,
+            pitch,
+            self._limits.table,
+            self._limits.mode,
+            self._sharp,
+            compact,
+            joints,
+            flags,
+            norms,
+            slots,
+        )
+        ok = flags[0] & (norms <= self._bounds).all(axis=-1)
+        return count, joints[1], ok, flags[1], flags[2], norms, slots
+
+    def _psi(self, free: Any, n_targets: int) -> FloatArray:
+        value = np.asarray(0.0 if free is None else free, dtype=np.float64)
+        if not np.all(np.isfinite(value)):
+            raise InputError(f"free must be finite SEW angles [rad]; got {free!r}")
+        return np.ascontiguousarray(np.broadcast_to(value, (n_targets,)) if value.ndim else value.reshape(1))
+
+    def solve_all(self, T_base_target: FloatArray, free: float | None = None) -> IKSolutions:
+        """Every solution of one ``(4, 4)`` target at the SEW angle ``free`` [rad] (default 0)."""
+        from ._verify import rotation_angle
+
+        T = np.asarray(T_base_target, dtype=np.float64).reshape(1, 4, 4)
+        count, q, ok, singular, within, norms, slots = self._run(T, self._psi(free, 1).reshape(1), True)
+        keep = np.flatnonzero(ok[0, :count])
+        return IKSolutions(
+            q=q[0, keep],
+            labels=tuple(self._LABELS[int(slots[i])] for i in keep),
+            singular=singular[0, keep],
+            within_limits=within[0, keep],
+            position_error=norms[0, keep, 0],
+            orientation_error=rotation_angle(norms[0, keep, 1]),
+            solver=self.name,
+            refined=np.zeros(keep.size, bool),
+        )
+
+    def solve_all_batch(self, T_base_target: FloatArray, free: Any = None) -> IKSolutionsBatch:
+        """Every solution of ``(N, 4, 4)`` targets at SEW angles ``free`` (scalar or ``(N,)``)."""
+        from ._verify import rotation_angle
+
+        T = np.asarray(T_base_target, dtype=np.float64).reshape(-1, 4, 4)
+        _, q, ok, singular, within, norms, _ = self._run(T, self._psi(free, T.shape[0]), False)
+        return IKSolutionsBatch(
+            q=np.where(ok[..., None], q, np.nan),
+            valid=ok,
+            labels=self._LABELS,
+            singular=singular & ok,
+            within_limits=within & ok,
+            position_error=np.where(ok, norms[..., 0], np.nan),
+            orientation_error=np.where(ok, rotation_angle(norms[..., 1]), np.nan),
+            solver=self.name,
+        )
+
+    def solve(self, T_base_target: FloatArray, q0: FloatArray | None = None) -> IKResult:
+        """The solution nearest ``q0``, the SEW angle first at ``q0``'s (0 without a seed).
+
+        When no in-limit solution exists there, angles up to 1.6 rad away are tried, nearest first;
+        then the numerical ``robust`` solver answers.
+        """
+        T = np.asarray(T_base_target, dtype=np.float64)
+        seed = None if q0 is None else np.asarray(q0, dtype=np.float64)
+        start = 0.0 if seed is None else float(self.sew_angle(seed))
+        if not math.isfinite(start):
+            start = 0.0
+        ref = np.zeros(7) if seed is None else seed
+        for step in _STEPS:
+            found = self.solve_all(T, free=start + step)
+            within = np.asarray(found.within_limits, bool)
+            if not within.any():
+                continue
+            diff = (found.q - ref + np.pi) % (2.0 * np.pi) - np.pi
+            best = int(np.argmin(np.where(within, np.linalg.norm(diff, axis=1), np.inf)))
+            return IKResult(
+                q=found.q[best],
+                success=True,
+                position_error=float(found.position_error[best]),
+                orientation_error=float(found.orientation_error[best]),
+                iterations=0,
+                solver=self.name,
+                message=f"closed-form solution at the SEW angle {start + step:.6g} rad",
+                label=found.labels[best],
+                singular=bool(found.singular[best]),
+            )
+        return get_solver(_FALLBACK).for_chain(self.chain).solve(T, seed)
+
+    def self_motion(self, T_base_target: FloatArray, samples: int = 64) -> SelfMotion:
+        """Sweep the SEW angle over (−π, π] and return the solution curves of one target.
+
+        Raises:
+            InputError: ``samples`` is not a positive integer.
+        """
+        if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 1:
+            raise InputError(f"samples must be a positive integer; got {samples!r}")
+        values = np.linspace(-math.pi, math.pi, int(samples), endpoint=False)
+        T = np.asarray(T_base_target, dtype=np.float64)
+        batch = self.solve_all_batch(np.broadcast_to(T, (values.size, 4, 4)), values)
+        q, valid, within, singular = _continue(
+            np.array(batch.q), np.array(batch.valid), np.array(batch.within_limits), np.array(batch.singular)
+        )
+        return SelfMotion(self.free_joint, values, q, valid, within, singular, self.name)
+
+
+def _rotation(k: FloatArray, theta: float) -> FloatArray:
+    """R(k, θ) ``(3, 3)`` for a unit axis (Rodrigues)."""
+    hat = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    out: FloatArray = np.eye(3) + math.sin(theta) * hat + (1.0 - math.cos(theta)) * (hat @ hat)
+    return out
