@@ -204,3 +204,118 @@ def test_more_vendor_7dof_arms(relative, base, tip, family, needed):
     assert solver.inner.name == family  # a closed form is preferred to a search (TIAGo: lock q1)
     _strict, loose = _completeness(chain, solver, np.random.default_rng(9), 100)
     assert loose >= needed
+
+
+def _iiwa_like(lower_deg=(170, 120, 170, 120, 170, 120, 175)):
+    """A KUKA LBR iiwa 14 R820-like SEW arm from its published link lengths (0.36, 0.42, 0.4, 0.126 m)."""
+    z, y = np.array([0.0, 0.0, 1.0]), np.array([0.0, 1.0, 0.0])
+    axes = [z, y, z, -y, z, y, z]
+    points = [(0, 0, 0.36)] * 3 + [(0, 0, 0.78)] + [(0, 0, 1.18)] * 3
+    screws = np.array([np.r_[w, -np.cross(w, p)] for w, p in zip(axes, points, strict=True)])
+    home = np.eye(4)
+    home[2, 3] = 1.306
+    limit = np.radians(lower_deg)
+    return robokin.Chain.from_screws(screws, home, lower=-limit, upper=limit)
+
+
+def _random_sew_arm(rng):
+    """A random 7R arm with axes 1–3 meeting at S and 5–7 at W, and a general elbow axis."""
+    S, W = rng.normal(size=3) * 0.2, rng.normal(size=3) * 0.2 + np.array([0.0, 0.0, 0.8])
+    rows = []
+    for j in range(7):
+        w = rng.normal(size=3)
+        w /= np.linalg.norm(w)
+        point = S if j < 3 else W if j > 3 else 0.5 * (S + W) + rng.normal(size=3) * 0.1
+        rows.append(np.r_[w, -np.cross(w, point)])
+    home = np.eye(4)
+    home[:3, 3] = W + rng.normal(size=3) * 0.1
+    return robokin.Chain.from_screws(np.array(rows), home)
+
+
+@pytest.mark.parametrize("which", ["iiwa", "random-1", "random-2"])
+def test_sew_angle_every_drawn_configuration_is_found_at_its_angle(which):
+    from robokin.ik.analytic._redundant import SEWAngleSolver
+
+    chain = _iiwa_like() if which == "iiwa" else _random_sew_arm(np.random.default_rng(int(which[-1])))
+    solver = FreeJointSolver.for_chain(chain, free_joint="sew")
+    assert isinstance(solver, SEWAngleSolver)
+    assert "SEW angle" in solver.match_note
+    rng = np.random.default_rng(10)
+    q = rng.uniform(np.maximum(chain.lower, -np.pi), np.minimum(chain.upper, np.pi), (400, 7))
+    T = chain.fk(q)
+    psi = solver.sew_angle(q)
+    batch = solver.solve_all_batch(T, psi)
+    hits = sum(_gap(batch.q[i][batch.valid[i]], q[i]) <= 1e-9 for i in range(400))
+    assert hits >= 398
+    rows, index = batch.q[batch.valid], np.nonzero(batch.valid)[0]
+    screws, home = np.asarray(chain.screws_space), np.asarray(chain.home)
+    for row, i in zip(rows[:40], index[:40], strict=True):  # independent forward kinematics
+        np.testing.assert_allclose(poe_fk(screws, home, row), T[i], atol=1e-9)
+    # every solution has the asked SEW angle, and single and batch agree
+    gap = np.abs((solver.sew_angle(rows) - psi[index] + np.pi) % (2 * np.pi) - np.pi)
+    assert gap.max() < 1e-8
+    for i in range(10):
+        one = solver.solve_all(T[i], free=psi[i])
+        assert len(one) == int(batch.valid[i].sum())
+        assert len(set(one.labels)) == len(one)
+
+
+def test_sew_angle_ik_follows_the_seed_and_sweeps_the_self_motion():
+    chain = _iiwa_like()
+    solver = FreeJointSolver.for_chain(chain, free_joint="sew")
+    rng = np.random.default_rng(11)
+    q = rng.uniform(chain.lower, chain.upper, (20, 7))
+    T = chain.fk(q)
+    for i in range(20):
+        result = solver.solve(T[i], q[i])
+        assert result.success
+        np.testing.assert_allclose(result.q, q[i], atol=1e-8)
+    motion = solver.self_motion(T[0], 90)
+    assert motion.free_joint == -1
+    rows = motion.q[motion.valid]
+    assert len(rows) > 90
+    np.testing.assert_allclose(chain.fk(rows), np.broadcast_to(T[0], (len(rows), 4, 4)), atol=1e-9)
+    asked = np.repeat(motion.values, motion.valid.sum(1))
+    assert np.abs((solver.sew_angle(rows) - asked + np.pi) % (2 * np.pi) - np.pi).max() < 1e-8
+
+
+def test_sew_angle_refusals_and_reference_option():
+    from robokin.ik.analytic._redundant import SEWAngleSolver
+
+    with pytest.raises(NotApplicable, match="wrist point"):
+        SEWAngleSolver.for_chain(robokin.robots.load("panda"))  # axes 5–7 of the Panda do not meet
+    with pytest.raises(NotApplicable, match="7 revolute"):
+        SEWAngleSolver.for_chain(robokin.robots.load("ur5"))
+    with pytest.raises(InputError, match="sew_reference"):
+        SEWAngleSolver.for_chain(_iiwa_like(), sew_reference=[0.0, 0.0, 0.0])
+    solver = SEWAngleSolver.for_chain(_iiwa_like(), sew_reference=[0.0, 2.0, 0.0])
+    np.testing.assert_allclose(solver.reference, [0.0, 1.0, 0.0])
+    # the angle is measured from the reference half-plane: bending in the x–z plane puts the
+    # elbow at ±π/2 from the y–z plane and in the x–z plane (ψ = 0 or π) of reference x
+    q = np.array([[0.0, 0.3, 0.0, -0.6, 0.0, 0.2, 0.0]])
+    assert abs(solver.sew_angle(q)[0]) == pytest.approx(np.pi / 2, abs=1e-12)
+    along_x = SEWAngleSolver.for_chain(_iiwa_like(), sew_reference=[1.0, 0.0, 0.0])
+    assert min(abs(along_x.sew_angle(q)[0]), abs(abs(along_x.sew_angle(q)[0]) - np.pi)) < 1e-12
+    with pytest.raises(InputError):
+        solver.solve_all(np.eye(4), free=float("nan"))
+
+
+def test_locked_factor_matches_the_exponential_of_the_screw():
+    from scipy.linalg import expm
+
+    from robokin.ik.analytic._redundant import _LockedFactor
+
+    rng = np.random.default_rng(13)
+    w = rng.normal(size=3)
+    w /= np.linalg.norm(w)
+    screw = np.r_[w, rng.normal(size=3)]  # a general screw (pitch ≠ 0)
+    hat = np.zeros((4, 4))
+    hat[:3, :3] = [[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]]
+    hat[:3, 3] = screw[3:]
+    T = robokin.robots.load("panda").fk(rng.uniform(-1, 1, 7))
+    for v in (0.0, 0.7, -2.5):
+        E = expm(-hat * v)
+        np.testing.assert_allclose(_LockedFactor(screw, right=True).apply(v, T), T @ E, atol=1e-12)
+        np.testing.assert_allclose(_LockedFactor(screw, right=False).apply(v, T), E @ T, atol=1e-12)
+        many = _LockedFactor(screw, right=True).apply_many(np.array([v, v]), np.stack((T, T)))
+        np.testing.assert_allclose(many, np.stack((T @ E, T @ E)), atol=1e-12)
