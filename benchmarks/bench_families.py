@@ -16,9 +16,13 @@ Without EAIK installed the robokin columns are still measured.
   ``fixed_axes=[(6, q7)]``).
 * 7-DOF vendor arms with q7 locked, side by side with EAIK locking the same joint at the same
   value: the Panda and the xArm7 of example-robot-data, the KUKA LBR iiwa 14 R820 of
-  roboticstoolbox's data (``rtbdata``, in the peers' venv). EAIK takes one locked value per
+  roboticstoolbox's data (``rtbdata``, in the peers' venv; its shoulder axes miss each other by
+  0.44 mm, so it matches only approximately) and the same iiwa built from its published link
+  lengths (exact). EAIK takes one locked value per
   model, so the timed batch shares one value (robokin's batch also takes one value per pose,
-  which the completeness rows use). For the 1-D search the robust numerical solver's single solve (one
+  which the completeness rows use). The same arms with the SEW angle as the free parameter
+  (robokin ``sew-angle``, where the arm has a spherical shoulder and wrist; EAIK has no
+  counterpart). For the 1-D search the robust numerical solver's single solve (one
   answer from a random seed, not every solution) is timed too, the question being whether the
   search could serve ``solver="auto"``.
 * Completeness: for N random in-limit configurations q, the share of poses fk(q) whose
@@ -93,9 +97,21 @@ def eaik_target(chain: robokin.Chain, T: np.ndarray) -> np.ndarray:
     return out
 
 
+def iiwa_published() -> robokin.Chain:
+    """The KUKA LBR iiwa 14 R820 from its published link lengths (0.36, 0.42, 0.4, 0.126 m): a SEW arm."""
+    z, y = np.array([0.0, 0.0, 1.0]), np.array([0.0, 1.0, 0.0])
+    axes = [z, y, z, -y, z, y, z]
+    points = [(0, 0, 0.36)] * 3 + [(0, 0, 0.78)] + [(0, 0, 1.18)] * 3
+    screws = np.array([np.r_[w, -np.cross(w, p)] for w, p in zip(axes, points, strict=True)])
+    home = np.eye(4)
+    home[2, 3] = 1.306
+    limit = np.radians([170, 120, 170, 120, 170, 120, 175])
+    return robokin.Chain.from_screws(screws, home, lower=-limit, upper=limit)
+
+
 def vendor_arms() -> list[tuple[str, robokin.Chain]]:
-    """The 7-DOF vendor arms found on this machine: ``(name, chain)``."""
-    arms = []
+    """The 7-DOF vendor arms found on this machine (and the iiwa from its datasheet): ``(name, chain)``."""
+    arms = [("iiwa 14 (published lengths)", iiwa_published())]
     for key in ("purelib", "platlib"):  # example-robot-data's files (as tests/third_party.py finds them)
         root = Path(sysconfig.get_paths()[key]) / "cmeel.prefix" / "share" / "example-robot-data"
         if root.is_dir():
@@ -297,9 +313,33 @@ def main() -> None:
                 solver.free_joint,
             )
         )
+    sew_rows = []
     for name, chain in vendor_arms():
         solver = FreeJointSolver.for_chain(chain, free_joint=6)
         arms.append((f"{name}, q7 at drawn value", chain, solver.solve_all_batch, 6))
+        try:
+            sew = get_solver("sew-angle").for_chain(chain)
+        except robokin.ik.NotApplicable as exc:
+            sew_rows.append((name, "-", "-", "-", f"not a SEW arm: {exc.reason[:60]}"))
+            continue
+        lo, hi = np.maximum(chain.lower, -np.pi), np.minimum(chain.upper, np.pi)
+        q = rng.uniform(lo, hi, (samples, chain.dof))
+        T, psi = chain.fk(q), sew.sew_angle(q)
+        one = median_seconds(lambda s=sew, t=T[0], x=psi[0]: s.solve_all(t, free=x), number=20, repeat=repeat)
+        many = median_seconds(
+            lambda s=sew, t=T[:n_batch], x=psi[:n_batch]: s.solve_all_batch(t, x), number=1, repeat=repeat
+        )
+        batch = sew.solve_all_batch(T, psi)
+        gaps = [
+            np.abs((batch.q[i][batch.valid[i]] - q[i] + np.pi) % (2 * np.pi) - np.pi).max(axis=1).min()
+            if batch.valid[i].any()
+            else np.inf
+            for i in range(samples)
+        ]
+        strict = 100.0 * np.mean(np.array(gaps) <= 1e-9)
+        sew_rows.append(
+            (name, f"{one * 1e6:.0f}", f"{many / n_batch * 1e6:.1f}", f"{strict:.2f}", sew.match_note[-60:])
+        )
     for name, chain, solve, j in arms:
         strict, loose, worst = completeness(chain, solve, rng, samples, j)
         rows.append((name, f"{strict:.2f}", f"{loose:.2f}", f"{worst:.1e}"))
@@ -308,6 +348,15 @@ def main() -> None:
             f"Completeness over {samples} random in-limit configurations",
             ("arm", "q found to 1e-9 rad [%]", "to 1e-6 rad [%]", "worst pose error"),
             rows,
+        )
+    )
+    print()
+    print(
+        table(
+            f"SEW angle as the free parameter (sew-angle): every solution at the drawn q's angle; "
+            f"single [µs], per pose of a batch of {n_batch} [µs], completeness over {samples} [%]",
+            ("arm", "single", "batched", "q found to 1e-9 rad [%]", "note"),
+            sew_rows,
         )
     )
 
