@@ -195,3 +195,26 @@ def test_batch_and_single_agree_and_inputs_are_untouched():
     results = solver.solve_batch(T, q + 1e-3)
     assert results.success.all()
     np.testing.assert_allclose(results.q, q, atol=1e-2)
+
+
+@pytest.mark.parametrize(("cls", "first"), CLASSES)
+def test_tree_in_the_closed_form_interface_gives_the_same_leaves(cls, first):
+    # family_tree is what robokin._kernels._closed_form._tree would call to run this family
+    from robokin._kernels._decoupled import family_tree
+
+    rng = np.random.default_rng(21)
+    screws, home = decoupled_chain(rng, first)
+    chain = robokin.Chain.from_screws(screws, home)
+    solver = cls.for_chain(chain)
+    q = rng.uniform(-np.pi, np.pi, (20, 6))
+    T = chain.fk(q)
+    block = solver._leaves(np.ascontiguousarray(T), None)
+    ref = np.stack((np.cos(solver._default_ref_q[0]), np.sin(solver._default_ref_q[0])), axis=-1)
+    values, oks, flags = np.empty((8, 12)), np.empty(8, dtype=bool), np.empty(8, dtype=bool)
+    for i in range(20):
+        family_tree(solver._geometry, np.ascontiguousarray(T[i]), ref, 1.0, values, oks, flags)
+        np.testing.assert_array_equal(oks, block.ok[i])
+        np.testing.assert_array_equal(flags, block.singular[i])
+        angles = np.arctan2(values[:, 1::2], values[:, 0::2])
+        gap = np.abs((angles - block.q[i] + np.pi) % (2 * np.pi) - np.pi)
+        assert gap[oks].max() < 1e-12

@@ -34,7 +34,7 @@ from ._subproblems import (
     trig,
 )
 
-__all__ = ["GEOMETRY", "SEW_GEOMETRY", "SLOTS", "sew_solve", "sew_tree", "solve", "tree"]
+__all__ = ["GEOMETRY", "SEW_GEOMETRY", "SLOTS", "family_tree", "sew_solve", "sew_tree", "solve", "tree"]
 
 Floats = NDArray[np.float64]
 Bools = NDArray[np.bool_]
@@ -159,6 +159,35 @@ def tree(
             row_q[m0], row_q[m1], row_q[m2] = ori[w, 0], ori[w, 1], ori[w, 2]
             ok[slot] = pos_ok[r] and flags[w, 0]
             singular[slot] = ok[slot] and (pos_sing[r] or flags[w, 1])
+
+
+@jit
+def family_tree(
+    c: Floats, T: Floats, ref: Floats, reach: float, values: Floats, oks: Bools, flags: Bools
+) -> None:
+    """:func:`tree` in the interface of the closed-form families' trees (``_closed_form._tree``).
+
+    Args:
+        c: Constants; ``c[:GEOMETRY]`` the arm as :func:`tree` reads it.
+        T: ``(4, 4)`` the target pose.
+        ref: ``(6, 2)`` (cos, sin) of the values free joints take.
+        reach: Unused (the decoupled tree accepts no roots out of reach; the pipeline refines
+            approximate geometry).
+        values: ``(8, 12)`` receives per leaf (cos θ, sin θ) of each joint.
+        oks: ``(8,)`` receives whether each leaf has a root.
+        flags: ``(8,)`` receives whether it is singular.
+    """
+    scratch = np.empty((30, 5))
+    bits = np.empty((4, 4), np.bool_)
+    q_leaf = np.empty((SLOTS, 6))
+    angles = np.empty(6)
+    for j in range(6):
+        angles[j] = math.atan2(ref[j, 1], ref[j, 0])
+    tree(c[:GEOMETRY], T, angles, q_leaf, oks, flags, scratch, bits)
+    for b in range(SLOTS):
+        for j in range(6):
+            values[b, 2 * j] = math.cos(q_leaf[b, j])
+            values[b, 2 * j + 1] = math.sin(q_leaf[b, j])
 
 
 @jit
