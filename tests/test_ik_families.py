@@ -218,3 +218,53 @@ def test_tree_in_the_closed_form_interface_gives_the_same_leaves(cls, first):
         angles = np.arctan2(values[:, 1::2], values[:, 0::2])
         gap = np.abs((angles - block.q[i] + np.pi) % (2 * np.pi) - np.pi)
         assert gap[oks].max() < 1e-12
+
+
+def test_the_kernels_uncompiled_give_the_compiled_answers():
+    """One source: the decoupled and SEW trees run as plain Python (NUMBA_DISABLE_JIT=1) agree to 1e-12."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    from robokin.ik.analytic._redundant import SEWAngleSolver
+    from tests.test_ik_redundant import _iiwa_like
+
+    rng = np.random.default_rng(31)
+    screws, home = decoupled_chain(rng, True)
+    chain = robokin.Chain.from_screws(screws, home)
+    T = chain.fk(rng.uniform(-np.pi, np.pi, (3, 6)))
+    compiled = SphericalShoulder.for_chain(chain).solve_all_batch(T)
+    iiwa = _iiwa_like()
+    q7 = rng.uniform(iiwa.lower, iiwa.upper, (3, 7))
+    sew = SEWAngleSolver.for_chain(iiwa)
+    psi = sew.sew_angle(q7)
+    sew_compiled = sew.solve_all_batch(iiwa.fk(q7), psi)
+    script = (
+        "import json, sys, numpy as np, robokin\n"
+        "from robokin.ik.analytic._families import SphericalShoulder\n"
+        "from robokin.ik.analytic._redundant import SEWAngleSolver\n"
+        "from tests.test_ik_redundant import _iiwa_like\n"
+        "screws, home, T, q7, psi = (np.array(v) for v in json.loads(sys.stdin.read()))\n"
+        "b = SphericalShoulder.for_chain(robokin.Chain.from_screws(screws, home)).solve_all_batch(T)\n"
+        "iiwa = _iiwa_like()\n"
+        "s = SEWAngleSolver.for_chain(iiwa).solve_all_batch(iiwa.fk(q7), psi)\n"
+        "out = [np.nan_to_num(x.q, nan=99.0).tolist() for x in (b, s)]\n"
+        "out += [b.valid.tolist(), s.valid.tolist()]\n"
+        "print(json.dumps(out))\n"
+    )
+    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
+    out = subprocess.run(
+        [sys.executable, "-c", script],
+        input=json.dumps([screws.tolist(), home.tolist(), T.tolist(), q7.tolist(), psi.tolist()]),
+        capture_output=True,
+        text=True,
+        env=env,
+        check=True,
+        timeout=600,
+        cwd=os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+    )
+    q6, q7_out, valid6, valid7 = json.loads(out.stdout)
+    for got, valid, ref in ((q6, valid6, compiled), (q7_out, valid7, sew_compiled)):
+        np.testing.assert_array_equal(valid, ref.valid)
+        np.testing.assert_allclose(np.array(got)[np.array(valid)], ref.q[ref.valid], atol=1e-12)
