@@ -20,6 +20,12 @@ is rebuilt for each value (slower; chosen only when asked for with ``free_joint`
 :class:`FreeJointSolver` answers the solver interface with the free joint at its reference
 value (``solve_all``), near the seed's value (``solve``), at a given value (``solve_all(T,
 free=v)``) and swept over its range (:meth:`FreeJointSolver.self_motion`).
+
+For shoulder–elbow–wrist arms (axes 1–3 and 5–7 each meeting in a point: the iiwa, the Gen3
+7-DOF) :class:`SEWAngleSolver` (``free_joint="sew"``) takes the SEW angle as the free parameter
+instead: the angle of the shoulder–elbow–wrist plane about the shoulder–wrist line, measured
+from a reference half-plane (the class documents the convention). Every solution at that angle
+comes from one compiled tree (:func:`robokin._kernels._decoupled.sew_tree`).
 """
 
 from __future__ import annotations
