@@ -701,16 +701,19 @@ def _advance(
 ) -> None:
     """``prefix[k + 1]`` = ``prefix[k]`` · Z(θₖ)Kₖ for k ≥ ``start``: ``prefix[n]`` is the tip pose.
 
-    ``prefix[0]`` holds G₁, and ``prefix[1 … start]`` the products of a configuration that shares
-    its first ``start`` joints with this one (the leaves of one branch share the joints above
-    it). The pose is T(θ) = G₁ Z(θ₁)K₁ ⋯ Z(θₙ)Kₙ (:func:`._poe.tip_pose`), with each revolute
-    factor Z(θ) built from the (cos θ, sin θ) the tree already holds (``values`` ``(2n,)``)
-    instead of from θ: the branch trees never evaluate a trigonometric function for their check.
+    ``prefix[0]`` holds G₁ (only rows 0–2 are read and written), and ``prefix[1 … start]`` the
+    products of a configuration that shares its first ``start`` joints with this one (the leaves
+    of one branch share the joints above it). The pose is T(θ) = G₁ Z(θ₁)K₁ ⋯ Z(θₙ)Kₙ
+    (:func:`._poe.tip_pose`), with each revolute factor Z(θ) built from the (cos θ, sin θ) the
+    tree already holds (``values`` ``(2n,)``) instead of from θ: the branch trees never evaluate
+    a trigonometric function for their check.
     ``q`` ``(n,)`` gives the prismatic extensions and the screw shifts hθ.
     """
     for k in range(start, q.shape[0]):
         pose = prefix[k + 1]
-        pose[:, :] = prefix[k]
+        for r in range(3):
+            for col in range(4):
+                pose[r, col] = prefix[k, r, col]
         if revolute[k] != 0.0:
             advance_by(pose, steps[k], values[2 * k], values[2 * k + 1], pitch[k] * q[k])
         else:
@@ -741,6 +744,7 @@ def _same_joint(values: Floats, a: int, b: int, j: int) -> bool:
 @jit
 def _target_leaves(
     pack: Floats,
+    fields: tuple[int, int, int, float, Floats, Floats, Floats, Floats, Floats, int, float, float, float],
     T: Floats,
     cs: Floats,
     compact: bool,
@@ -760,6 +764,7 @@ def _target_leaves(
 
     Args:
         pack: The packed solver (see :func:`solve`).
+        fields: Its fields (:func:`_unpack`).
         T: ``(4, 4)`` the target pose.
         cs: ``(n, 2)`` (cos, sin) of the reference values a free joint takes.
         compact: Move the leaves with a root to the front (in slot order); skip the others.
@@ -774,7 +779,7 @@ def _target_leaves(
         slots: ``(B,)`` receives the slots of the kept leaves (``compact``).
         last: ``(2, n)`` scratch: the previous leaf's raw and wrapped values.
         fits: ``(n,)`` scratch: whether each of them was within its limits.
-        prefix: ``(n + 1, 4, 4)`` scratch for the pose products (:func:`_advance`).
+        prefix: ``(n + 1, 4, 4)`` scratch for the pose products (:func:`_advance`), G₁ in ``prefix[0]``.
 
     Returns:
         ``(k, clean)``: the number of leaves with a root, and whether each is within the sharp
@@ -784,11 +789,8 @@ def _target_leaves(
     the joints above it) takes that leaf's angle and wrap, and the pose products of the shared
     leading joints are kept: the same operations on the same numbers, done once.
     """
-    family, n, b_count, reach, first, steps, revolute, pitch, limits, mode, sharp_p, sharp_r, _ = _unpack(
-        pack
-    )
+    family, n, b_count, reach, _, steps, revolute, pitch, limits, mode, sharp_p, sharp_r, _ = fields
     _tree(family, pack, T, cs, reach, values, oks, singular)
-    prefix[0, :, :] = first
     k = 0
     clean = True
     previous = -1  # the last leaf whose angles are in ``last``
@@ -885,6 +887,8 @@ def solve(
     fits = np.empty(n, dtype=np.bool_)
     prefix = np.empty((n + 1, 4, 4))
     cs = np.empty((n, 2))
+    fields = _unpack(pack)
+    prefix[0] = fields[4]
     shared = ref.shape[0] == 1
     kept = 0
     clean = True
@@ -893,6 +897,7 @@ def solve(
             _references(ref[i], cs)
         k, sharp = _target_leaves(
             pack,
+            fields,
             T[i],
             cs,
             compact,
@@ -953,9 +958,26 @@ def solve_one(
     prefix = np.empty((n + 1, 4, 4))
     cs = np.empty((n, 2))
     _references(ref, cs)
+    fields = _unpack(pack)
+    prefix[0] = fields[4]
     wrapped = q[:b_count]
     k, clean = _target_leaves(
-        pack, T, cs, True, values, raw, wrapped, oks, flags[0], flags[1], norms, slots, last, fits, prefix
+        pack,
+        fields,
+        T,
+        cs,
+        True,
+        values,
+        raw,
+        wrapped,
+        oks,
+        flags[0],
+        flags[1],
+        norms,
+        slots,
+        last,
+        fits,
+        prefix,
     )
     scale = pack[pack.shape[0] - HEADER + P_ANGLE]
     mask = 0
@@ -967,15 +989,9 @@ def solve_one(
     best, distance = 0, 0.0
     if seed.shape[0] == n and k > 0:
         near = np.empty((k, n))
-        best, distance = pick_nearest(wrapped[:k], flags[1, :k], seed, _limits_of(pack), near)
+        best, distance = pick_nearest(wrapped[:k], flags[1, :k], seed, fields[8], near)
         q[b_count] = near[best]
     return k, mask, clean, best, distance
-
-
-@jit
-def _limits_of(pack: Floats) -> Floats:
-    """The :func:`wrap` table of a packed solver, ``(6, n)`` (a view)."""
-    return _unpack(pack)[8]
 
 
 @jit
@@ -987,7 +1003,7 @@ def check(pack: Floats, T: Floats, q: Floats, norms: Floats) -> None:
     """
     _, n, _, _, first, steps, revolute, pitch, _, _, _, _, _ = _unpack(pack)
     prefix = np.empty((n + 1, 4, 4))
-    prefix[0, :, :] = first
+    prefix[0] = first
     values = np.empty(2 * n)
     for i in range(q.shape[0]):
         for j in range(n):
