@@ -1,0 +1,731 @@
+"""Compiled repair of closed-form leaves on the true chain: Newton–Raphson steps, rank, duplicates.
+
+On approximate geometry (a vendor file with rounded constants) the closed-form tree runs on
+idealised axes and every leaf is then refined on the true chain by :func:`refine`, one call for
+every leaf of every target (a loop over :func:`_refine_leaf`, the one source of the method):
+
+1. **Chord Newton** (MR §6.2 with a frozen Jacobian): the task Jacobian J at the leaf is inverted
+   once — directly (LU with partial pivoting) where its Frobenius condition number is below
+   1/rcond, else as a pseudoinverse truncated at rcond (one-sided Jacobi SVD) — and reused,
+   Δθ = J⁺ e with e = (½ vee(R_t Rᵀ − R R_tᵀ), p_t − p). A step is kept only where it lowers the
+   error relative to the tolerances; a step that did not contract the error by ``contraction``
+   gets the Jacobian at the current θ (Newton's method proper). Once converged, one more step is
+   tried and kept if it lowers the error (the joints then sit at rounding error, not merely
+   within the pose tolerance: near a singularity a pose error ε leaves them ε/σ_min off).
+2. **Plain Newton** from the leaf (fresh Jacobian each step, every step accepted) for a leaf the
+   masked steps lost: near a singularity of the idealised tree no error-lowering step may exist.
+3. **Local Newton** (:func:`local_newton`, body twist, truncated pseudoinverse, steps kept only
+   while the error falls), which stays on the leaf's branch.
+
+The task rows are (ω, v of the tip point) in base axes: column k is (zₖ, zₖ × (p − oₖ)) for a
+revolute joint (MR eq. 5.11 with the velocity taken at the tip point), or the three velocity rows
+alone for a position task. The chain is given as in :mod:`._poe` (``first``, ``steps``,
+``revolute``, ``pitch``); the tolerances and tuning constants in one ``params`` array (``P_*``).
+Every function runs uncompiled (``NUMBA_DISABLE_JIT=1``) with the same results.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ._jit import jit
+from ._newton import _error_twist
+from ._poe import space_to_body, tip_and_space_jacobian, tip_pose
+
+Floats = NDArray[np.float64]
+Bools = NDArray[np.bool_]
+Ints = NDArray[np.int64]
+#: The true chain as :mod:`._poe` reads it: G₁ ``(4, 4)``, Kₖ ``(n, 4, 4)``, revolute flags, pitches.
+Chain = tuple[Floats, Floats, Bools, Floats]
+#: Linear-algebra work arrays (:func:`_work`).
+Work = tuple[Floats, Floats, Floats, Floats, Ints]
+#: One leaf's work arrays (:func:`_frames`): tip pose ``(4, 4)``, space Jacobian ``(6, n)``, task
+#: Jacobian ``(r, n)``, its inverse ``(n, r)``, residuals ``(12,)``, two joint vectors ``(n,)``.
+Frames = tuple[Floats, Floats, Floats, Floats, Floats, Floats, Floats]
+
+__all__ = [
+    "P_CONTRACTION",
+    "P_MAX_ITERATIONS",
+    "P_NEGLIGIBLE",
+    "P_ORIENTATION",
+    "P_POLISHED",
+    "P_POSITION",
+    "P_POSITION_ROWS",
+    "P_RCOND",
+    "P_SIZE",
+    "P_SQRT_SINGULAR",
+    "dedupe",
+    "local_newton",
+    "norms",
+    "refine",
+    "singular_at",
+]
+
+#: ``params`` layout: position tolerance [m], orientation tolerance [rad], √singularity tolerance,
+#: iteration cap, 1.0 for position rows, the convergence threshold (relative to the tolerances),
+#: the contraction a chord step must reach, the pseudoinverse's relative cut-off, the size [rad or
+#: m] of a last step below which it is not evaluated.
+P_POSITION = 0
+P_ORIENTATION = 1
+P_SQRT_SINGULAR = 2
+P_MAX_ITERATIONS = 3
+P_POSITION_ROWS = 4
+P_POLISHED = 5
+P_CONTRACTION = 6
+P_RCOND = 7
+P_NEGLIGIBLE = 8
+P_SIZE = 9
+
+_INV_SQRT2 = 1.0 / math.sqrt(2.0)
+# ‖R − R_target‖_F = 2√2 sin(θ/2): the factor from the Frobenius norm to sin(θ/2).
+_HALF_CHORD = 0.25 * math.sqrt(2.0)
+# Entries of an inverse are bounded by this for its condition number (‖J⁻¹‖_F may overflow).
+_HUGE = 1e100
+# Two columns count as orthogonal when |cos| of their angle is below this (a few hundred ulps of
+# rounding in the dot products of a 6-row matrix; a tighter test stalls the Jacobi sweeps).
+_ORTHOGONAL = 1e-14
+# Jacobi sweeps at most (6×6 converges in 5–8).
+_SWEEPS = 30
+
+
+# ---------------------------------------------------------------------------------- small linear algebra
+
+
+@jit
+def _svd(a: Floats, w: Floats, v: Floats, s: Floats) -> None:
+    """One-sided Jacobi SVD of ``a`` ``(r, c)``: a V = W, W's columns orthogonal with norms ``s``.
+
+    Rotations of column pairs (Hestenes' method) until every pair is orthogonal to rounding;
+    ``w`` ``(r, c)`` receives W (its columns are σₖ uₖ), ``v`` ``(c, c)`` the orthogonal V and
+    ``s`` ``(c,)`` the singular values σₖ = ‖wₖ‖, unsorted (a ``c`` beyond ``r`` gives zeros).
+    """
+    r, c = a.shape
+    for i in range(r):
+        for j in range(c):
+            w[i, j] = a[i, j]
+    for i in range(c):
+        for j in range(c):
+            v[i, j] = 1.0 if i == j else 0.0
+    for _ in range(_SWEEPS):
+        rotated = False
+        for p in range(c - 1):
+            for q in range(p + 1, c):
+                alpha = 0.0
+                beta = 0.0
+                gamma = 0.0
+                for i in range(r):
+                    alpha += w[i, p] * w[i, p]
+                    beta += w[i, q] * w[i, q]
+                    gamma += w[i, p] * w[i, q]
+                if gamma == 0.0 or abs(gamma) <= _ORTHOGONAL * math.sqrt(alpha * beta):
+                    continue
+                rotated = True
+                zeta = (beta - alpha) / (2.0 * gamma)
+                t = (1.0 if zeta >= 0.0 else -1.0) / (abs(zeta) + math.hypot(1.0, zeta))
+                cs = 1.0 / math.sqrt(1.0 + t * t)
+                sn = cs * t
+                for i in range(r):
+                    x = w[i, p]
+                    y = w[i, q]
+                    w[i, p] = cs * x - sn * y
+                    w[i, q] = sn * x + cs * y
+                for i in range(c):
+                    x = v[i, p]
+                    y = v[i, q]
+                    v[i, p] = cs * x - sn * y
+                    v[i, q] = sn * x + cs * y
+        if not rotated:
+            break
+    for j in range(c):
+        total = 0.0
+        for i in range(r):
+            total += w[i, j] * w[i, j]
+        s[j] = math.sqrt(total)
+
+
+@jit
+def _extremes(s: Floats, rows: int) -> tuple[float, float]:
+    """(σ_max, the min(rows, c)-th largest σ) of unsorted singular values ``s`` ``(c,)``."""
+    c = s.shape[0]
+    keep = min(rows, c)
+    top = 0.0
+    for k in range(c):
+        top = max(top, s[k])
+    # The keep-th largest: the smallest of the values once the c − keep smallest are set aside.
+    low = math.inf
+    for k in range(c):
+        larger = 0
+        for j in range(c):
+            if s[j] > s[k] or (s[j] == s[k] and j < k):
+                larger += 1
+        if larger == keep - 1:
+            low = s[k]
+    return top, low
+
+
+@jit
+def _truncated_pinv(a: Floats, rcond: float, w: Floats, v: Floats, s: Floats, out: Floats) -> float:
+    """``out`` ``(c, r)``: the pseudoinverse of ``a`` ``(r, c)`` without σ ≤ rcond σ_max; returns σ ratio.
+
+    ``w`` ``(r, c)``, ``v`` ``(c, c)`` and ``s`` ``(c,)`` are work arrays (:func:`_svd`). The
+    ratio is the min(r, c)-th largest σ over the largest (0 for a zero matrix).
+    """
+    r, c = a.shape
+    _svd(a, w, v, s)
+    top, low = _extremes(s, r)
+    for j in range(c):
+        for i in range(r):
+            out[j, i] = 0.0
+    for k in range(c):
+        if s[k] > rcond * top:
+            inverse = 1.0 / (s[k] * s[k])  # vₖ uₖᵀ / σₖ with uₖ = wₖ / σₖ
+            for j in range(c):
+                f = v[j, k] * inverse
+                for i in range(r):
+                    out[j, i] += f * w[i, k]
+    return low / top if top > 0.0 else 0.0
+
+
+@jit
+def _inverse(a: Floats, lu: Floats, perm: Ints, out: Floats) -> bool:
+    """``out`` = a⁻¹ of a square ``a`` by LU with partial pivoting; False for a zero pivot."""
+    n = a.shape[0]
+    for i in range(n):
+        perm[i] = i
+        for j in range(n):
+            lu[i, j] = a[i, j]
+    for k in range(n):
+        pivot = k
+        best = abs(lu[k, k])
+        for i in range(k + 1, n):
+            if abs(lu[i, k]) > best:
+                best = abs(lu[i, k])
+                pivot = i
+        if best == 0.0:
+            return False
+        if pivot != k:
+            for j in range(n):
+                x = lu[k, j]
+                lu[k, j] = lu[pivot, j]
+                lu[pivot, j] = x
+            m = perm[k]
+            perm[k] = perm[pivot]
+            perm[pivot] = m
+        for i in range(k + 1, n):
+            f = lu[i, k] / lu[k, k]
+            lu[i, k] = f
+            for j in range(k + 1, n):
+                lu[i, j] -= f * lu[k, j]
+    for col in range(n):  # L U x = P e_col, column by column
+        for i in range(n):
+            x = 1.0 if perm[i] == col else 0.0
+            for j in range(i):
+                x -= lu[i, j] * out[j, col]
+            out[i, col] = x
+        for i in range(n - 1, -1, -1):
+            x = out[i, col]
+            for j in range(i + 1, n):
+                x -= lu[i, j] * out[j, col]
+            out[i, col] = x / lu[i, i]
+    return True
+
+
+@jit
+def _pseudoinverse(a: Floats, rcond: float, work: Work, out: Floats) -> float:
+    """``out`` ``(c, r)``: a⁻¹ where ``a`` is square and well conditioned, else the truncated pinv.
+
+    Returns a lower bound of σ_min / σ_max: 1 / the Frobenius condition number ‖a‖_F ‖a⁻¹‖_F
+    for the direct inverse (taken when that number is below 1/rcond, where the truncation would
+    keep every singular value anyway), the exact ratio where the SVD was taken.
+    """
+    r, c = a.shape
+    w, v, s, lu, perm = work
+    if r == c and _inverse(a, lu, perm, out):
+        norm = 0.0
+        inverse = 0.0
+        finite = True
+        for i in range(c):
+            for j in range(c):
+                norm += a[i, j] * a[i, j]
+                x = out[i, j]
+                if not math.isfinite(x):
+                    finite = False
+                x = min(max(x, -_HUGE), _HUGE)
+                inverse += x * x
+        condition = math.sqrt(norm) * math.sqrt(inverse)
+        if finite and condition < 1.0 / rcond:
+            return 1.0 / condition
+    return _truncated_pinv(a, rcond, w, v, s, out)
+
+
+@jit
+def _work(rows: int, n: int) -> Work:
+    """The linear-algebra work arrays: W ``(rows, n)``, V ``(n, n)``, σ ``(n,)``, LU ``(n, n)``, pivots."""
+    return (
+        np.empty((rows, n)),
+        np.empty((n, n)),
+        np.empty(n),
+        np.empty((n, n)),
+        np.empty(n, dtype=np.int64),
+    )
+
+
+@jit
+def _singular(task: Floats, params: Floats, work: Work, inverse: Floats) -> bool:
+    """Whether ``task`` ``(r, n)`` loses rank: σ_min(r, n) ≤ √singularity_tolerance · σ_max.
+
+    A square matrix is decided from its inverse where that is clear: the Frobenius condition
+    number κ_F = ‖J‖_F ‖J⁻¹‖_F bounds the ratio, 1/κ_F ≤ σ_min/σ_max ≤ n/κ_F; the SVD is taken
+    only inside that band (and for non-square rows). ``inverse`` ``(n, r)`` is a work array.
+    """
+    r, n = task.shape
+    threshold = params[P_SQRT_SINGULAR]
+    w, v, s, lu, perm = work
+    if r == n:
+        if not _inverse(task, lu, perm, inverse):
+            return True
+        norm = 0.0
+        norm_inverse = 0.0
+        for i in range(n):
+            for j in range(n):
+                norm += task[i, j] * task[i, j]
+                norm_inverse += inverse[i, j] * inverse[i, j]
+        condition = math.sqrt(norm) * math.sqrt(norm_inverse)
+        if math.isfinite(condition):
+            if threshold * condition < 1.0:
+                return False
+            if threshold * condition >= n:
+                return True
+    _svd(task, w, v, s)
+    top, low = _extremes(s, r)
+    return low <= threshold * top
+
+
+# ---------------------------------------------------------------------------------- the task
+
+
+@jit
+def _task(
+    first: Floats,
+    steps: Floats,
+    revolute: Bools,
+    pitch: Floats,
+    q: Floats,
+    tip: Floats,
+    space: Floats,
+    task: Floats,
+) -> None:
+    """Tip pose ``tip`` ``(4, 4)`` and task Jacobian ``task`` ``(r, n)`` (r = 6 or 3) at ``q``.
+
+    ``space`` ``(6, n)`` receives the space Jacobian; the task rows are ω and the tip point's
+    velocity v + ω × p (the velocity rows alone when r = 3).
+    """
+    tip_and_space_jacobian(first, steps, revolute, pitch, q, tip, space)
+    top = task.shape[0] - 3
+    px = tip[0, 3]
+    py = tip[1, 3]
+    pz = tip[2, 3]
+    for k in range(q.shape[0]):
+        wx = space[0, k]
+        wy = space[1, k]
+        wz = space[2, k]
+        task[top, k] = space[3, k] + wy * pz - wz * py
+        task[top + 1, k] = space[4, k] + wz * px - wx * pz
+        task[top + 2, k] = space[5, k] + wx * py - wy * px
+        if top:
+            task[0, k] = wx
+            task[1, k] = wy
+            task[2, k] = wz
+
+
+@jit
+def _residual(tip: Floats, target: Floats, params: Floats, e: Floats) -> float:
+    """Residual ``e`` ``(r,)`` at pose ``tip`` and the error relative to the tolerances.
+
+    The residual is (½ vee(R_t Rᵀ − R R_tᵀ), p_t − p) (the velocity rows alone when r = 3); the
+    error is the larger of ‖Δp‖ / position tolerance and θ / orientation tolerance with
+    θ = ‖R − R_t‖_F / √2 (the angle to a relative θ²/24: the errors compared here are small).
+    """
+    top = e.shape[0] - 3
+    position = 0.0
+    for i in range(3):
+        d = target[i, 3] - tip[i, 3]
+        e[top + i] = d
+        position += d * d
+    error = math.sqrt(position) / params[P_POSITION]
+    if not top:
+        return error
+    frobenius = 0.0
+    for i in range(3):
+        for j in range(3):
+            d = tip[i, j] - target[i, j]
+            frobenius += d * d
+    # E = R_t Rᵀ: E_ij = Σₖ R_t[i, k] R[j, k].
+    e21 = target[2, 0] * tip[1, 0] + target[2, 1] * tip[1, 1] + target[2, 2] * tip[1, 2]
+    e12 = target[1, 0] * tip[2, 0] + target[1, 1] * tip[2, 1] + target[1, 2] * tip[2, 2]
+    e02 = target[0, 0] * tip[2, 0] + target[0, 1] * tip[2, 1] + target[0, 2] * tip[2, 2]
+    e20 = target[2, 0] * tip[0, 0] + target[2, 1] * tip[0, 1] + target[2, 2] * tip[0, 2]
+    e10 = target[1, 0] * tip[0, 0] + target[1, 1] * tip[0, 1] + target[1, 2] * tip[0, 2]
+    e01 = target[0, 0] * tip[1, 0] + target[0, 1] * tip[1, 1] + target[0, 2] * tip[1, 2]
+    e[0] = 0.5 * (e21 - e12)
+    e[1] = 0.5 * (e02 - e20)
+    e[2] = 0.5 * (e10 - e01)
+    angle = math.sqrt(frobenius) * _INV_SQRT2 / params[P_ORIENTATION]
+    return max(error, angle)
+
+
+@jit
+def _relative_error(tip: Floats, target: Floats, params: Floats, position_only: bool) -> float:
+    """The larger of ‖Δp‖ and the rotation angle, each over its tolerance (exact angle, any size)."""
+    position = 0.0
+    frobenius = 0.0
+    for i in range(3):
+        d = tip[i, 3] - target[i, 3]
+        position += d * d
+        for j in range(3):
+            d = tip[i, j] - target[i, j]
+            frobenius += d * d
+    error = math.sqrt(position) / params[P_POSITION]
+    if position_only:
+        return error
+    angle = 2.0 * math.asin(min(math.sqrt(frobenius) * _HALF_CHORD, 1.0))
+    return max(error, angle / params[P_ORIENTATION])
+
+
+@jit
+def _step(inverse: Floats, e: Floats, q: Floats, out: Floats) -> bool:
+    """``out`` = q + J⁺ e; returns whether every entry is finite."""
+    finite = True
+    for j in range(q.shape[0]):
+        x = q[j]
+        for i in range(e.shape[0]):
+            x += inverse[j, i] * e[i]
+        out[j] = x
+        finite = finite and math.isfinite(x)
+    return finite
+
+
+# ---------------------------------------------------------------------------------- one leaf
+
+
+@jit
+def _local(
+    chain: Chain,
+    target: Floats,
+    q: Floats,
+    max_steps: int,
+    params: Floats,
+    frames: Frames,
+    work: Work,
+) -> tuple[int, float]:
+    """:func:`local_newton` on work arrays; ``q`` is replaced by the best point in place."""
+    first, steps, revolute, pitch = chain
+    tip, space, task, inverse, twist, trial, _ = frames
+    position_rows = task.shape[0] == 3
+    _task(first, steps, revolute, pitch, q, tip, space, task)
+    worst = _relative_error(tip, target, params, position_rows)
+    kept = 0
+    while kept < max_steps and worst > params[P_POLISHED]:
+        if position_rows:
+            for i in range(3):
+                twist[i] = target[i, 3] - tip[i, 3]
+            w, v, s, _, _ = work
+            _truncated_pinv(task, params[P_RCOND], w, v, s, inverse)
+            finite = _step(inverse, twist[:3], q, trial)
+        else:
+            _error_twist(tip, target, True, twist)
+            space_to_body(tip, space)
+            w, v, s, _, _ = work
+            _truncated_pinv(space, params[P_RCOND], w, v, s, inverse)
+            finite = _step(inverse, twist[:6], q, trial)
+        if not finite:
+            break
+        _task(first, steps, revolute, pitch, trial, tip, space, task)
+        now = _relative_error(tip, target, params, position_rows)
+        if not now < worst:
+            break
+        q[:] = trial
+        worst = now
+        kept += 1
+    return kept, worst
+
+
+@jit
+def _refine_leaf(
+    chain: Chain, target: Floats, q0: Floats, params: Floats, q: Floats, frames: Frames, work: Work
+) -> tuple[bool, int, bool]:
+    """Refine one leaf ``q0`` towards ``target`` (steps 1–3 of the module docstring) into ``q``.
+
+    Returns:
+        ``(converged, steps kept, singular)``: ``singular`` is the rank test of
+        :func:`singular_at` at the answer, skipped where the σ ratio of the last inverted
+        Jacobian clears the threshold by 10× the distance moved (J is Lipschitz in θ at unit
+        rate relative to its norm, so the ratio changes by about that much).
+    """
+    first, steps, revolute, pitch = chain
+    tip, space, task, inverse, e, trial, x = frames
+    rows = task.shape[0]
+    residual = e[:rows]
+    trial_e = e[rows : 2 * rows]
+    polished = params[P_POLISHED]
+    rcond = params[P_RCOND]
+    max_iterations = int(params[P_MAX_ITERATIONS])
+    q[:] = q0
+    _task(first, steps, revolute, pitch, q, tip, space, task)
+    error = _residual(tip, target, params, residual)
+    ratio = _pseudoinverse(task, rcond, work, inverse)
+    kept = 0
+    fresh = True  # the inverse is the one at the current q
+    for _ in range(max_iterations):
+        if not error > polished:
+            break
+        _step(inverse, residual, q, trial)
+        tip_pose(first, steps, revolute, pitch, trial, tip)
+        trial_error = _residual(tip, target, params, trial_e)
+        if trial_error < error:  # False for NaN
+            before = error
+            q[:] = trial
+            residual[:] = trial_e
+            error = trial_error
+            kept += 1
+            fresh = False
+            if error <= polished or error <= params[P_CONTRACTION] * before:
+                continue
+        elif fresh:  # no better step with the Jacobian at q: the leaf is done
+            break
+        # A stale Jacobian that did not improve, or a step that contracted the error by less
+        # than P_CONTRACTION: the Jacobian at the current q (near a singularity, a large deviation).
+        _task(first, steps, revolute, pitch, q, tip, space, task)
+        ratio = _pseudoinverse(task, rcond, work, inverse)
+        fresh = True
+    converged = error <= polished
+    if converged:
+        # One more step: the joints then sit at rounding error rather than within the threshold
+        # (a pose error ε leaves them ε/σ_min off, 1e-9 rad near a wrist singularity).
+        _step(inverse, residual, q, trial)
+        size = 0.0
+        for j in range(q.shape[0]):
+            size = max(size, abs(trial[j] - q[j]))
+        if size > params[P_NEGLIGIBLE]:  # else the joints are that close to the root already
+            tip_pose(first, steps, revolute, pitch, trial, tip)
+            if _residual(tip, target, params, trial_e) < error:
+                q[:] = trial
+    else:  # plain Newton from the leaf: every step taken, a fresh Jacobian each
+        x[:] = q0
+        for step in range(1, max_iterations + 1):
+            _task(first, steps, revolute, pitch, x, tip, space, task)
+            error = _residual(tip, target, params, residual)
+            if error <= polished:
+                q[:] = x
+                converged = True
+                kept = step - 1
+                break
+            if not math.isfinite(error):
+                break
+            _pseudoinverse(task, rcond, work, inverse)
+            _step(inverse, residual, x, trial)
+            x[:] = trial
+    if not converged:  # local Newton from the leaf, staying on its branch
+        x[:] = q0
+        local_steps, worst = _local(chain, target, x, max_iterations, params, frames, work)
+        if worst <= polished:
+            q[:] = x
+            converged = True
+            kept = local_steps
+            ratio = 0.0  # decide the rank at the answer
+    moved = 0.0
+    for j in range(q.shape[0]):
+        moved = max(moved, abs(q[j] - q0[j]))
+    singular = False
+    if converged and ratio <= params[P_SQRT_SINGULAR] + 10.0 * moved:
+        _task(first, steps, revolute, pitch, q, tip, space, task)
+        singular = _singular(task, params, work, inverse)
+    return converged, kept, singular
+
+
+# ---------------------------------------------------------------------------------- entry points
+
+
+@jit
+def _frames(rows: int, n: int) -> Frames:
+    """One leaf's work arrays (see :data:`Frames`)."""
+    return (
+        np.empty((4, 4)),
+        np.empty((6, n)),
+        np.empty((rows, n)),
+        np.empty((n, rows)),
+        np.empty(12),
+        np.empty(n),
+        np.empty(n),
+    )
+
+
+@jit
+def refine(
+    first: Floats,
+    steps: Floats,
+    revolute: Bools,
+    pitch: Floats,
+    T: Floats,
+    q: Floats,
+    ok: Bools,
+    params: Floats,
+    converged: Bools,
+    iterations: Ints,
+    singular: Bools,
+) -> int:
+    """Refine every leaf of N targets with ``ok`` on the true chain, in place.
+
+    Args:
+        first: ``(4, 4)`` G₁ of the true chain (:mod:`._poe`).
+        steps: ``(n, 4, 4)`` its Kₖ.
+        revolute: ``(n,)`` True for revolute joints.
+        pitch: ``(n,)`` screw pitches [m/rad].
+        T: ``(N, 4, 4)`` targets.
+        q: ``(N, B, n)`` leaves [rad or m]; the refined values replace the converged ones.
+        ok: ``(N, B)`` which leaves have a root (others are skipped).
+        params: ``(P_SIZE,)`` tolerances and tuning constants (``P_*``).
+        converged: ``(N, B)`` receives whether each leaf converged (False where not ``ok``).
+        iterations: ``(N, B)`` receives the steps kept per converged leaf.
+        singular: ``(N, B)`` receives the true chain's rank test of each converged leaf.
+
+    Returns:
+        The number of ``ok`` leaves that did not converge (their ``q`` is left as given).
+    """
+    n = q.shape[2]
+    rows = 3 if params[P_POSITION_ROWS] != 0.0 else 6
+    chain = (first, steps, revolute, pitch)
+    frames = _frames(rows, n)
+    work = _work(rows, n)
+    out = np.empty(n)
+    lost = 0
+    for i in range(q.shape[0]):
+        for b in range(q.shape[1]):
+            converged[i, b] = False
+            if not ok[i, b]:
+                continue
+            done, kept, flag = _refine_leaf(chain, T[i], q[i, b], params, out, frames, work)
+            if done:
+                converged[i, b] = True
+                q[i, b] = out
+                iterations[i, b] = kept
+                singular[i, b] = flag
+            else:
+                lost += 1
+    return lost
+
+
+@jit
+def local_newton(
+    first: Floats,
+    steps: Floats,
+    revolute: Bools,
+    pitch: Floats,
+    target: Floats,
+    q: Floats,
+    max_steps: int,
+    params: Floats,
+) -> tuple[int, float]:
+    """Newton–Raphson (MR §6.2) from ``q`` ``(n,)`` towards ``target`` that stays near ``q``, in place.
+
+    Each step solves J Δθ = V (body twist V = log(T⁻¹ T_target) and body Jacobian; the tip
+    position and its velocity rows for position rows) with the pseudoinverse truncated at
+    singular values below ``params[P_RCOND]`` times the largest: near a singularity the plain
+    pseudoinverse turns a 1e-9 error into a step of radians along the near-self-motion, onto
+    another branch. A step is kept only while it lowers the larger of the position and
+    orientation errors (each over its tolerance, the exact rotation angle), so ``q`` is never
+    made worse; it stops below ``params[P_POLISHED]``.
+
+    Returns:
+        ``(steps kept, error relative to the tolerances)``.
+    """
+    n = q.shape[0]
+    rows = 3 if params[P_POSITION_ROWS] != 0.0 else 6
+    return _local(
+        (first, steps, revolute, pitch), target, q, max_steps, params, _frames(rows, n), _work(rows, n)
+    )
+
+
+@jit
+def singular_at(
+    first: Floats, steps: Floats, revolute: Bools, pitch: Floats, q: Floats, params: Floats
+) -> bool:
+    """Whether the task Jacobian at ``q`` ``(n,)`` loses rank (σ_min ≤ √singularity_tolerance σ_max).
+
+    σ_min is the smallest of the min(rows, n) singular values the task can have.
+    """
+    n = q.shape[0]
+    rows = 3 if params[P_POSITION_ROWS] != 0.0 else 6
+    tip, space, task, inverse, _, _, _ = _frames(rows, n)
+    _task(first, steps, revolute, pitch, q, tip, space, task)
+    return _singular(task, params, _work(rows, n), inverse)
+
+
+@jit
+def dedupe(q: Floats, ok: Bools, turns: Floats, same: float) -> int:
+    """Drop leaves equal (revolute joints modulo 2π) to within ``same`` to an earlier valid leaf.
+
+    Args:
+        q: ``(N, B, n)`` leaves.
+        ok: ``(N, B)`` valid leaves (updated in place).
+        turns: ``(n,)`` 2π for revolute joints, 0 for prismatic ones.
+        same: Largest joint difference [rad or m] of one solution.
+
+    Returns:
+        The number of leaves dropped. Every pair is compared on the ``ok`` flags as given (a
+        leaf equal to a dropped one is dropped too).
+    """
+    b_count = q.shape[1]
+    n = q.shape[2]
+    drop = np.zeros(b_count, dtype=np.bool_)
+    dropped = 0
+    for i in range(q.shape[0]):
+        for k in range(b_count):
+            drop[k] = False
+        for k in range(1, b_count):
+            if not ok[i, k]:
+                continue
+            for j in range(k):
+                if not ok[i, j]:
+                    continue
+                equal = True
+                for m in range(n):
+                    d = q[i, k, m] - q[i, j, m]
+                    d -= turns[m] * np.rint(d * (0.5 / math.pi))
+                    if not abs(d) <= same:  # False for NaN
+                        equal = False
+                        break
+                if equal:
+                    drop[k] = True
+                    break
+        for k in range(b_count):
+            if drop[k]:
+                ok[i, k] = False
+                dropped += 1
+    return dropped
+
+
+@jit
+def norms(
+    first: Floats, steps: Floats, revolute: Bools, pitch: Floats, T: Floats, q: Floats, out: Floats
+) -> None:
+    """``out`` ``(M, 2)``: ‖p − p_target‖ [m] and ‖R − R_target‖_F of ``(M, n)`` rows.
+
+    The pose of row i is :func:`._poe.tip_pose` of ``q[i]``, compared with ``T[i]`` ``(4, 4)``.
+    """
+    tip = np.empty((4, 4))
+    for i in range(q.shape[0]):
+        tip_pose(first, steps, revolute, pitch, q[i], tip)
+        position = 0.0
+        frobenius = 0.0
+        for r in range(3):
+            d = tip[r, 3] - T[i, r, 3]
+            position += d * d
+            for c in range(3):
+                d = tip[r, c] - T[i, r, c]
+                frobenius += d * d
+        out[i, 0] = math.sqrt(position)
+        out[i, 1] = math.sqrt(frobenius)
