@@ -5,15 +5,22 @@
    (``solve_all_batch`` in blocks of 4096 targets: the baseline), (b) by ``reachability_map``
    in-process (which also filters limits, computes manipulability and assembles the map),
    and (c) by ``reachability_map`` on local Dask clusters of 1 and 2 worker processes
-   (started before timing). Medians over ``--repeat`` runs, measured in the same run.
-2. **full**: the UR5 map at 5 cm with 64 orientations, default settings (a local cluster of
+   (started before timing). Medians over ``--repeat`` runs, measured in the same run. Each
+   Dask row also gives the CPU seconds spent by the driver (with the scheduler, which a local
+   cluster runs in the driver's process) and by the worker processes (with their nannies) per
+   map, which shows where the second core goes on a small machine.
+2. **ceiling**: what two processes get from this machine at all: the baseline solver run in
+   one process alone, then in two processes at once (no Dask), same targets; the ratio of
+   their throughputs bounds what 2 Dask workers can reach over 1.
+3. **full**: the UR5 map at 5 cm with 64 orientations, default settings (a local cluster of
    one worker per core), wall time including the cluster's start and stop.
-3. **memory**: the driver's peak traced memory (``tracemalloc``) minus the result arrays, for
+4. **memory**: the driver's peak traced memory (``tracemalloc``) minus the result arrays, for
    maps of growing voxel counts, in-process and on a 2-worker cluster.
 
 Run from the repository root::
 
-    python benchmarks/bench_workspace.py [--only throughput|full|memory] [--repeat 3] [--quick]
+    python benchmarks/bench_workspace.py [--only throughput|ceiling|full|memory] [--repeat 3]
+        [--quick] [--resolution 0.05]
 """
 
 from __future__ import annotations
@@ -52,7 +59,14 @@ def _cluster(workers: int) -> tuple[Any, Any]:
     return cluster, distributed.Client(cluster)
 
 
-def _box_targets(chain: Any, bounds: np.ndarray, resolution: float, orientations: int) -> np.ndarray:
+def _box(quick: bool) -> np.ndarray:
+    """A box well inside the UR5's reach ball: no voxel is skipped, every map solves every target."""
+    if quick:
+        return np.array([[0.1, 0.5], [-0.3, 0.3], [-0.1, 0.3]])
+    return np.array([[0.1, 0.6], [-0.4, 0.4], [-0.1, 0.4]])
+
+
+def _box_targets(bounds: np.ndarray, resolution: float, orientations: int) -> np.ndarray:
     from robokin.workspace import VoxelGrid
 
     grid = VoxelGrid.from_bounds(bounds, resolution)
@@ -64,21 +78,50 @@ def _box_targets(chain: Any, bounds: np.ndarray, resolution: float, orientations
     return T.reshape(-1, 4, 4)
 
 
+def _baseline(solver: Any, targets: np.ndarray) -> None:
+    """The single-process batched closed-form solver on ``targets``, in blocks of 4096."""
+    for s in range(0, targets.shape[0], 4096):
+        solver.solve_all_batch(targets[s : s + 4096])
+
+
+def _timed(fn: Any, repeat: int) -> float:
+    fn()  # warm-up
+    samples = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn()
+        samples.append(time.perf_counter() - t)
+    return statistics.median(samples)
+
+
+def _cluster_processes(client: Any) -> list[Any]:
+    """psutil ``Process`` objects of a local cluster's workers and their nannies."""
+    import psutil
+
+    workers = [psutil.Process(pid) for pid in client.run(os.getpid).values()]
+    return workers + [w.parent() for w in workers]
+
+
+def _cpu_seconds(processes: list[Any]) -> float:
+    """User + system CPU seconds of live processes (psutil ``Process`` objects)."""
+    import psutil
+
+    total = 0.0
+    for p in processes:
+        try:
+            times = p.cpu_times()
+        except psutil.NoSuchProcess:  # a process that ended: nothing more to count
+            continue
+        total += times.user + times.system
+    return total
+
+
 def throughput(repeat: int, quick: bool, res: float = 0.05) -> None:
     ur5 = robots.load("ur5")
     m = 32 if quick else 64
-    # A box well inside the reach ball (no voxel is skipped), so every map solves every target.
-    bounds = (
-        np.array([[0.1, 0.5], [-0.3, 0.3], [-0.1, 0.3]])
-        if quick
-        else np.array([[0.1, 0.6], [-0.4, 0.4], [-0.1, 0.4]])
-    )
-    targets = _box_targets(ur5, bounds, res, m)
+    bounds = _box(quick)
+    targets = _box_targets(bounds, res, m)
     solver = resolve_solver(ur5, "auto", {})
-
-    def baseline() -> None:
-        for s in range(0, targets.shape[0], 4096):
-            solver.solve_all_batch(targets[s : s + 4096])
 
     def baseline_manip() -> None:
         for s in range(0, targets.shape[0], 4096):
@@ -86,21 +129,12 @@ def throughput(repeat: int, quick: bool, res: float = 0.05) -> None:
             ok = b.valid & b.within_limits
             manipulability(ur5, b.q[ok])
 
-    def timed(fn: Any) -> float:
-        fn()  # warm-up
-        samples = []
-        for _ in range(repeat):
-            t = time.perf_counter()
-            fn()
-            samples.append(time.perf_counter() - t)
-        return statistics.median(samples)
-
     n = targets.shape[0]
     rows = []
-    t_base = timed(baseline)
-    rows.append(["solve_all_batch (baseline)", "no", 1, f"{n / t_base:,.0f}", "1.00", ""])
-    t_bm = timed(baseline_manip)
-    rows.append(["solve_all_batch + manipulability", "yes", 1, f"{n / t_bm:,.0f}", "1.00", ""])
+    t_base = _timed(lambda: _baseline(solver, targets), repeat)
+    rows.append(["solve_all_batch (baseline)", "no", 1, f"{n / t_base:,.0f}", "1.00", "", "", ""])
+    t_bm = _timed(baseline_manip, repeat)
+    rows.append(["solve_all_batch + manipulability", "yes", 1, f"{n / t_bm:,.0f}", "1.00", "", "", ""])
     reference = {False: t_base, True: t_bm}
     clusters = {}
     try:
@@ -108,23 +142,40 @@ def throughput(repeat: int, quick: bool, res: float = 0.05) -> None:
             clusters[workers] = _cluster(workers)
         for manip in (False, True):
             ref = reference[manip]
-            t_proc = timed(
+            t_proc = _timed(
                 lambda manip=manip: reachability_map(
                     ur5, res, m, bounds=bounds, client="process", manipulability=manip
-                )
+                ),
+                repeat,
             )
             label = "yes" if manip else "no"
             rows.append(
-                ["reachability_map in-process", label, 1, f"{n / t_proc:,.0f}", f"{ref / t_proc:.2f}", ""]
+                [
+                    "reachability_map in-process",
+                    label,
+                    1,
+                    f"{n / t_proc:,.0f}",
+                    f"{ref / t_proc:.2f}",
+                    "",
+                    "",
+                    "",
+                ]
             )
             per_worker = {}
             for workers in (1, 2):
                 client = clusters[workers][1]
-                t = timed(
-                    lambda client=client, manip=manip: reachability_map(
-                        ur5, res, m, bounds=bounds, client=client, manipulability=manip
-                    )
-                )
+                procs = _cluster_processes(client)
+                cpu: dict[str, list[float]] = {"driver": [], "workers": []}
+
+                def one(
+                    client: Any = client, manip: bool = manip, cpu: Any = cpu, procs: Any = procs
+                ) -> None:
+                    d0, w0 = time.process_time(), _cpu_seconds(procs)
+                    reachability_map(ur5, res, m, bounds=bounds, client=client, manipulability=manip)
+                    cpu["driver"].append(time.process_time() - d0)
+                    cpu["workers"].append(_cpu_seconds(procs) - w0)
+
+                t = _timed(one, repeat)
                 per_worker[workers] = t
                 speedup = "" if workers == 1 else f"{per_worker[1] / t:.2f}x one worker"
                 rows.append(
@@ -135,6 +186,8 @@ def throughput(repeat: int, quick: bool, res: float = 0.05) -> None:
                         f"{n / t:,.0f}",
                         f"{ref / (t * workers):.2f} per worker",
                         speedup,
+                        f"{statistics.median(cpu['driver']):.2f}",
+                        f"{statistics.median(cpu['workers']):.2f}",
                     ]
                 )
     finally:
@@ -145,7 +198,66 @@ def throughput(repeat: int, quick: bool, res: float = 0.05) -> None:
         table(
             f"UR5, {n:,} targets ({n // m} voxels x {m} orientations), medians of {repeat}; "
             f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores",
-            ["run", "manipulability", "workers", "solves/s", "vs 1-process batched solver", "scaling"],
+            [
+                "run",
+                "manipulability",
+                "workers",
+                "solves/s",
+                "vs 1-process batched solver",
+                "scaling",
+                "driver CPU s",
+                "workers CPU s",
+            ],
+            rows,
+        )
+    )
+
+
+def _ceiling_process(bounds: np.ndarray, res: float, m: int, repeat: int, barrier: Any, out: Any) -> None:
+    """One process of :func:`ceiling`: warm up, wait for the others, time the baseline."""
+    solver = resolve_solver(robots.load("ur5"), "auto", {})
+    targets = _box_targets(bounds, res, m)
+    _baseline(solver, targets)
+    samples = []
+    for _ in range(repeat):
+        barrier.wait()
+        t = time.perf_counter()
+        _baseline(solver, targets)
+        samples.append(time.perf_counter() - t)
+    out.put(samples)
+
+
+def ceiling(repeat: int, quick: bool, res: float = 0.05) -> None:
+    import multiprocessing
+
+    ctx = multiprocessing.get_context("spawn")  # as Dask's workers: no state shared by fork
+    m = 32 if quick else 64
+    bounds = _box(quick)
+    n = _box_targets(bounds, res, m).shape[0]
+    rows = []
+    rates = {}
+    for count in (1, 2):
+        barrier = ctx.Barrier(count)
+        out = ctx.Queue()
+        procs = [
+            ctx.Process(target=_ceiling_process, args=(bounds, res, m, repeat, barrier, out))
+            for _ in range(count)
+        ]
+        for p in procs:
+            p.start()
+        samples = [out.get() for _ in procs]
+        for p in procs:
+            p.join()
+        # Round r of every process ran at the same time; the round's rate is the sum of theirs.
+        per_round = [sum(n / s[r] for s in samples) for r in range(repeat)]
+        rates[count] = statistics.median(per_round)
+        ratio = "" if count == 1 else f"{rates[2] / rates[1]:.2f}x one process"
+        rows.append([count, f"{rates[count]:,.0f}", f"{rates[count] / count:,.0f}", ratio])
+    print(
+        table(
+            f"machine ceiling: solve_all_batch on {n:,} UR5 targets in 1 and 2 processes at once, "
+            f"medians of {repeat}; load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores",
+            ["processes", "solves/s (all)", "solves/s per process", "scaling"],
             rows,
         )
     )
@@ -217,7 +329,7 @@ def memory(quick: bool) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--only", choices=("throughput", "full", "memory"))
+    parser.add_argument("--only", choices=("throughput", "ceiling", "full", "memory"))
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--quick", action="store_true", help="smaller problems")
     parser.add_argument(
@@ -226,6 +338,8 @@ def main() -> None:
     args = parser.parse_args()
     if args.only in (None, "throughput"):
         throughput(args.repeat, args.quick, args.resolution)
+    if args.only in (None, "ceiling"):
+        ceiling(args.repeat, args.quick, args.resolution)
     if args.only in (None, "memory"):
         memory(args.quick)
     if args.only in (None, "full"):

@@ -224,6 +224,126 @@ def test_manipulability_matches_the_chain_measure(ur5: Chain) -> None:
     np.testing.assert_allclose(manipulability(ur5, q), ur5.manipulability(q), rtol=1e-10)
 
 
+def _mimic_arm() -> Chain:
+    return Chain.from_urdf(Path(__file__).parent / "fixtures" / "collision" / "mimic_arm.urdf")
+
+
+def _numpy_manipulability(chain: Chain, q: np.ndarray) -> np.ndarray:
+    """The definition: the product of the min(6, n) singular values of J in world axes.
+
+    (|det J| for n = 6, √det(J Jᵀ) for n > 6, √det(JᵀJ) for n < 6.)
+    """
+    sigma = np.linalg.svd(chain.jacobian(q, frame="world"), compute_uv=False)
+    return np.prod(sigma, axis=-1)
+
+
+@pytest.mark.parametrize("name", ["ur5", "panda", "planar2r", "planar3r", "two_link", "mimic_arm"])
+def test_manipulability_kernel_matches_the_numpy_definition(name: str) -> None:
+    """Every branch of the kernel: n = 6, n > 6, n < 6, mimic joints, a fixed tool frame."""
+    chain = {"two_link": _two_link, "mimic_arm": _mimic_arm}.get(name, lambda: robots.load(name))()
+    rng = np.random.default_rng(11)
+    q = rng.uniform(-3, 3, (300, chain.dof))
+    q[:5] = 0.0  # singular at home for several of them (folded or stretched)
+    want = _numpy_manipulability(chain, q)
+    got = manipulability(chain, q)
+    np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-14 * max(1.0, float(want.max())))
+    assert (got >= 0).all()
+    # Where the arm is not singular, the Gram-determinant form agrees too (there it squares
+    # the rounding of an exact 0 into ~1e-8, which the kernel's QR form avoids).
+    jac = chain.jacobian(q[5:], frame="world")
+    n = chain.dof
+    gram = jac @ np.swapaxes(jac, -1, -2) if n > 6 else np.swapaxes(jac, -1, -2) @ jac
+    via_gram = np.abs(np.linalg.det(jac)) if n == 6 else np.sqrt(np.maximum(np.linalg.det(gram), 0.0))
+    np.testing.assert_allclose(got[5:], via_gram, rtol=1e-9)
+    assert manipulability(chain, q[:0]).shape == (0,)
+
+
+def test_manipulability_rejects_bad_joint_arrays(ur5: Chain) -> None:
+    from robokin import NonFiniteError, ShapeError
+
+    with pytest.raises(ShapeError, match=r"\(N, 6\)"):
+        manipulability(ur5, np.zeros(6))
+    with pytest.raises(ShapeError):
+        manipulability(ur5, np.zeros((3, 5)))
+    with pytest.raises(NonFiniteError):
+        manipulability(ur5, np.full((2, 6), np.nan))
+
+
+def _numpy_best(chain: Chain, q: np.ndarray, ok: np.ndarray, score: bool) -> tuple[np.ndarray, ...]:
+    """The choice among branches as numpy defines it: argmax of w, −1 where not admissible."""
+    count = q.shape[0]
+    rows, slots = np.nonzero(ok)
+    w_all = np.full(ok.shape, -1.0)
+    w_all[rows, slots] = _numpy_manipulability(chain, q[rows, slots]) if score else 0.0
+    best = np.argmax(w_all, axis=1)
+    pick = np.arange(count)
+    found = ok.any(axis=1)
+    w = np.where(found, w_all[pick, best], 0.0)
+    chosen = np.where(found[:, None], q[pick, best], np.nan)
+    return found, w, chosen
+
+
+@pytest.mark.parametrize("score", [True, False])
+@pytest.mark.parametrize("name", ["ur5", "panda", "mimic_arm"])
+def test_best_branch_kernel_matches_the_numpy_definition(name: str, score: bool) -> None:
+    from robokin.workspace._compute import _tip_constants, _workspace_kernels
+
+    chain = _mimic_arm() if name == "mimic_arm" else robots.load(name)
+    rng = np.random.default_rng(3)
+    q = rng.uniform(-3, 3, (400, 8, chain.dof))
+    ok = rng.random((400, 8)) < 0.4
+    ok[:20] = False  # targets without any admissible branch
+    q[~ok] = np.nan  # as the solvers leave them
+    found = np.empty(400, dtype=bool)
+    w = np.empty(400)
+    chosen = np.empty((400, chain.dof))
+    _workspace_kernels().best_branches(*_tip_constants(chain), q, ok, score, found, w, chosen)
+    want_found, want_w, want_q = _numpy_best(chain, q, ok, score)
+    np.testing.assert_array_equal(found, want_found)
+    assert not found[:20].any()
+    assert found[20:].sum() > 300
+    np.testing.assert_allclose(w, want_w, rtol=1e-12, atol=1e-14 * max(1.0, float(want_w.max())))
+    np.testing.assert_array_equal(chosen, want_q)
+    if not score:
+        assert not w.any()
+
+
+def _kernel_sample() -> list[list[object]]:
+    """Manipulability and branch choices of a Panda sample, as JSON-able lists."""
+    from robokin.workspace._compute import _tip_constants, _workspace_kernels
+
+    chain = robots.load("panda")
+    rng = np.random.default_rng(4)
+    q = rng.uniform(-2, 2, (40, 3, 7))
+    ok = rng.random((40, 3)) < 0.5
+    found, w, chosen = np.empty(40, dtype=bool), np.empty(40), np.empty((40, 7))
+    _workspace_kernels().best_branches(*_tip_constants(chain), q, ok, True, found, w, chosen)
+    return [manipulability(chain, q[:, 0]).tolist(), found.tolist(), w.tolist(), chosen.tolist()]
+
+
+def test_workspace_kernels_run_uncompiled_with_the_same_results() -> None:
+    """The kernels are the one source: run as plain Python (NUMBA_DISABLE_JIT=1) they agree to 1e-12."""
+    import os
+    import subprocess
+
+    script = (
+        "import json, sys; sys.path.insert(0, 'tests'); import test_workspace as t; "
+        "print(json.dumps(t._kernel_sample()))"
+    )
+    root = Path(__file__).resolve().parent.parent
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
+    done = subprocess.run(
+        [sys.executable, "-c", script], env=env, cwd=root, capture_output=True, text=True, check=True
+    )
+    plain = json.loads(done.stdout.strip().splitlines()[-1])
+    compiled = _kernel_sample()
+    np.testing.assert_allclose(plain[0], compiled[0], rtol=1e-12, atol=0)
+    assert plain[1] == compiled[1]
+    np.testing.assert_allclose(plain[2], compiled[2], rtol=1e-12, atol=0)
+    chosen_plain = np.array(plain[3], dtype=float)  # JSON turns NaN into NaN: none is lost
+    np.testing.assert_allclose(chosen_plain, np.array(compiled[3], dtype=float), rtol=0, atol=1e-12)
+
+
 class _FirstJointPositive:
     """A stand-in collision checker: every configuration with q1 > 0 'collides'."""
 
@@ -274,6 +394,21 @@ def test_map_does_not_depend_on_chunk_size(ur5: Chain) -> None:
         np.testing.assert_array_equal(other.reached, maps[0].reached)
         np.testing.assert_array_equal(other.orientation_manipulability, maps[0].orientation_manipulability)
     assert maps[0].info["chunk_voxels"] == TILE
+
+
+def test_default_chunks_share_a_small_map_among_workers() -> None:
+    from robokin.workspace import MIN_CHUNKS_PER_WORKER, TARGETS_PER_CHUNK
+    from robokin.workspace._run import _chunk_voxels
+
+    full = TARGETS_PER_CHUNK // 64  # voxels of a default chunk with 64 orientations
+    assert _chunk_voxels(None, 64, 1600, 0) == TILE * -(-full // TILE)  # in-process: no cap
+    assert _chunk_voxels(None, 64, 10**6, 2) == TILE * -(-full // TILE)  # large map: the default
+    small = _chunk_voxels(None, 64, 1600, 2)
+    assert small % TILE == 0
+    assert small < full
+    assert -(-1600 // small) >= MIN_CHUNKS_PER_WORKER * 2 - 1  # rounded up to whole tiles
+    assert _chunk_voxels(None, 64, 5, 2) == TILE
+    assert _chunk_voxels(20, 64, 1600, 2) == 2 * TILE  # a given chunk is only rounded to tiles
 
 
 def test_numerical_map_is_seeded_per_tile_not_per_chunk() -> None:

@@ -14,7 +14,13 @@ from ._errors import MapFormatError, MissingDependencyError
 from ._grid import VoxelGrid, approach_orientations, capability_orientations, reach_sphere, so3_grid
 from ._map import FORMAT_NAME, FORMAT_VERSION, ReachabilityMap
 from ._placement import BasePlacement, best_base_placements
-from ._run import LOCAL_CLUSTER_MIN_SOLVES, MAP_MAX_RESTARTS, TARGETS_PER_CHUNK, reachability_map
+from ._run import (
+    LOCAL_CLUSTER_MIN_SOLVES,
+    MAP_MAX_RESTARTS,
+    MIN_CHUNKS_PER_WORKER,
+    TARGETS_PER_CHUNK,
+    reachability_map,
+)
 from ._view import show_map
 
 __all__ = [
@@ -22,6 +28,7 @@ __all__ = [
     "FORMAT_VERSION",
     "LOCAL_CLUSTER_MIN_SOLVES",
     "MAP_MAX_RESTARTS",
+    "MIN_CHUNKS_PER_WORKER",
     "TARGETS_PER_CHUNK",
     "TILE",
     "BasePlacement",

@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._chain import Chain
+from .._validate import require_finite
 from ..errors import InputError, ShapeError
 from ..ik._base import IKSolver, get_solver
 from ..ik._dispatch import resolve_solver
@@ -28,6 +29,8 @@ __all__ = ["ChunkResult", "CollisionTest", "MapJob", "manipulability", "solve_bu
 TILE = 16
 # Slack [m] on the reach ball beyond which voxels are skipped as surely unreachable.
 _REACH_SLACK = 1e-6
+# robokin._kernels._workspace once loaded (see _workspace_kernels).
+_KERNELS: Any = None
 
 
 @runtime_checkable
@@ -96,23 +99,50 @@ def manipulability(chain: Chain, q: FloatArray) -> FloatArray:
 
     That is √det(J Jᵀ) for n ≥ 6 joints (|det J| for n = 6) and √det(JᵀJ) for fewer, with J
     the 6 × n Jacobian in world axes (rows ω [rad/s] and v [m/s] of the tip point; the body
-    Jacobian gives the same value, and neither depends on where the base frame is).
+    Jacobian gives the same value, and neither depends on where the base frame is). Computed by
+    the compiled kernel the maps use (:mod:`robokin._kernels._workspace`).
 
     Args:
         chain: The chain.
-        q: ``(N, n)`` joint values.
+        q: ``(N, n)`` finite joint values.
 
     Returns:
         ``(N,)`` manipulability values ≥ 0.
+
+    Raises:
+        ShapeError: ``q`` is not ``(N, n)``.
+        NonFiniteError: ``q`` holds NaN or inf.
     """
-    if q.shape[0] == 0:
-        return np.zeros(0)
-    jac = chain.jacobian(q, frame="world")
-    n = jac.shape[-1]
-    if n == 6:
-        return np.asarray(np.abs(np.linalg.det(jac)))
-    gram = jac @ np.swapaxes(jac, -1, -2) if n > 6 else np.swapaxes(jac, -1, -2) @ jac
-    return np.asarray(np.sqrt(np.maximum(np.linalg.det(gram), 0.0)))
+    arr = np.asarray(q, dtype=np.float64)
+    if arr.ndim != 2 or arr.shape[1] != chain.dof:
+        raise ShapeError("q", arr.shape, f"(N, {chain.dof}) joint values")
+    require_finite(arr, "q")
+    out = np.empty(arr.shape[0])
+    _workspace_kernels().manipulability_batch(*_tip_constants(chain), np.ascontiguousarray(arr), out)
+    return out
+
+
+def _workspace_kernels() -> Any:
+    """The compiled kernel module :mod:`robokin._kernels._workspace` (imports numba on first use)."""
+    global _KERNELS
+    if _KERNELS is None:
+        from .._kernels import _workspace
+
+        _KERNELS = _workspace
+    return _KERNELS
+
+
+def _tip_constants(chain: Chain) -> tuple[FloatArray, int, FloatArray, FloatArray, FloatArray, bool]:
+    """The chain's arguments of the manipulability kernels (writable copies: one specialisation).
+
+    Returns:
+        ``(packed, upto, local, mimic, offset, mapped)`` as the kernels take them.
+    """
+    upto, local = chain.frame_placement()
+    mimic = chain.mimic_map
+    m, n = chain.poe_model.dof, chain.dof
+    matrix, offset = (np.zeros((m, n)), np.zeros(m)) if mimic is None else (mimic[0].copy(), mimic[1].copy())
+    return chain.poe_model.packed.copy(), int(upto), local.copy(), matrix, offset, mimic is not None
 
 
 def tile_seed(seed: int, tile: int) -> int:
@@ -155,31 +185,23 @@ def _solve_tile(
     if job.analytic:
         batch = solver.solve_all_batch(targets)  # type: ignore[attr-defined]
         ok = np.array(batch.valid & batch.within_limits)
-        q_all = np.asarray(batch.q)
-        rows, slots = np.nonzero(ok)
-        if job.collision is not None and rows.size:
-            hit = _collides(job, q_all[rows, slots])
-            ok[rows[hit], slots[hit]] = False
-            rows, slots = rows[~hit], slots[~hit]
-        score = np.full(ok.shape, -1.0)
-        score[rows, slots] = manipulability(chain, q_all[rows, slots]) if job.manipulability else 0.0
-        best = np.argmax(score, axis=1)
-        pick = np.arange(count)
-        found: NDArray[np.bool_] = np.asarray(ok.any(axis=1), dtype=bool)
-        w = np.asarray(np.where(found, score[pick, best], 0.0), dtype=np.float64)
-        q = np.asarray(np.where(found[:, None], q_all[pick, best], np.nan), dtype=np.float64)
-        return found, w, q
-    result = solver.solve_batch(targets, None)
-    reached: NDArray[np.bool_] = np.array(result.success, dtype=bool).reshape(count)
-    q = np.array(result.q, dtype=np.float64).reshape(count, n)
-    if job.collision is not None and reached.any():
-        idx = np.flatnonzero(reached)
-        reached[idx[_collides(job, q[idx])]] = False
-    w = np.zeros(count)
-    if job.manipulability:
-        w[reached] = manipulability(chain, q[reached])
-    q[~reached] = np.nan
-    return reached, w, q
+        q_all = np.ascontiguousarray(batch.q, dtype=np.float64)
+        if job.collision is not None:
+            rows, slots = np.nonzero(ok)
+            if rows.size:
+                ok[rows, slots] = ~_collides(job, q_all[rows, slots])
+    else:
+        result = solver.solve_batch(targets, None)
+        ok = np.array(result.success, dtype=bool).reshape(count, 1)
+        q_all = np.array(result.q, dtype=np.float64).reshape(count, 1, n)
+        if job.collision is not None and ok.any():
+            idx = np.flatnonzero(ok)
+            ok[idx[_collides(job, q_all[idx, 0])], 0] = False
+    found = np.empty(count, dtype=bool)
+    w = np.empty(count)
+    q = np.empty((count, n))
+    _workspace_kernels().best_branches(*_tip_constants(chain), q_all, ok, job.manipulability, found, w, q)
+    return found, w, q
 
 
 def solve_chunk(chain: Chain, job: MapJob, start: int, stop: int) -> ChunkResult:

@@ -27,6 +27,7 @@ from ._map import ReachabilityMap
 __all__ = [
     "LOCAL_CLUSTER_MIN_SOLVES",
     "MAP_MAX_RESTARTS",
+    "MIN_CHUNKS_PER_WORKER",
     "TARGETS_PER_CHUNK",
     "ClientSpec",
     "reachability_map",
@@ -40,6 +41,8 @@ LOCAL_CLUSTER_MIN_SOLVES = 200_000
 MAP_MAX_RESTARTS = 3
 #: Default chunk size, in targets (voxels × orientations) per task.
 TARGETS_PER_CHUNK = 16384
+#: On a cluster, default chunks are made smaller when needed to give each worker this many.
+MIN_CHUNKS_PER_WORKER = 8
 # Chunks in flight per worker: enough to keep workers busy, few enough to keep memory flat.
 _IN_FLIGHT_PER_WORKER = 3
 
@@ -73,9 +76,17 @@ def _solver_job(
     return name, analytic, opts
 
 
-def _chunk_voxels(chunk: int | None, orientations: int) -> int:
+def _chunk_voxels(chunk: int | None, orientations: int, voxels: int, workers: int) -> int:
+    """Voxels per chunk: ``chunk`` rounded up to whole tiles, or the default for this many workers.
+
+    The default is about :data:`TARGETS_PER_CHUNK` targets, and on a cluster (``workers`` > 0)
+    at most what gives each worker :data:`MIN_CHUNKS_PER_WORKER` chunks: a small map is then
+    still shared evenly (the last chunks, when one worker idles, are short).
+    """
     if chunk is None:
         wanted = max(1, TARGETS_PER_CHUNK // orientations)
+        if workers > 0:
+            wanted = min(wanted, max(1, voxels // (MIN_CHUNKS_PER_WORKER * workers)))
     elif isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
         raise InputError(f"chunk must be a positive number of voxels; got {chunk!r}")
     else:
@@ -140,7 +151,9 @@ def reachability_map(
         client: Where to run, see above.
         workers: Worker processes of a local cluster (default: ``os.cpu_count()``).
         chunk: Voxels per task (rounded up to a multiple of ``TILE``; default: about
-            :data:`TARGETS_PER_CHUNK` targets). Changes speed and memory, never the map.
+            :data:`TARGETS_PER_CHUNK` targets, and on a cluster at most a
+            :data:`MIN_CHUNKS_PER_WORKER`-th of each worker's share). Changes speed and memory,
+            never the map.
         seed: Seed of the numerical solvers' random restarts (an integer ≥ 0).
         collision: Any object with ``in_collision(q (N, n)) -> (N,) bool``, e.g. a
             ``robokin.collision.CollisionChecker``; colliding solutions do not count. It must
@@ -194,28 +207,31 @@ def reachability_map(
         centre=ball_centre,
         radius=ball_radius,
     )
-    size = _chunk_voxels(chunk, m)
+    _chunk_voxels(chunk, m, grid.count, 1)  # a bad chunk raises before a cluster starts
     v = grid.count
-    spans = [(s, min(s + size, v)) for s in range(0, v, size)]
     reached = np.zeros((v, m), dtype=bool)
     manip = np.zeros((v, m), dtype=np.float32)
     solutions = np.full((v, m, chain.dof), np.nan) if keep_solutions else None
     solves = 0
-    done = np.zeros(len(spans), dtype=bool)
-
-    def store(i: int, part: ChunkResult) -> None:
-        nonlocal solves
-        reached[part.start : part.stop] = part.reached
-        manip[part.start : part.stop] = part.manipulability
-        if solutions is not None and part.solutions is not None:
-            solutions[part.start : part.stop] = part.solutions
-        if not done[i]:
-            solves += part.solves
-            done[i] = True
 
     started = time.perf_counter()
-    with _progress(progress, len(spans)) as tick, _executor(client, workers, v * m) as (run, where, count):
-        run(chain, job, spans, store, tick)
+    with _executor(client, workers, v * m) as (run, where, count):
+        size = _chunk_voxels(chunk, m, v, 0 if where == "process" else count)
+        spans = [(s, min(s + size, v)) for s in range(0, v, size)]
+        done = np.zeros(len(spans), dtype=bool)
+
+        def store(i: int, part: ChunkResult) -> None:
+            nonlocal solves
+            reached[part.start : part.stop] = part.reached
+            manip[part.start : part.stop] = part.manipulability
+            if solutions is not None and part.solutions is not None:
+                solutions[part.start : part.stop] = part.solutions
+            if not done[i]:
+                solves += part.solves
+                done[i] = True
+
+        with _progress(progress, len(spans)) as tick:
+            run(chain, job, spans, store, tick)
     seconds = time.perf_counter() - started
     from .. import __version__
 
