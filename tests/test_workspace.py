@@ -269,6 +269,35 @@ def test_manipulability_rejects_bad_joint_arrays(ur5: Chain) -> None:
         manipulability(ur5, np.full((2, 6), np.nan))
 
 
+def test_equally_manipulable_branches_go_to_the_lowest_slot(ur5: Chain) -> None:
+    """Branches whose w ties to rounding (wrist flips): the first, whatever the rounding says."""
+    from robokin.ik._dispatch import resolve_solver
+    from robokin.workspace import BRANCH_TIE_RTOL
+    from robokin.workspace._compute import _tip_constants, _workspace_kernels
+
+    rng = np.random.default_rng(8)
+    batch = resolve_solver(ur5, "auto", {}).solve_all_batch(ur5.fk(rng.uniform(-3, 3, (300, 6))))
+    ok = np.array(batch.valid & batch.within_limits)
+    q = np.ascontiguousarray(batch.q)
+    w = np.zeros(ok.shape)
+    w[ok] = manipulability(ur5, q[ok])
+    for order in (slice(None), slice(None, None, -1)):  # the slots as given, and reversed
+        qo, oko, wo = np.ascontiguousarray(q[:, order]), np.ascontiguousarray(ok[:, order]), w[:, order]
+        found, best, chosen = np.empty(300, dtype=bool), np.empty(300), np.empty((300, 6))
+        _workspace_kernels().best_branches(
+            *_tip_constants(ur5), qo, oko, True, BRANCH_TIE_RTOL, found, best, chosen
+        )
+        top = wo.max(axis=1)
+        tied = np.where(oko, wo >= top[:, None] / (1.0 + BRANCH_TIE_RTOL), False)
+        first = np.argmax(tied, axis=1)
+        rows = np.arange(300)
+        np.testing.assert_array_equal(chosen[found], qo[rows, first][found])
+        exact = np.where(oko, wo == top[:, None], False).sum(axis=1)
+        near = tied.sum(axis=1)
+        assert (near > exact).any()  # some ties are broken by rounding alone: the rule matters
+        assert (near >= 2).sum() > 100  # UR5 branches pair up in manipulability
+
+
 def _numpy_best(chain: Chain, q: np.ndarray, ok: np.ndarray, score: bool) -> tuple[np.ndarray, ...]:
     """The choice among branches as numpy defines it: argmax of w, −1 where not admissible."""
     count = q.shape[0]
@@ -297,7 +326,7 @@ def test_best_branch_kernel_matches_the_numpy_definition(name: str, score: bool)
     found = np.empty(400, dtype=bool)
     w = np.empty(400)
     chosen = np.empty((400, chain.dof))
-    _workspace_kernels().best_branches(*_tip_constants(chain), q, ok, score, found, w, chosen)
+    _workspace_kernels().best_branches(*_tip_constants(chain), q, ok, score, 1e-9, found, w, chosen)
     want_found, want_w, want_q = _numpy_best(chain, q, ok, score)
     np.testing.assert_array_equal(found, want_found)
     assert not found[:20].any()
@@ -317,7 +346,7 @@ def _kernel_sample() -> list[list[object]]:
     q = rng.uniform(-2, 2, (40, 3, 7))
     ok = rng.random((40, 3)) < 0.5
     found, w, chosen = np.empty(40, dtype=bool), np.empty(40), np.empty((40, 7))
-    _workspace_kernels().best_branches(*_tip_constants(chain), q, ok, True, found, w, chosen)
+    _workspace_kernels().best_branches(*_tip_constants(chain), q, ok, True, 1e-9, found, w, chosen)
     return [manipulability(chain, q[:, 0]).tolist(), found.tolist(), w.tolist(), chosen.tolist()]
 
 

@@ -203,14 +203,17 @@ def best_branches(
     q: Floats,
     admissible: Bools,
     score: bool,
+    tie: float,
     found: Bools,
     best: Floats,
     q_best: Floats,
 ) -> None:
     """Per target, the most manipulable admissible branch: whether one exists, its w and its q.
 
-    Ties go to the lowest slot; with ``score`` False every admissible branch scores 0 (the first
-    admissible one is chosen and w is 0).
+    Branches are taken in slot order, and a later one replaces the chosen one only when its w is
+    larger by more than the relative margin ``tie``: branches of equal manipulability (a wrist
+    flip often is one) go to the lowest slot, not to whichever rounding favours. With ``score``
+    False every admissible branch scores 0 (the first admissible one is chosen, w is 0).
 
     Args:
         packed: ``(m + 1, 4, 4)`` the chain's packed constants.
@@ -222,6 +225,7 @@ def best_branches(
         q: ``(N, S, n)`` the branches of N targets [rad or m] (finite where admissible).
         admissible: ``(N, S)`` which branches count (solved, within limits, collision-free).
         score: Compute the manipulability of the admissible branches.
+        tie: Relative margin by which a later branch must be more manipulable to be chosen.
         found: ``(N,)`` receives whether target t has an admissible branch.
         best: ``(N,)`` receives its manipulability (0 where none, or without ``score``).
         q_best: ``(N, n)`` receives its joint values (NaN where none).
@@ -244,7 +248,7 @@ def best_branches(
                 w = manipulability(
                     packed, upto, local, mimic, offset, mapped, q[t, s], moving, pose, jac_moving, jac, work
                 )
-            if pick < 0 or w > top:
+            if pick < 0 or w > top * (1.0 + tie):
                 pick = s
                 top = w
         found[t] = pick >= 0

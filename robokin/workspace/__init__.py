@@ -9,7 +9,7 @@ is computed on a cluster::
     rmap.index_at([0.4, 0.0, 0.3])
 """
 
-from ._compute import TILE, CollisionTest, manipulability
+from ._compute import BRANCH_TIE_RTOL, TILE, CollisionTest, manipulability
 from ._errors import MapFormatError, MissingDependencyError
 from ._grid import VoxelGrid, approach_orientations, capability_orientations, reach_sphere, so3_grid
 from ._map import FORMAT_NAME, FORMAT_VERSION, ReachabilityMap
@@ -24,6 +24,7 @@ from ._run import (
 from ._view import show_map
 
 __all__ = [
+    "BRANCH_TIE_RTOL",
     "FORMAT_NAME",
     "FORMAT_VERSION",
     "LOCAL_CLUSTER_MIN_SOLVES",

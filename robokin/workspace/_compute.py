@@ -29,6 +29,9 @@ __all__ = ["ChunkResult", "CollisionTest", "MapJob", "manipulability", "solve_bu
 TILE = 16
 # Slack [m] on the reach ball beyond which voxels are skipped as surely unreachable.
 _REACH_SLACK = 1e-6
+#: Relative margin by which a later branch must be more manipulable than an earlier one to be the
+#: chosen solution of a pose: branches equal to rounding (e.g. wrist flips) go to the lowest slot.
+BRANCH_TIE_RTOL = 1e-9
 # robokin._kernels._workspace once loaded (see _workspace_kernels).
 _KERNELS: Any = None
 
@@ -200,7 +203,9 @@ def _solve_tile(
     found = np.empty(count, dtype=bool)
     w = np.empty(count)
     q = np.empty((count, n))
-    _workspace_kernels().best_branches(*_tip_constants(chain), q_all, ok, job.manipulability, found, w, q)
+    _workspace_kernels().best_branches(
+        *_tip_constants(chain), q_all, ok, job.manipulability, BRANCH_TIE_RTOL, found, w, q
+    )
     return found, w, q
 
 

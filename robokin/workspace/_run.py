@@ -116,7 +116,8 @@ def reachability_map(
     Every voxel centre is tried with every orientation; a pose counts as reached if the solver
     finds a solution within the joint limits (and, with ``collision``, one that does not
     collide). With a closed-form solver all branches are solved and the most manipulable
-    admissible one is kept; with a numerical solver, the one solution it finds.
+    admissible one is kept (among branches within :data:`BRANCH_TIE_RTOL` of each other, the
+    solver's first); with a numerical solver, the one solution it finds.
 
     **Where it runs** (``client``):
 
