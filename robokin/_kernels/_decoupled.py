@@ -34,7 +34,17 @@ from ._subproblems import (
     trig,
 )
 
-__all__ = ["GEOMETRY", "SEW_GEOMETRY", "SLOTS", "family_tree", "sew_solve", "sew_tree", "solve", "tree"]
+__all__ = [
+    "GEOMETRY",
+    "SEW_GEOMETRY",
+    "SLOTS",
+    "family_tree",
+    "pack_layout",
+    "sew_solve",
+    "sew_tree",
+    "solve",
+    "tree",
+]
 
 Floats = NDArray[np.float64]
 Bools = NDArray[np.bool_]
@@ -192,16 +202,9 @@ def family_tree(
 
 @jit
 def solve(
-    geometry: Floats,
+    pack: Floats,
     T: Floats,
     ref: Floats,
-    first: Floats,
-    steps: Floats,
-    revolute: Bools,
-    pitch: Floats,
-    limits: Floats,
-    mode: int,
-    sharp: Floats,
     compact: bool,
     joints: Floats,
     flags: Bools,
@@ -211,16 +214,12 @@ def solve(
     """Every leaf of N targets: joint values, wrapped into the limits, and pose errors on the true chain.
 
     Args:
-        geometry: The idealised 6R arm, as :func:`tree` reads it.
+        pack: The packed solver (:func:`pack_layout`): the idealised 6R arm as :func:`tree` reads
+            it, then the true chain (G₁, Kₖ, revolute flags as 0/1, pitches of
+            :class:`robokin._kinematics.PoEModel`), the :func:`._closed_form.wrap` table of its
+            limits, its mode and the two sharp bounds.
         T: ``(N, 4, 4)`` target poses.
         ref: ``(1, 6)`` or ``(N, 6)`` per joint the value a free joint takes [rad].
-        first: ``(4, 4)`` G₁ of the true 6R chain (:class:`robokin._kinematics.PoEModel`).
-        steps: ``(6, 4, 4)`` its Kₖ.
-        revolute: ``(6,)`` True for revolute joints.
-        pitch: ``(6,)`` screw pitches [m/rad].
-        limits: ``(6, 6)`` the joint limits as :func:`._closed_form.wrap` reads them.
-        mode: Its mode bits.
-        sharp: ``(2,)`` bounds on the two errors under which a leaf needs no polishing.
         compact: For one target: move the leaves with a root to the front (in slot order).
         joints: ``(2, N, 8, 6)`` receives the angles in (−π, π] and wrapped into the limits.
         flags: ``(3, N, 8)`` receives per leaf: has a root, singular, within the limits.
@@ -228,16 +227,69 @@ def solve(
         slots: ``(8,)`` receives the slots of the kept leaves (``compact``).
 
     Returns:
-        ``(k, sharp)`` as for :func:`._closed_form.solve`.
+        ``(k, sharp)``: the number of leaves with a root (of all targets), and whether every one
+        is within the sharp bounds and none is singular outside the limits (as
+        :func:`._closed_form.solve`).
     """
+    return _solve_packed(pack, 0, T, ref, np.zeros(1), compact, joints, flags, norms, slots)
+
+
+@jit
+def pack_layout(n: int, geometry: int) -> tuple[int, int, int, int, int, int, int]:
+    """Offsets in a packed solver of ``n`` joints after ``geometry`` floats of its tree.
+
+    Returns:
+        ``(first, steps, revolute, pitch, limits, mode, sharp)``; the pack has ``sharp + 2`` floats.
+    """
+    first = geometry
+    steps = first + 16
+    revolute = steps + 16 * n
+    pitch = revolute + n
+    limits = pitch + n
+    mode = limits + 6 * n
+    return first, steps, revolute, pitch, limits, mode, mode + 1
+
+
+@jit
+def _solve_packed(
+    pack: Floats,
+    kind: int,
+    T: Floats,
+    ref: Floats,
+    psi: Floats,
+    compact: bool,
+    joints: Floats,
+    flags: Bools,
+    norms: Floats,
+    slots: NDArray[np.int64],
+) -> tuple[int, bool]:
+    """:func:`solve` (``kind`` 0, the 6R tree) or :func:`sew_solve` (1, the SEW tree at angles ``psi``)."""
+    n = joints.shape[3]
+    size = GEOMETRY if kind == 0 else SEW_GEOMETRY
+    o_first, o_steps, o_rev, o_pitch, o_limits, o_mode, o_sharp = pack_layout(n, size)
+    geometry = pack[:size]
+    first = pack[o_first : o_first + 16].reshape((4, 4))
+    steps = pack[o_steps : o_steps + 16 * n].reshape((n, 4, 4))
+    revolute = pack[o_rev : o_rev + n] != 0.0
+    pitch = pack[o_pitch : o_pitch + n]
+    limits = pack[o_limits : o_limits + 6 * n].reshape((6, n))
+    mode = int(pack[o_mode])
+    sharp = pack[o_sharp : o_sharp + 2]
     scratch = np.empty((30, 5))
     bits = np.empty((4, 4), np.bool_)
-    q_leaf = np.empty((SLOTS, joints.shape[3]))
+    q_leaf = np.empty((SLOTS, n))
     shared = ref.shape[0] == 1
+    one_psi = psi.shape[0] == 1
     kept = 0
     clean = True
     for i in range(T.shape[0]):
-        tree(geometry, T[i], ref[0 if shared else i], q_leaf, flags[0, i], flags[1, i], scratch, bits)
+        r = ref[0 if shared else i]
+        if kind == 0:
+            tree(geometry, T[i], r, q_leaf, flags[0, i], flags[1, i], scratch, bits)
+        else:
+            sew_tree(
+                geometry, T[i], psi[0 if one_psi else i], r, q_leaf, flags[0, i], flags[1, i], scratch, bits
+            )
         count, sharp_i = _stages(
             q_leaf,
             T[i],
@@ -487,17 +539,10 @@ def sew_tree(
 
 @jit
 def sew_solve(
-    geometry: Floats,
+    pack: Floats,
     T: Floats,
     psi: Floats,
     ref: Floats,
-    first: Floats,
-    steps: Floats,
-    revolute: Bools,
-    pitch: Floats,
-    limits: Floats,
-    mode: int,
-    sharp: Floats,
     compact: bool,
     joints: Floats,
     flags: Bools,
@@ -506,44 +551,7 @@ def sew_solve(
 ) -> tuple[int, bool]:
     """:func:`solve` for a 7R SEW arm (:func:`sew_tree`) at SEW angles ``psi`` ``(1,)`` or ``(N,)`` [rad].
 
-    The other arguments are as for :func:`solve`, for the 7R chain (``joints (2, N, 8, 7)``).
+    ``pack`` starts with :data:`SEW_GEOMETRY` floats (:func:`pack_layout`); the other arguments
+    are as for :func:`solve`, for the 7R chain (``joints (2, N, 8, 7)``).
     """
-    scratch = np.empty((30, 5))
-    bits = np.empty((4, 4), np.bool_)
-    q_leaf = np.empty((SLOTS, joints.shape[3]))
-    shared = ref.shape[0] == 1
-    one_psi = psi.shape[0] == 1
-    kept = 0
-    clean = True
-    for i in range(T.shape[0]):
-        sew_tree(
-            geometry,
-            T[i],
-            psi[0 if one_psi else i],
-            ref[0 if shared else i],
-            q_leaf,
-            flags[0, i],
-            flags[1, i],
-            scratch,
-            bits,
-        )
-        count, sharp_i = _stages(
-            q_leaf,
-            T[i],
-            i,
-            first,
-            steps,
-            revolute,
-            pitch,
-            limits,
-            mode,
-            sharp,
-            compact,
-            joints,
-            flags,
-            norms,
-            slots,
-        )
-        kept += count
-        clean = clean and sharp_i
-    return kept, clean
+    return _solve_packed(pack, 1, T, ref, psi, compact, joints, flags, norms, slots)

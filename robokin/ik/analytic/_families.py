@@ -22,8 +22,7 @@ and a free angle (axes aligned) are flagged singular, the free joint taking its 
 
 The tree is one compiled kernel (:mod:`robokin._kernels._decoupled`, on the subproblems of
 :mod:`robokin._kernels._subproblems`) that also wraps every leaf into the limits and checks it on
-the true chain, for one target or a batch (the batch of one), and for the 7R arms that lock an
-end joint (the locked factor folded into the target in the same call).
+the true chain, for one target or a batch (the batch of one).
 """
 
 from __future__ import annotations
@@ -42,15 +41,33 @@ from ._options import AnalyticSettings
 from ._pipeline import _Leaves, frozen
 from ._solver import ClosedFormSolver
 
-__all__ = ["SphericalShoulder", "SphericalWrist", "self_test"]
+__all__ = ["SphericalShoulder", "SphericalWrist", "pack_solver", "self_test"]
 
 _WRIST = ("wrist-noflip", "wrist-flip")
 _BRANCHES = tuple((f"position-{r + 1}", w) for r in range(4) for w in _WRIST)
 # Random configurations a new solver must solve at construction (the degenerate-geometry check).
 _SELF_TEST = 6
-# Placeholders of the lock arguments when no joint is locked.
-_NO_SCREW = np.zeros(6)
-_NO_VALUE = np.zeros(1)
+
+
+def pack_solver(geometry: FloatArray, fk: tuple[Any, ...], limits: Any, sharp: FloatArray) -> FloatArray:
+    """One float array: a tree's geometry, the true chain, its limits and the sharp bounds.
+
+    The order of :func:`robokin._kernels._decoupled.pack_layout`: geometry, G₁ ``(4, 4)``, Kₖ
+    ``(n, 4, 4)``, revolute flags (0/1), pitches, the limits' wrap table ``(6, n)``, its mode,
+    the two sharp bounds.
+    """
+    first, steps, revolute, pitch = fk
+    parts = (
+        geometry,
+        np.ravel(first),
+        np.ravel(steps),
+        np.asarray(revolute, dtype=np.float64),
+        np.ravel(pitch),
+        np.ravel(limits.table),
+        (float(limits.mode),),
+        np.ravel(sharp),
+    )
+    return np.ascontiguousarray(np.concatenate([np.asarray(p, dtype=np.float64).ravel() for p in parts]))
 
 
 @functools.cache
@@ -122,6 +139,8 @@ class _Decoupled(ClosedFormSolver):
                 )
             ).astype(np.float64)
         )
+        #: The packed solver the kernel reads (robokin._kernels._decoupled.pack_layout order).
+        self._pack6 = frozen(pack_solver(self._geometry, self._fk, self._limits, self._sharp))
 
     @classmethod
     def _build(cls, chain: Chain, matcher: AxisMatcher, settings: AnalyticSettings) -> Any:
@@ -134,55 +153,20 @@ class _Decoupled(ClosedFormSolver):
         return solver
 
     def _leaves(self, T: FloatArray, ref: FloatArray | None, *, compact: bool = False) -> _Leaves:
-        """Every leaf of ``(N, 4, 4)`` targets in one compiled call (see :meth:`Pipeline._leaves`)."""
-        return self._locked_leaves(T, ref, compact=compact)
+        """Every leaf of ``(N, 4, 4)`` targets in one compiled call (see :meth:`Pipeline._leaves`).
 
-    def _locked_leaves(
-        self,
-        T: FloatArray,
-        ref: FloatArray | None,
-        *,
-        compact: bool = False,
-        lock: int = 0,
-        lock_screw: FloatArray | None = None,
-        lock_values: FloatArray | None = None,
-    ) -> _Leaves:
-        """:meth:`_leaves`, optionally for the 7R arm this 6R arm is with an end joint locked.
-
-        Args:
-            T: ``(N, 4, 4)`` targets (of the 7R arm when ``lock`` is set).
-            ref: None, ``(n,)`` or ``(N, n)`` values [rad] free joints take.
-            compact: One target: the leaves with a root first.
-            lock: 0 none, 1 the last joint, 2 the first (:mod:`robokin._kernels._decoupled`).
-            lock_screw: ``(6,)`` the locked joint's body (last) or space (first) screw.
-            lock_values: ``(1,)`` or ``(N,)`` its values [rad].
+        The kernel (:func:`robokin._kernels._decoupled.solve`) also wraps each leaf into the
+        limits and checks its pose on the true chain, as the bundled families' kernels do.
         """
         n_targets, b, n = T.shape[0], len(self._labels), self._n
         joints = np.empty((2, n_targets, b, n))
         flags = np.empty((3, n_targets, b), dtype=bool)
         norms = np.empty((n_targets, b, 2))
         slots = np.empty(b, dtype=np.int64)
-        first, steps, revolute, pitch = self._fk
-        count, clean = _kernel()(
-            self._geometry,
-            lock,
-            _NO_SCREW if lock_screw is None else lock_screw,
-            _NO_VALUE if lock_values is None else lock_values,
-            T,
-            self._default_ref_q if ref is None else ref.reshape(-1, n),
-            first,
-            steps,
-            revolute,
-            pitch,
-            self._limits.table,
-            self._limits.mode,
-            self._sharp,
-            compact,
-            joints,
-            flags,
-            norms,
-            slots,
+        refs = (
+            self._default_ref_q if ref is None else np.ascontiguousarray(ref, dtype=np.float64).reshape(-1, n)
         )
+        count, clean = _kernel()(self._pack6, T, refs, compact, joints, flags, norms, slots)
         clean = clean and not self.approximate
         if compact:
             return _Leaves(

@@ -54,6 +54,7 @@ from .._base import (
     solver_names,
 )
 from . import _families, _search  # noqa: F401  (register the families the locked arms may need)
+from ._families import pack_solver
 from ._options import AnalyticSettings
 
 __all__ = ["FreeJointSolver", "SEWAngleSolver", "SelfMotion", "locked_target"]
@@ -666,6 +667,8 @@ class SEWAngleSolver(AnalyticSolver):
         )
         self._sharp = self._bounds * SHARP
         self._ref = np.ascontiguousarray(self._limits.reference, dtype=np.float64).reshape(1, 7)
+        self._pack7 = pack_solver(self._geometry, self._fk, self._limits, self._sharp)
+        self._pack7.setflags(write=False)
         self.match_note = (
             f"{ideal.note}; SEW angle about S → W from the plane of r = {np.round(reference, 6).tolist()}"
         )
@@ -733,19 +736,11 @@ class SEWAngleSolver(AnalyticSolver):
         flags = np.empty((3, n_targets, 8), dtype=bool)
         norms = np.empty((n_targets, 8, 2))
         slots = np.empty(8, dtype=np.int64)
-        first, steps, revolute, pitch = self._fk
         count, _ = _sew_kernel()(
-            self._geometry,
+            self._pack7,
             np.ascontiguousarray(T, dtype=np.float64),
             np.ascontiguousarray(psi, dtype=np.float64).reshape(-1),
             self._ref,
-            first,
-            steps,
-            revolute,
-            pitch,
-            self._limits.table,
-            self._limits.mode,
-            self._sharp,
             compact,
             joints,
             flags,
