@@ -763,15 +763,16 @@ class SEWAngleSolver(AnalyticSolver):
         T = np.asarray(T_base_target, dtype=np.float64).reshape(1, 4, 4)
         count, q, ok, singular, within, norms, slots = self._run(T, self._psi(free, 1).reshape(1), True)
         keep = np.flatnonzero(ok[0, :count])
-        return IKSolutions(
-            q=q[0, keep],
-            labels=tuple(self._LABELS[int(slots[i])] for i in keep),
-            singular=singular[0, keep],
-            within_limits=within[0, keep],
-            position_error=norms[0, keep, 0],
-            orientation_error=rotation_angle(norms[0, keep, 1]),
-            solver=self.name,
-            refined=np.zeros(keep.size, bool),
+        # Fresh arrays of this call: frozen and wrapped without the checked constructor's copies.
+        return IKSolutions._trusted(
+            _frozen_float(q[0, keep]),
+            tuple(self._LABELS[int(slots[i])] for i in keep),
+            _frozen_bool(singular[0, keep]),
+            _frozen_bool(within[0, keep]),
+            _frozen_float(norms[0, keep, 0]),
+            _frozen_float(rotation_angle(norms[0, keep, 1])),
+            self.name,
+            _frozen_bool(np.zeros(keep.size, bool)),
         )
 
     def solve_all_batch(self, T_base_target: FloatArray, free: Any = None) -> IKSolutionsBatch:
