@@ -18,6 +18,15 @@ Run in the peers' venv (EAIK is a peer, never a dependency; robokin is installed
   pose ≤ 2× EAIK's ``IK``; batched ≥ 2× ahead of ``IK_batched``.
 * ``sols`` compares the number of solutions on the timed poses (robokin / EAIK), a sanity check
   that both solve the same problem.
+* The second table (issue 12, item 1: ``auto`` never more than 1.2× slower than the best
+  applicable solver) times ``Chain.ik(T, q0)`` through ``solver="auto"``, the chain's analytic
+  solver and ``solver="robust"``, from a seed near the answer (``near``: the true configuration
+  plus 0.05 rad of noise per joint) and from a random one (``random``), on the UR5, the PUMA 560
+  and the Panda (no analytic solver: ``auto`` is the numerical one). ``auto/best`` is the median
+  of per-block ratios against the fastest of the others in the same run; ``success`` the share
+  of verified successes of each.
+* Times are process CPU time (``time.process_time``): on a machine shared with other work the
+  wall clock counts the time other processes run; every call timed here is single-threaded.
 """
 
 from __future__ import annotations
@@ -36,7 +45,7 @@ import numpy as np
 
 import robokin
 import robokin.robots
-from benchmarks._common import median_seconds, table
+from benchmarks._common import table
 from benchmarks.bench_analytic import FIXTURES, _exactly
 from robokin.ik import get_solver
 
@@ -101,6 +110,21 @@ class _Cycle:
         return self.fn(self.poses[self.k % len(self.poses)], *self.extra)
 
 
+_clock = time.process_time
+
+
+def median_seconds(fn: Callable[[], object], *, number: int, repeat: int) -> float:
+    """Median over ``repeat`` blocks of the mean CPU time of ``number`` calls [s]."""
+    fn()  # warm-up
+    samples = []
+    for _ in range(repeat):
+        start = _clock()
+        for _ in range(number):
+            fn()
+        samples.append((_clock() - start) / number)
+    return statistics.median(samples)
+
+
 def _paired(
     ours: Callable[[], object], peer: Callable[[], object], number: int, repeat: int
 ) -> tuple[float, ...]:
@@ -113,13 +137,13 @@ def _paired(
     peer()
     a, b, ratio = [], [], []
     for _ in range(repeat):
-        start = time.perf_counter()
+        start = _clock()
         for _ in range(number):
             ours()
-        middle = time.perf_counter()
+        middle = _clock()
         for _ in range(number):
             peer()
-        end = time.perf_counter()
+        end = _clock()
         a.append((middle - start) / number)
         b.append((end - middle) / number)
         ratio.append((middle - start) / (end - middle))
@@ -183,6 +207,85 @@ def rows(quick: bool = False, n_batch: int = 1000) -> list[list[str]]:
     return out
 
 
+AUTO_HEADER = (
+    "arm",
+    "seed",
+    "analytic",
+    "auto [µs]",
+    "analytic [µs]",
+    "robust [µs]",
+    "auto/best",
+    "success auto/analytic/robust",
+)
+
+
+def _timed_blocks(calls: Sequence[Callable[[], object]], number: int, repeat: int) -> list[list[float]]:
+    """Per call, ``repeat`` block times [s per call], the calls timed in turn within each block.
+
+    The order of the calls rotates from block to block, so that none is always first.
+    """
+    for fn in calls:
+        fn()
+    out: list[list[float]] = [[] for _ in calls]
+    for r in range(repeat):
+        for step in range(len(calls)):
+            k = (r + step) % len(calls)
+            start = _clock()
+            for _ in range(number):
+                calls[k]()
+            out[k].append((_clock() - start) / number)
+    return out
+
+
+def _ik_at(chain: robokin.Chain, T: np.ndarray, q0: np.ndarray, solver: str, i: int) -> object:
+    """``chain.ik`` of target i from seed i."""
+    return chain.ik(T[i], q0[i], solver=solver)
+
+
+def auto_rows(quick: bool = False) -> list[list[str]]:
+    """``Chain.ik`` through ``auto`` against the analytic and the robust solver, near and random seeds."""
+    number, repeat, targets = (10, 3, 8) if quick else (40, 9, 32)
+    rng = np.random.default_rng(1)
+    out = []
+    chains = [(name, chain) for name, chain in arms() if name in ("ur5 (erd)", "puma560")]
+    chains.append(("panda", robokin.robots.load("panda")))
+    for name, chain in chains:
+        lo, hi = np.maximum(chain.lower, -np.pi), np.minimum(chain.upper, np.pi)
+        q = rng.uniform(lo, hi, (targets, chain.dof))
+        T = chain.fk(q)
+        seeds = {
+            "near": q + rng.normal(0.0, 0.05, q.shape),
+            "random": rng.uniform(lo, hi, q.shape),
+        }
+        analytic = chain.analytic_solver
+        solvers = ["auto", analytic, "robust"] if analytic else ["auto", "robust"]
+        for seed_name, q0 in seeds.items():
+            calls = [_Cycle(partial(_ik_at, chain, T, q0, solver), range(targets)) for solver in solvers]
+            blocks = _timed_blocks(calls, number, repeat)
+            medians = [statistics.median(b) for b in blocks]
+            ratio = statistics.median(blocks[0][r] / min(b[r] for b in blocks[1:]) for r in range(repeat))
+            success = [
+                np.mean([chain.ik(T[i], q0[i], solver=solver).success for i in range(targets)])
+                for solver in solvers
+            ]
+            if not analytic:
+                medians.insert(1, math.nan)
+                success.insert(1, math.nan)
+            out.append(
+                [
+                    name,
+                    seed_name,
+                    analytic or "-",
+                    f"{medians[0] * 1e6:.1f}",
+                    "-" if medians[1] != medians[1] else f"{medians[1] * 1e6:.1f}",
+                    f"{medians[2] * 1e6:.1f}",
+                    f"{ratio:.2f}",
+                    "/".join("-" if x != x else f"{100 * x:.0f}%" for x in success),
+                ]
+            )
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="a smoke run: few repeats, small batches")
@@ -193,6 +296,14 @@ def main() -> None:
             "Closed-form IK, robokin vs EAIK (medians; ratios from this run)",
             HEADER,
             rows(args.quick, args.batch),
+        )
+    )
+    print()
+    print(
+        table(
+            "Chain.ik(T, q0): auto vs the applicable solvers (medians; ratio from this run)",
+            AUTO_HEADER,
+            auto_rows(args.quick),
         )
     )
 

@@ -110,7 +110,7 @@ def transform_single(value: ArrayLike, name: str, *, tolerance: float = SE3_TOLE
         array = as_float_array(value, name)
     if array.shape != (4, 4):
         return transform_batch(array, name, tolerance=tolerance)
-    r0, r1, r2, p0, r4, r5, r6, p1, r8, r9, r10, p2, b0, b1, b2, b3 = array.ravel().tolist()
+    (r0, r1, r2, p0), (r4, r5, r6, p1), (r8, r9, r10, p2), (b0, b1, b2, b3) = array.tolist()
     if not math.isfinite(r0 + r1 + r2 + p0 + r4 + r5 + r6 + p1 + r8 + r9 + r10 + p2 + b0 + b1 + b2 + b3):
         return transform_batch(array, name, tolerance=tolerance)
     gram_error = max(

@@ -8,7 +8,7 @@ import threading
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -106,6 +106,12 @@ def resolve_solver(chain: Chain, solver: str | IKSolver, options: dict[str, Any]
         SolverError: Options given together with a prepared instance, or an instance prepared
             for another chain.
     """
+    if type(solver) is str and not options:  # the common call: no isinstance test of the ABC
+        version = registry_version()
+        if solver == "auto":
+            return chain._cached(("auto", version), lambda: _auto(chain, {}))
+        cls = get_solver(solver)
+        return chain._cached(("solver", solver, version), lambda: cls.for_chain(chain))
     if isinstance(solver, IKSolver):
         if solver.chain is not chain:
             raise SolverError("the solver instance was prepared for a different chain")
@@ -229,15 +235,18 @@ def _frozen(value: Any) -> Any:
     return None
 
 
-def _q0(chain: Chain, q0: ArrayLike | None, batch: tuple[int, ...]) -> FloatArray | None:
+def _q0(
+    chain: Chain, q0: ArrayLike | None, batch: tuple[int, ...], *, copy: bool = True
+) -> FloatArray | None:
+    """The validated seed, ``(n,)`` or ``(*batch, n)`` (None: none); ``copy=False`` may return q0."""
     if q0 is None:
         return None
     arr = as_float_array(q0, "q0")
     n = chain.dof
     if not batch and arr.shape == (n,):
-        if not all(map(math.isfinite, arr.tolist())):
+        if not math.isfinite(sum(arr.tolist())):  # a sum of finite values may overflow: then look closer
             require_finite(arr, "q0")
-        return arr.copy()
+        return arr.copy() if copy else arr
     if arr.shape == (n,):
         arr = np.broadcast_to(arr, (*batch, n))
     elif arr.shape != (*batch, n):
@@ -265,7 +274,10 @@ def _position_poses(points: FloatArray) -> FloatArray:
 
 
 def _single_target(value: ArrayLike, options: dict[str, Any]) -> tuple[FloatArray, dict[str, Any]]:
-    """One target: a ``(4, 4)`` pose, or a ``(3,)`` position (then ``task="position"``)."""
+    """One target: a ``(4, 4)`` pose, or a ``(3,)`` position (then ``task="position"``).
+
+    The pose may be the caller's own array (see :func:`_own`).
+    """
     if not (isinstance(value, np.ndarray) and value.shape == (4, 4)):
         array = as_float_array(value, "T_base_target")
         if array.shape == (3,):
@@ -278,7 +290,19 @@ def _single_target(value: ArrayLike, options: dict[str, Any]) -> tuple[FloatArra
             target.shape,
             "(4, 4) pose or (3,) position; use Chain.ik_batch for (..., 4, 4) or (..., 3) targets",
         )
-    return target.copy(), options
+    return target, options
+
+
+def _own(solver: IKSolver, array: FloatArray | None) -> FloatArray | None:
+    """``array`` as the solver may hold it: a copy, unless the solver only reads its inputs.
+
+    The closed-form solvers (``reads_inputs_only``) read a target and a seed during the call and
+    keep neither; any other solver gets its own copies, so that it cannot change the caller's
+    arrays nor see later changes to them.
+    """
+    if array is None or getattr(solver, "reads_inputs_only", False):
+        return array
+    return array.copy()
 
 
 def solve_one(
@@ -290,8 +314,9 @@ def solve_one(
 ) -> IKResult:
     """Validate the inputs and run the chosen solver on one target (pose or position)."""
     target, options = _single_target(T_base_target, options)
-    guess = _q0(chain, q0, ())
-    return resolve_solver(chain, solver, options).solve(target, guess)
+    guess = _q0(chain, q0, (), copy=False)
+    prepared = resolve_solver(chain, solver, options)
+    return prepared.solve(cast(FloatArray, _own(prepared, target)), _own(prepared, guess))
 
 
 def solve_batch(
@@ -339,4 +364,5 @@ def solve_all(
 ) -> IKSolutions:
     """Validate the target (pose or position) and return every solution the chosen solver finds."""
     target, options = _single_target(T_base_target, options)
-    return resolve_solver(chain, solver, options).solve_all(target)
+    prepared = resolve_solver(chain, solver, options)
+    return prepared.solve_all(cast(FloatArray, _own(prepared, target)))

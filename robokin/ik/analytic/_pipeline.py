@@ -203,6 +203,10 @@ class Pipeline(AnalyticSolver):
     tasks: ClassVar[tuple[str, ...]] = ("pose",)
     #: Newton steps of the refinement act on the tip position only (a 2R arm).
     position_rows: ClassVar[bool] = False
+    #: The solver reads a target and a seed during a call and keeps neither (nor changes them), so
+    #: that ``robokin.ik._dispatch`` may pass the caller's arrays without copying them. A
+    #: subclass that keeps or modifies them must set this False.
+    reads_inputs_only: ClassVar[bool] = True
 
     def __init__(self, chain: Chain, ideal: IdealAxes, settings: AnalyticSettings) -> None:
         super().__init__(chain)
