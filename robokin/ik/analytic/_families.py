@@ -35,7 +35,6 @@ import numpy as np
 from ..._chain import Chain
 from ...typing import FloatArray
 from .._base import NotApplicable, register_solver
-from ._frames import Target
 from ._geometry import AxisMatcher, IdealAxes
 from ._options import AnalyticSettings
 from ._pipeline import _Leaves, frozen
@@ -98,15 +97,6 @@ def self_test(solver: ClosedFormSolver, samples: int = _SELF_TEST, allowed: int 
             solver.name,
             f"the subproblems degenerate on these axes ({missed} of {samples} random poses not recovered)",
         )
-
-
-def _matrices(target: Target) -> tuple[FloatArray, FloatArray]:
-    """``(R (N, 3, 3), p (N, 3))`` of the target poses (floats give N = 1)."""
-    t = target
-    rows = [[t.r00, t.r01, t.r02], [t.r10, t.r11, t.r12], [t.r20, t.r21, t.r22]]
-    R = np.moveaxis(np.array(rows, dtype=np.float64).reshape(3, 3, -1), -1, 0)
-    p = np.array([t.p0, t.p1, t.p2], dtype=np.float64).reshape(3, -1).T
-    return R, p
 
 
 class _Decoupled(ClosedFormSolver):

@@ -33,7 +33,7 @@ import numpy as np
 from ..._chain import Chain
 from ...typing import FloatArray
 from .._base import NotApplicable, register_solver
-from ._families import _matrices, self_test
+from ._families import self_test
 from ._frames import Target
 from ._geometry import AxisMatcher, IdealAxes
 from ._options import AnalyticSettings
@@ -68,6 +68,15 @@ class SearchReport:
     unresolved: int
     solutions: int
     complete: bool
+
+
+def _matrices(target: Target) -> tuple[FloatArray, FloatArray]:
+    """``(R (N, 3, 3), p (N, 3))`` of the target poses (floats give N = 1)."""
+    t = target
+    rows = [[t.r00, t.r01, t.r02], [t.r10, t.r11, t.r12], [t.r20, t.r21, t.r22]]
+    R = np.moveaxis(np.array(rows, dtype=np.float64).reshape(3, 3, -1), -1, 0)
+    p = np.array([t.p0, t.p1, t.p2], dtype=np.float64).reshape(3, -1).T
+    return R, p
 
 
 def _kernel() -> Any:
