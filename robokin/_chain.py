@@ -733,6 +733,46 @@ class Chain:
         """Names of the m moving joints (the rows of :attr:`screws_space`), mimic joints included."""
         return self._moving_names
 
+    @property
+    def poe_model(self) -> PoEModel:
+        """The factored product-of-exponentials constants that the compiled kernels evaluate.
+
+        For solver implementations: ``first_frame`` G₁, ``steps`` Kₖ, ``revolute`` and
+        ``pitch`` of the m moving joints (read-only arrays; see ``robokin._kinematics.PoEModel``),
+        with T_base_tip(θ) = G₁ Z(θ₁)K₁ ⋯ Z(θₘ)Kₘ evaluated at the moving joints' values
+        (:attr:`mimic_map`). Everyday code wants :meth:`fk` and :meth:`jacobian` instead.
+        """
+        return self._model
+
+    @property
+    def mimic_map(self) -> tuple[FloatArray, FloatArray] | None:
+        """The affine map from the n joint variables to the m moving joints, or None.
+
+        Returns:
+            ``(A, b)``, ``(m, n)`` and ``(m,)`` read-only, with θ_moving = A θ + b, when mimic
+            joints follow other joints; None when the moving joints are the variables themselves.
+        """
+        if self._mimic_matrix is None or self._mimic_offset is None:
+            return None
+        return self._mimic_matrix, self._mimic_offset
+
+    def frame_placement(self, link: str | None = None) -> tuple[int, FloatArray]:
+        """Where a frame sits on the chain, in the terms of :attr:`poe_model`.
+
+        Args:
+            link: Name of the frame (default: the tip); see :attr:`link_names`.
+
+        Returns:
+            ``(k, T_k_link)``: the number k of moving joints before the frame and its constant
+            ``(4, 4)`` pose (read-only) in the running frame R_k = G₁ Z(θ₁)K₁ ⋯ Z(θₖ)Kₖ of the
+            product of exponentials, so that ``T_base_link(θ) = R_k(θ) T_k_link``.
+
+        Raises:
+            UnknownNameError: ``link`` is not a frame of the chain.
+        """
+        k, local = self._link(link)
+        return k, _IDENTITY if local is None else local
+
     def link_parent_joint(self, link: str) -> int:
         """Number of moving joints between the base and ``link`` (0 for links fixed to the base).
 

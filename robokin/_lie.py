@@ -12,7 +12,7 @@ vanishing antisymmetric part R − Rᵀ.
 
 from __future__ import annotations
 
-import math
+from typing import Any
 
 import numpy as np
 
@@ -221,7 +221,13 @@ def se3_exp(twist: ArrayLike) -> FloatArray:
 
 
 def _log_rotation(r: FloatArray) -> FloatArray:
-    """Rotation vectors ωθ, θ ∈ [0, π], of rotation matrices (no validation)."""
+    """Rotation vectors ωθ, θ ∈ [0, π], of ``(..., 3, 3)`` rotation matrices (no validation).
+
+    The vectorised form of :func:`robokin._kernels._so3.log_rotation` (same branches and
+    thresholds, checked against it in ``tests/test_lie.py``): the public :func:`so3_log` and
+    :func:`se3_log` take any batch shape and must work without loading the compiler, which the
+    maths layer never imports (building a chain and ``import robokin`` stay free of numba).
+    """
     anti = 0.5 * np.stack(
         (r[..., 2, 1] - r[..., 1, 2], r[..., 0, 2] - r[..., 2, 0], r[..., 1, 0] - r[..., 0, 1]), axis=-1
     )  # = sin θ · ω
@@ -353,37 +359,21 @@ def _inverse(t: FloatArray) -> FloatArray:
 
 
 def _log_rotation_single(r: FloatArray) -> tuple[float, float, float]:
-    """Scalar-code version of :func:`_log_rotation` for one ``(3, 3)`` matrix (hot IK loops).
+    """Rotation vector of one ``(3, 3)`` rotation (no validation), by the compiled kernel.
 
-    Same branches as the batched version: series near θ = 0, the symmetric part near θ = π.
+    :func:`robokin._kernels._so3.log_rotation` is the one scalar implementation (the solvers'
+    kernels call it in their loops); this is its Python entry point for single rotations.
     """
-    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = r.tolist()
-    ax, ay, az = 0.5 * (r21 - r12), 0.5 * (r02 - r20), 0.5 * (r10 - r01)
-    sin_t = math.sqrt(ax * ax + ay * ay + az * az)
-    cos_t = 0.5 * (r00 + r11 + r22 - 1.0)
-    theta = math.atan2(sin_t, cos_t)
-    if theta > math.pi - _NEAR_PI_BAND:
-        inv = 1.0 / (1.0 - cos_t)
-        diag = ((r00 - cos_t) * inv, (r11 - cos_t) * inv, (r22 - cos_t) * inv)
-        col = max(range(3), key=diag.__getitem__)
-        sym = (
-            (diag[0], 0.5 * (r01 + r10) * inv, 0.5 * (r02 + r20) * inv),
-            (0.5 * (r01 + r10) * inv, diag[1], 0.5 * (r12 + r21) * inv),
-            (0.5 * (r02 + r20) * inv, 0.5 * (r12 + r21) * inv, diag[2]),
-        )
-        root = math.sqrt(max(diag[col], 1e-300))
-        wx, wy, wz = sym[0][col] / root, sym[1][col] / root, sym[2][col] / root
-        norm = math.sqrt(wx * wx + wy * wy + wz * wz)
-        scale = theta / norm
-        if wx * ax + wy * ay + wz * az < 0.0:
-            scale = -scale
-        return wx * scale, wy * scale, wz * scale
-    if theta < _SMALL_ANGLE:
-        t2 = theta * theta
-        scale = 1.0 + t2 / 6.0 + 7.0 * t2 * t2 / 360.0
-    else:
-        scale = theta / sin_t
-    return ax * scale, ay * scale, az * scale
+    global _LOG_KERNEL
+    if _LOG_KERNEL is None:
+        from ._kernels._so3 import log_rotation  # numba is loaded on first use only
+
+        _LOG_KERNEL = log_rotation
+    wx, wy, wz = _LOG_KERNEL(np.ascontiguousarray(r, dtype=np.float64))
+    return wx, wy, wz
+
+
+_LOG_KERNEL: Any = None
 
 
 # ---------------------------------------------------------------------------- conversions

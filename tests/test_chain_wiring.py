@@ -100,3 +100,35 @@ def test_collision_keywords_reach_the_checker() -> None:
     path = solve_path(chain, np.stack([target, chain.fk(free[1])]), q, collision=checker)
     assert path.collision is not None
     assert path.collision.waypoint_in_collision.shape == (2,)
+
+
+def test_the_solvers_accessors_rebuild_every_frame() -> None:
+    """poe_model, mimic_map and frame_placement are what the IK kernels read: T = R_k(A q + b) L."""
+    from pathlib import Path
+
+    from robokin._kernels._poe import running_frames
+
+    fixtures = Path(__file__).parent / "fixtures"
+    mimicking = robokin.Chain.from_urdf(fixtures / "collision" / "mimic_arm.urdf")
+    gripper = robokin.Chain.from_urdf(fixtures / "gripper_arm.urdf", tip="left_finger")
+    plain = robokin.robots.load("ur5")
+    assert plain.mimic_map is None
+    assert mimicking.mimic_map is not None
+    assert mimicking.mimic_map[0].shape == (3, 2)
+    rng = np.random.default_rng(4)
+    for chain in (mimicking, gripper, plain):
+        model = chain.poe_model
+        m = model.steps.shape[0]
+        for q in rng.uniform(-1.0, 1.0, (5, chain.dof)):
+            mapped = chain.mimic_map
+            moving = q if mapped is None else mapped[0] @ q + mapped[1]
+            running = np.empty((m + 1, 4, 4))
+            running_frames(model.first_frame, model.steps, model.revolute, model.pitch, moving, running)
+            for link in chain.link_names:
+                k, local = chain.frame_placement(link)
+                np.testing.assert_allclose(running[k] @ local, chain.fk(q, link), atol=1e-12)
+        k, local = chain.frame_placement()
+        assert (k, local.tolist()) == (chain.frame_placement(chain.tip_link)[0], np.eye(4).tolist())
+        assert not local.flags.writeable
+        with pytest.raises(robokin.UnknownNameError):
+            chain.frame_placement("no_such_link")

@@ -227,3 +227,44 @@ def test_prismatic_and_revolute_mixture_stays_in_its_limits() -> None:
     assert np.all(result.q >= chain.lower)
     assert np.all(result.q <= chain.upper)
     assert result.success.mean() > 0.9
+
+
+_SIGNATURES = """
+import json, sys
+import numpy as np
+from tests.test_ik_lm_kernel import problems, ur5, wam
+from robokin.ik import RobustSolver
+from robokin._kernels import _linalg, _lm, _so3
+for chain, options in ((ur5(1.2), {}), (wam(), {"secondary": "rest"})):
+    targets, _, near = problems(chain, 3, 5)
+    for extra in ({}, {"timeout": 600.0}):
+        solver = RobustSolver.for_chain(chain, max_restarts=3, max_iterations=20, **options, **extra)
+        solver.solve(targets[0], near[0])
+        solver.solve(targets[1])
+        solver.solve_batch(targets, near)
+out = {}
+for module in (_lm, _linalg, _so3):
+    for name, value in vars(module).items():
+        if getattr(value, "signatures", None):
+            out[module.__name__ + "." + name] = [str(s) for s in value.signatures]
+json.dump(out, sys.stdout)
+"""
+
+
+def test_each_kernel_function_is_compiled_once() -> None:
+    """The compile cost guard: no second specialisation of a kernel function in ordinary use.
+
+    numba compiles a function once per distinct argument types, and a literal bool or int
+    argument is a type of its own, as is a read-only array or a non-contiguous view; each
+    duplicate would add its whole compile time (seconds) to the first solve on an empty cache.
+    """
+    done = subprocess.run(
+        [sys.executable, "-c", _SIGNATURES], cwd=ROOT, capture_output=True, text=True, check=True
+    )
+    compiled: dict[str, list[str]] = json.loads(done.stdout)
+    assert "robokin._kernels._lm._run" in compiled
+    assert "robokin._kernels._linalg.pseudo_inverse" in compiled
+    # _copy also copies read-only rows of the problem's arrays (the range centres).
+    allowed = {"robokin._kernels._lm._copy": 2}
+    twice = {name: sigs for name, sigs in compiled.items() if len(sigs) > allowed.get(name, 1)}
+    assert not twice

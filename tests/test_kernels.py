@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from robokin import Chain, adjoint, se3_exp, transform_inverse
+from robokin import Chain, adjoint, se3_exp, so3_log, transform_inverse
 from robokin._kinematics import PoEModel, kernels
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -244,6 +244,15 @@ for seed in range(3):
         chain.link_frames(q[1]).tolist(),
         chain.joint_frames(q).tolist(),
     ]
+from robokin._kernels._linalg import pseudo_inverse
+from robokin._kernels._so3 import log_rotation
+from robokin import so3_exp
+rng = np.random.default_rng(5)
+m = rng.normal(size=(6, 7))
+pinv = np.empty((7, 6))
+pseudo_inverse(m, 1e-15, pinv)
+out["linalg"] = [pinv.tolist()]
+out["so3"] = [[log_rotation(so3_exp(v)) for v in (rng.normal(size=3), [3.1, 0.2, 0.1], [1e-5, 0, 0])]]
 out["jit"] = __import__("numba").config.DISABLE_JIT
 print(json.dumps(out))
 """
@@ -325,3 +334,100 @@ def test_kernels_compile_without_a_writable_cache_and_say_so() -> None:
         [sys.executable, "-c", _NO_CACHE_PROBE], capture_output=True, text=True, timeout=600
     )
     assert done.returncode == 0, done.stderr
+
+
+# ----------------------------------------------------------------------------- linear algebra
+# robokin._kernels._linalg replaces numba's np.linalg.pinv / lstsq in the IK kernels: the same
+# pseudo-inverse, with numpy's rank rule, without their compile cost.
+
+
+def _matrices(rng: np.random.Generator, kind: str) -> np.ndarray:
+    r, c = int(rng.integers(1, 7)), int(rng.integers(1, 10))
+    m = rng.normal(size=(r, c))
+    if kind == "rank-deficient":
+        k = int(rng.integers(0, min(r, c)))
+        m = rng.normal(size=(r, k)) @ rng.normal(size=(k, c))
+    elif kind == "zero-column":  # a joint that does not move the task
+        m[:, int(rng.integers(c))] = 0.0
+    elif kind == "near-singular":
+        u, s, vt = np.linalg.svd(m, full_matrices=False)
+        s[-1] = s[0] * 1e-6
+        m = (u * s) @ vt
+    return m
+
+
+@pytest.mark.parametrize("kind", ["random", "rank-deficient", "zero-column", "near-singular"])
+def test_pseudo_inverse_equals_numpys(kind: str) -> None:
+    from robokin._kernels._linalg import EPS, PINV_RCOND, pseudo_inverse
+
+    rng = np.random.default_rng(11)
+    for _ in range(200):
+        m = _matrices(rng, kind)
+        ref = np.linalg.pinv(m, rcond=PINV_RCOND)
+        out = np.full(m.T.shape, np.nan)
+        pseudo_inverse(m, PINV_RCOND, out)
+        scale = max(np.abs(ref).max(), 1.0)
+        singular = np.linalg.svd(m, compute_uv=False)
+        kept = singular[singular > PINV_RCOND * singular.max()] if singular.max() > 0 else [1.0]
+        # Both are backward stable: they agree to ~ε · condition number of the kept part.
+        bound = max(1e-10, 100 * EPS * float(max(kept) / min(kept)))
+        assert np.abs(out - ref).max() <= bound * scale, (kind, m.shape)
+    # Numpy's rank rule: a singular value at or below rcond · σ_max counts as zero.
+    u, _, vt = np.linalg.svd(rng.normal(size=(6, 6)))
+    m = (u * [1.0, 0.5, 0.2, 1e-3, 1e-12, 0.0]) @ vt
+    for rcond, largest in ((1e-15, 1e12), (1e-9, 1e3), (1e-2, 5.0)):
+        out = np.empty((6, 6))
+        pseudo_inverse(m, rcond, out)
+        assert np.linalg.norm(out, 2) == pytest.approx(largest, rel=1e-3)  # 1/σ of the smallest kept
+        if largest < 1e6:  # well conditioned once the cut-off has dropped the rest
+            np.testing.assert_allclose(out, np.linalg.pinv(m, rcond=rcond), atol=1e-10 * largest)
+
+
+def test_spd_solve_and_its_least_squares_fallback() -> None:
+    from robokin._kernels._linalg import solve_spd
+
+    rng = np.random.default_rng(12)
+    for _ in range(100):
+        s = int(rng.integers(1, 8))
+        g = rng.normal(size=(s, s + 2))
+        b = rng.normal(size=s)
+        cases = [
+            g @ g.T + 1e-8 * np.eye(s),  # positive definite: Cholesky
+            np.diag(rng.choice([-1.0, 1.0], s) * rng.uniform(0.5, 2.0, s)),  # indefinite
+        ]
+        singular = g @ g.T
+        singular[:, -1] = singular[-1, :] = 0.0  # exactly singular: a zero row and column
+        cases.append(singular)
+        for a in cases:
+            x = np.full(s, np.nan)
+            solve_spd(a, b, s, x, np.empty((s, s)), np.empty(s))
+            ref = np.linalg.lstsq(a, b, rcond=-1)[0]
+            np.testing.assert_allclose(x, ref, rtol=0, atol=1e-10 * max(1.0, np.abs(ref).max()))
+
+
+# ----------------------------------------------------------------------------- pose errors
+
+
+def test_pose_errors_equal_their_definition_for_every_batch_shape() -> None:
+    from robokin.ik import pose_errors
+
+    rng = np.random.default_rng(13)
+    poses = se3_exp(rng.normal(size=(2, 3, 6)) * 2.0)
+    targets = se3_exp(rng.normal(size=(2, 3, 6)) * 2.0)
+    # Half turns and tiny angles: the angle comes from atan2, never from acos or a division.
+    targets[0, 0] = poses[0, 0] @ se3_exp(np.array([np.pi, 0, 0, 0.1, 0, 0]))
+    targets[0, 1] = poses[0, 1] @ se3_exp(np.array([0, 1e-9, 0, 0, 0, 0]))
+    before = poses.copy()
+    position, angle = pose_errors(poses, targets)
+    np.testing.assert_array_equal(poses, before)  # inputs untouched
+    assert position.shape == angle.shape == (2, 3)
+    relative = np.einsum("...ji,...jk->...ik", poses[..., :3, :3], targets[..., :3, :3])
+    np.testing.assert_allclose(angle, np.linalg.norm(so3_log(relative), axis=-1), rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(position, np.linalg.norm(targets[..., :3, 3] - poses[..., :3, 3], axis=-1))
+    assert angle[0, 0] == pytest.approx(np.pi, abs=1e-12)
+    assert angle[0, 1] == pytest.approx(1e-9, rel=1e-6)
+    one = pose_errors(poses[1, 2], targets[1, 2])
+    assert one == (position[1, 2], angle[1, 2])
+    broadcast = pose_errors(poses, targets[1, 2])  # one target against a stack of poses
+    assert broadcast[0].shape == (2, 3)
+    assert broadcast[1][1, 2] == angle[1, 2]

@@ -32,9 +32,10 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from .._lie import _NEAR_PI_BAND, _SMALL_ANGLE
 from ._jit import jit
+from ._linalg import PINV_RCOND, cholesky, orthogonalise, pseudo_inverse, solve_spd
 from ._poe import tip_and_space_jacobian, tip_pose
+from ._so3 import pose_error, pose_gap, rotation_error
 
 Floats = NDArray[np.float64]
 Bools = NDArray[np.bool_]
@@ -47,6 +48,7 @@ __all__ = [
     "J_ROWS",
     "P_SIZE",
     "S_SIZE",
+    "admit",
     "finish",
     "run_starts",
     "solve_batch",
@@ -162,80 +164,14 @@ def _tool(raw: Floats, tool: Floats, T: Floats) -> None:
 
 
 @jit
-def _log_rotation(m: Floats) -> tuple[float, float, float]:
-    """Rotation vector of a (3, 3) rotation (the series near 0, the symmetric part near π)."""
-    ax = 0.5 * (m[2, 1] - m[1, 2])
-    ay = 0.5 * (m[0, 2] - m[2, 0])
-    az = 0.5 * (m[1, 0] - m[0, 1])
-    sin_t = math.sqrt(ax * ax + ay * ay + az * az)
-    cos_t = 0.5 * (m[0, 0] + m[1, 1] + m[2, 2] - 1.0)
-    theta = math.atan2(sin_t, cos_t)
-    if theta > math.pi - _NEAR_PI_BAND:
-        inv = 1.0 / (1.0 - cos_t)
-        col = 0
-        best = (m[0, 0] - cos_t) * inv
-        for i in range(1, 3):
-            d = (m[i, i] - cos_t) * inv
-            if d > best:
-                best = d
-                col = i
-        w = np.empty(3)
-        for i in range(3):
-            w[i] = (m[i, i] - cos_t) * inv if i == col else 0.5 * (m[i, col] + m[col, i]) * inv
-        root = math.sqrt(max(best, 1e-300))
-        wx, wy, wz = w[0] / root, w[1] / root, w[2] / root
-        scale = theta / math.sqrt(wx * wx + wy * wy + wz * wz)
-        if wx * ax + wy * ay + wz * az < 0.0:
-            scale = -scale
-        return wx * scale, wy * scale, wz * scale
-    if theta < _SMALL_ANGLE:
-        t2 = theta * theta
-        scale = 1.0 + t2 / 6.0 + 7.0 * t2 * t2 / 360.0
-    else:
-        scale = theta / sin_t
-    return ax * scale, ay * scale, az * scale
-
-
-@jit
-def _gap(T: Floats, target: Floats) -> tuple[float, float, float, float, float, float, float]:
-    """The parts of the pose error: cos θ and sin θ · ω of R_d Rᵀ, and the gap p_d − p [m]."""
-    cos_t = 0.5 * (
-        T[0, 0] * target[0, 0] + T[0, 1] * target[0, 1] + T[0, 2] * target[0, 2]
-        + T[1, 0] * target[1, 0] + T[1, 1] * target[1, 1] + T[1, 2] * target[1, 2]
-        + T[2, 0] * target[2, 0] + T[2, 1] * target[2, 1] + T[2, 2] * target[2, 2] - 1.0
-    )  # fmt: skip
-    ax = (target[2, 0] * T[1, 0] + target[2, 1] * T[1, 1] + target[2, 2] * T[1, 2]) - (
-        target[1, 0] * T[2, 0] + target[1, 1] * T[2, 1] + target[1, 2] * T[2, 2]
-    )
-    ay = (target[0, 0] * T[2, 0] + target[0, 1] * T[2, 1] + target[0, 2] * T[2, 2]) - (
-        target[2, 0] * T[0, 0] + target[2, 1] * T[0, 1] + target[2, 2] * T[0, 2]
-    )
-    az = (target[1, 0] * T[0, 0] + target[1, 1] * T[0, 1] + target[1, 2] * T[0, 2]) - (
-        target[0, 0] * T[1, 0] + target[0, 1] * T[1, 1] + target[0, 2] * T[1, 2]
-    )
-    return cos_t, ax, ay, az, target[0, 3] - T[0, 3], target[1, 3] - T[1, 3], target[2, 3] - T[2, 3]
-
-
-@jit
 def _task_error(T: Floats, target: Floats, params: Floats, e: Floats) -> tuple[int, float, float]:
     """Masked task error e = (ω, v/L) into ``e`` and the constrained error norms.
 
     Returns:
         ``(rows, orientation error [rad], position error [m])``.
     """
-    cos_t, ax, ay, az, vx, vy, vz = _gap(T, target)
-    sin_t = 0.5 * math.sqrt(ax * ax + ay * ay + az * az)
-    if sin_t < params[P_TINY_SIN] and cos_t < 0.0:
-        m = np.empty((3, 3))
-        for r in range(3):
-            for c in range(3):
-                m[r, c] = target[r, 0] * T[c, 0] + target[r, 1] * T[c, 1] + target[r, 2] * T[c, 2]
-        wx, wy, wz = _log_rotation(m)
-    else:
-        # ω θ = (θ / sin θ) · (sin θ · ω); θ / sin θ → 1 + θ²/6 at small angles.
-        theta = math.atan2(sin_t, cos_t)
-        scale = 0.5 + theta * theta / 12.0 if theta < params[P_SMALL_ANGLE] else 0.5 * theta / sin_t
-        wx, wy, wz = scale * ax, scale * ay, scale * az
+    cos_t, ax, ay, az, vx, vy, vz = pose_gap(T, target)
+    wx, wy, wz = rotation_error(T, target, cos_t, ax, ay, az, params[P_SMALL_ANGLE], params[P_TINY_SIN])
     s = params[P_INV_LENGTH]
     full = (wx, wy, wz, vx * s, vy * s, vz * s)
     raw = (wx, wy, wz, vx, vy, vz)
@@ -280,44 +216,6 @@ def _task_jacobian(T: Floats, Js: Floats, params: Floats, jt: Floats) -> None:
 
 
 @jit
-def _solve_spd(a: Floats, b: Floats, size: int, x: Floats, low: Floats, y: Floats) -> None:
-    """Solve the symmetric positive-definite ``a[:size, :size] x = b[:size]`` (Cholesky; lstsq if not SPD).
-
-    ``low`` (≥ size × size) and ``y`` (≥ size) are scratch space.
-    """
-    ok = True
-    for c in range(size):
-        d = a[c, c]
-        for p in range(c):
-            d -= low[c, p] * low[c, p]
-        if not d > 0.0:
-            ok = False
-            break
-        root = math.sqrt(d)
-        low[c, c] = root
-        for r in range(c + 1, size):
-            v = a[r, c]
-            for p in range(c):
-                v -= low[r, p] * low[c, p]
-            low[r, c] = v / root
-    if ok:
-        for r in range(size):
-            v = b[r]
-            for p in range(r):
-                v -= low[r, p] * y[p]
-            y[r] = v / low[r, r]
-        for r in range(size - 1, -1, -1):
-            v = y[r]
-            for p in range(r + 1, size):
-                v -= low[p, r] * x[p]
-            x[r] = v / low[r, r]
-        return
-    sol = np.linalg.lstsq(np.ascontiguousarray(a[:size, :size]), np.ascontiguousarray(b[:size]), -1.0)[0]
-    for r in range(size):
-        x[r] = sol[r]
-
-
-@jit
 def _damped_step(
     jt: Floats,
     rows: int,
@@ -349,7 +247,7 @@ def _damped_step(
             for r in range(rows):
                 acc += jt[r, ci] * e[r]
             b[i] = acc
-        _solve_spd(a, b, count, out, low, y)
+        solve_spd(a, b, count, out, low, y)
         return
     for i in range(rows):
         for j in range(i, rows):
@@ -359,31 +257,12 @@ def _damped_step(
             a[i, j] = acc
             a[j, i] = acc
         a[i, i] += lam
-    _solve_spd(a, e, rows, b, low, y)
+    solve_spd(a, e, rows, b, low, y)
     for p in range(count):
         acc = 0.0
         for r in range(rows):
             acc += jt[r, cols[p]] * b[r]
         out[p] = acc
-
-
-@jit
-def _positive_definite(g: Floats, size: int, shift: float, low: Floats) -> bool:
-    """Whether ``g[:size, :size] − shift · I`` is positive definite (a Cholesky attempt)."""
-    for c in range(size):
-        d = g[c, c] - shift
-        for p in range(c):
-            d -= low[c, p] * low[c, p]
-        if not d > 0.0:
-            return False
-        root = math.sqrt(d)
-        low[c, c] = root
-        for r in range(c + 1, size):
-            v = g[r, c]
-            for p in range(c):
-                v -= low[r, p] * low[c, p]
-            low[r, c] = v / root
-    return True
 
 
 @jit
@@ -415,48 +294,31 @@ def _singular(jt: Floats, rows: int, ratio: float, lin: Scratch) -> bool:
     if not trace > 0.0:
         return True
     r2 = ratio * ratio
-    if _positive_definite(g, size, r2 * trace, low):
+    if cholesky(g, size, r2 * trace, low):
         return False
-    if not _positive_definite(g, size, r2 * trace / size, low):
+    if not cholesky(g, size, r2 * trace / size, low):
         return True
     return _singular_values_ratio(jt, rows) <= ratio
 
 
 @jit
 def _singular_values_ratio(jt: Floats, rows: int) -> float:
-    """σ_min / σ_max of ``jt[:rows]`` by one-sided (Hestenes) Jacobi rotations.
+    """σ_min / σ_max of ``jt[:rows]`` by one-sided Jacobi rotations (:func:`orthogonalise`).
 
-    Plane rotations orthogonalise the min(rows, n) columns of J (or of Jᵀ); the singular values
+    The min(rows, n) columns of J (or of Jᵀ) are rotated until orthogonal; the singular values
     are then their norms, accurate to relative precision even when tiny.
     """
     n = jt.shape[1]
-    b = np.ascontiguousarray(jt[:rows].T) if rows <= n else np.ascontiguousarray(jt[:rows])
-    length, cols = b.shape
-    for _ in range(60):
-        rotated = False
-        for p in range(cols - 1):
-            for q in range(p + 1, cols):
-                alpha = 0.0
-                beta = 0.0
-                gamma = 0.0
-                for i in range(length):
-                    alpha += b[i, p] * b[i, p]
-                    beta += b[i, q] * b[i, q]
-                    gamma += b[i, p] * b[i, q]
-                if gamma == 0.0 or abs(gamma) <= 1e-15 * math.sqrt(alpha * beta):
-                    continue
-                rotated = True
-                zeta = (beta - alpha) / (2.0 * gamma)
-                t = (1.0 if zeta >= 0.0 else -1.0) / (abs(zeta) + math.sqrt(1.0 + zeta * zeta))
-                c = 1.0 / math.sqrt(1.0 + t * t)
-                s = c * t
-                for i in range(length):
-                    bp = b[i, p]
-                    bq = b[i, q]
-                    b[i, p] = c * bp - s * bq
-                    b[i, q] = s * bp + c * bq
-        if not rotated:
-            break
+    wide = rows <= n
+    length, cols = (n, rows) if wide else (rows, n)
+    b = np.empty((length, cols))
+    for i in range(rows):
+        for j in range(n):
+            if wide:
+                b[j, i] = jt[i, j]
+            else:
+                b[i, j] = jt[i, j]
+    orthogonalise(b, np.empty((cols, cols)))
     largest = 0.0
     smallest = math.inf
     for p in range(cols):
@@ -499,8 +361,8 @@ def _wrap(x: float, low: float, high: float) -> float:
 
 
 @jit
-def _admit(joints: Floats, q: Floats) -> None:
-    """Wrap and clamp ``q`` into the limits, in place."""
+def admit(joints: Floats, q: Floats) -> None:
+    """Wrap and clamp ``q`` ``(n,)`` into the limits, in place (how a caller's seed is taken)."""
     for i in range(q.shape[0]):
         x = _wrap(q[i], joints[J_WRAP_LOW, i], joints[J_WRAP_HIGH, i])
         q[i] = min(max(x, joints[J_LOWER, i]), joints[J_UPPER, i])
@@ -509,6 +371,29 @@ def _admit(joints: Floats, q: Floats) -> None:
 @jit
 def _outside(joints: Floats, q: Floats, i: int) -> bool:
     return q[i] < joints[J_LOWER, i] or q[i] > joints[J_UPPER, i]
+
+
+@jit
+def _freeze(
+    joints: Floats, q: Floats, new: Floats, violated: Bools, frozen: Bools, fixed: Floats, free: Ints
+) -> int:
+    """Freeze the ``violated`` joints: ``fixed`` = their move onto the limit, ``free`` the others.
+
+    Returns:
+        The number of free joints (a function result, so that numba types the count as a
+        plain int: a counter started at the literal 0 and passed on directly makes it compile
+        its callees a second time for the literal).
+    """
+    count = 0
+    for i in range(q.shape[0]):
+        frozen[i] = frozen[i] or violated[i]
+        if frozen[i]:
+            fixed[i] = min(max(new[i], joints[J_LOWER, i]), joints[J_UPPER, i]) - q[i]
+        else:
+            fixed[i] = 0.0
+            free[count] = i
+            count += 1
+    return count
 
 
 @jit
@@ -556,15 +441,7 @@ def _advance(
     residual = np.empty(rows)
     max_step = params[P_MAX_STEP]
     for _ in range(n):
-        count = 0
-        for i in range(n):
-            frozen[i] = frozen[i] or violated[i]
-            if frozen[i]:
-                fixed[i] = min(max(new[i], joints[J_LOWER, i]), joints[J_UPPER, i]) - q[i]
-            else:
-                fixed[i] = 0.0
-                free[count] = i
-                count += 1
+        count = _freeze(joints, q, new, violated, frozen, fixed, free)
         if count == 0:
             for i in range(n):
                 new[i] = q[i] + fixed[i]
@@ -623,7 +500,9 @@ def _attempt(
     stall = 0
     energy = math.inf
     it = 0
-    cols = np.arange(n)
+    cols = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        cols[i] = i
     for it in range(max_iterations + 1):
         _pose_jacobian(frames, revolute, pitch, mimic, params, q, qi, raw, T, js_raw, js)
         rows, err_w, err_p = _task_error(T, target, params, e)
@@ -669,7 +548,8 @@ def _potential_step(
     for r in range(rows):
         for c in range(n):
             scaled[r, c] = jt[r, c] * d[c]
-    pinv = np.linalg.pinv(scaled)  # (n, rows)
+    pinv = np.empty((n, rows))
+    pseudo_inverse(scaled, PINV_RCOND, pinv)
     aim = w_inv * gradient
     moved = np.empty(rows)
     for r in range(rows):
@@ -717,15 +597,17 @@ def _refine(
     blocked_inv = np.empty(n)
     gradient = np.empty(n)
     null_move = np.empty(n)
-    current = q.copy()
-    best = q.copy()
+    current = np.empty(n)
+    best = np.empty(n)
+    _copy(q, current)
+    _copy(q, best)
     used = 0
     _pose_jacobian(frames, revolute, pitch, mimic, params, current, qi, raw, T, js_raw, js)
     for _ in range(int(params[P_MAX_ITERATIONS])):
         rows, err_w, err_p = _task_error(T, target, params, e)
         ok = err_w <= tol_w and err_p <= tol_p
         if ok:
-            best[:] = current
+            _copy(current, best)
         _task_jacobian(T, js, params, jt)
         for i in range(n):
             gradient[i] = weights[i] * min(max(joints[J_REST, i] - current[i], -far), far)
@@ -749,13 +631,13 @@ def _refine(
         _limit_step(step, n, max_step)
         for i in range(n):
             current[i] += step[i]
-        _admit(joints, current)
+        admit(joints, current)
         _pose_jacobian(frames, revolute, pitch, mimic, params, current, qi, raw, T, js_raw, js)
         used += 1
     _, err_w, err_p = _task_error(T, target, params, e)
     if err_w <= tol_w and err_p <= tol_p:
-        best[:] = current
-    q[:] = best
+        _copy(current, best)
+    _copy(best, q)
     return used
 
 
@@ -764,49 +646,38 @@ def _refine(
 
 @jit
 def _buffers(k: int, n: int) -> Buffers:
-    """Scratch arrays of one solve, views of one allocation.
+    """Scratch arrays of one solve.
 
     Kinematics, task error and Jacobian, steps, and the linear algebra's Gram matrix,
     right-hand side and factor.
     """
     size = max(6, n)
-    flat = np.empty(k + 32 + 6 * k + 12 * n + 6 + 3 * n + 2 * size * size + 2 * size)
-    o = 0
-    qi = flat[o : o + k]
-    o += k
-    raw = flat[o : o + 16].reshape(4, 4)
-    o += 16
-    tip = flat[o : o + 16].reshape(4, 4)
-    o += 16
-    js_raw = flat[o : o + 6 * k].reshape(6, k)
-    o += 6 * k
-    js = flat[o : o + 6 * n].reshape(6, n)
-    o += 6 * n
-    jt = flat[o : o + 6 * n].reshape(6, n)
-    o += 6 * n
-    e = flat[o : o + 6]
-    o += 6
-    step = flat[o : o + n]
-    o += n
-    new = flat[o : o + n]
-    o += n
-    work = flat[o : o + n]
-    o += n
-    gram = flat[o : o + size * size].reshape(size, size)
-    o += size * size
-    rhs = flat[o : o + size]
-    o += size
-    low = flat[o : o + size * size].reshape(size, size)
-    o += size * size
-    y = flat[o : o + size]
-    return (qi, raw, tip, js_raw, js, jt, e, step, new, work, (gram, rhs, low, y))
+    lin = (np.empty((size, size)), np.empty(size), np.empty((size, size)), np.empty(size))
+    return (
+        np.empty(k), np.empty((4, 4)), np.empty((4, 4)), np.empty((6, k)), np.empty((6, n)),
+        np.empty((6, n)), np.empty(6), np.empty(n), np.empty(n), np.empty(n), lin,
+    )  # fmt: skip
 
 
 @jit
-def _start(joints: Floats, params: Floats, target: Floats, row: Floats, shift: bool, q: Floats) -> None:
-    """``q`` = a start configuration: ``row``, its huge prismatic joints shifted toward the target."""
-    q[:] = row
-    if shift and params[P_HUGE] != 0.0:
+def _copy(source: Floats, out: Floats) -> None:
+    """``out[:] = source`` for ``(n,)`` arrays.
+
+    A loop, because numba's slice assignment brings its shape-mismatch error path (string
+    formatting) into the compile, seconds of it on an empty cache.
+    """
+    for i in range(out.shape[0]):
+        out[i] = source[i]
+
+
+@jit
+def _start(joints: Floats, params: Floats, target: Floats, row: Floats, shift: float, q: Floats) -> None:
+    """``q`` = a start configuration: ``row``, its huge prismatic joints shifted toward the target.
+
+    ``shift``: 1.0 to shift them (a random start), 0.0 to keep the row as it is.
+    """
+    _copy(row, q)
+    if shift != 0.0 and params[P_HUGE] != 0.0:
         for i in range(q.shape[0]):
             if joints[J_HUGE, i] != 0.0:
                 need = 0.0
@@ -825,22 +696,25 @@ def _run(
     params: Floats,
     target: Floats,
     starts: Floats,
-    shift: bool,
-    restarting: bool,
+    shift: float,
+    restarting: float,
     state: Floats,
     best_q: Floats,
     buffers: Buffers,
 ) -> None:
     """Attempts from the rows of ``starts`` until one converges (then refined) or the budget is spent.
 
-    ``restarting``: each attempt counts as a restart (and needs one left in the budget).
+    ``shift`` (1.0 / 0.0): shift the huge prismatic joints of each start toward the target.
+    ``restarting`` (1.0 / 0.0): each attempt counts as a restart (and needs one left in the budget).
+    The flags are floats because numba compiles a callee once per *literal* bool or int argument
+    (a call with ``True`` and one with ``False`` would be two compilations of the whole search).
     ``state`` and ``best_q`` carry the search over calls (best E, iterations, restarts, outcome).
     """
     n = best_q.shape[0]
     q = np.empty(n)
     max_restarts = params[P_MAX_RESTARTS]
     for s in range(starts.shape[0]):
-        if restarting:
+        if restarting != 0.0:
             if state[S_RESTARTS] >= max_restarts:
                 state[S_DONE] = 1.0
                 return
@@ -853,13 +727,13 @@ def _run(
                 state[S_ITERATIONS] += _refine(
                     frames, revolute, pitch, mimic, joints, params, target, q, buffers
                 )
-            best_q[:] = q
+            _copy(q, best_q)
             state[S_CONVERGED] = 1.0
             state[S_DONE] = 1.0
             return
         if energy < state[S_BEST_ENERGY]:
             state[S_BEST_ENERGY] = energy
-            best_q[:] = q
+            _copy(q, best_q)
     if state[S_RESTARTS] >= max_restarts:
         state[S_DONE] = 1.0
 
@@ -893,9 +767,7 @@ def _finish(
                     best = candidate
             q[i] = best
     _pose_jacobian(frames, revolute, pitch, mimic, params, q, qi, raw, T, js_raw, js)
-    cos_t, ax, ay, az, dx, dy, dz = _gap(T, target)
-    state[S_POSITION_ERROR] = math.sqrt(dx * dx + dy * dy + dz * dz)
-    state[S_ORIENTATION_ERROR] = math.atan2(0.5 * math.sqrt(ax * ax + ay * ay + az * az), cos_t)
+    state[S_POSITION_ERROR], state[S_ORIENTATION_ERROR] = pose_error(T, target)
     rows, err_w, err_p = _task_error(T, target, params, e)
     reached = err_w <= params[P_TOL_W] and err_p <= params[P_TOL_P]
     within = True
@@ -929,47 +801,25 @@ def _solve_one(
     toward the target, and answers are relabelled nearest the range centres); otherwise the seed
     is the caller's, wrapped and clamped into the limits, and answers are relabelled nearest it.
     """
-    state[:] = 0.0
+    for i in range(S_SIZE):
+        state[i] = 0.0
     state[S_BEST_ENERGY] = math.inf
     if random:
-        reference[:] = joints[J_CENTRE]
+        _copy(joints[J_CENTRE], reference)
         first = seed
     else:
-        reference[:] = seed
-        _admit(joints, reference)
+        _copy(seed, reference)
+        admit(joints, reference)
         first = reference
-    _start(joints, params, target, first, random, q_out)
-    _run(
-        frames,
-        revolute,
-        pitch,
-        mimic,
-        joints,
-        params,
-        target,
-        first.reshape(1, -1),
-        random,
-        False,
-        state,
-        q_out,
-        buffers,
-    )
+    shift = 1.0 if random else 0.0
+    _start(joints, params, target, first, shift, q_out)
+    starts = np.empty((1, first.shape[0]))
+    _copy(first, starts[0])
+    _run(frames, revolute, pitch, mimic, joints, params, target, starts, shift, 0.0, state, q_out, buffers)
     if state[S_DONE] == 0.0:
         _run(
-            frames,
-            revolute,
-            pitch,
-            mimic,
-            joints,
-            params,
-            target,
-            restarts,
-            True,
-            True,
-            state,
-            q_out,
-            buffers,
-        )
+            frames, revolute, pitch, mimic, joints, params, target, restarts, 1.0, 1.0, state, q_out, buffers
+        )  # fmt: skip
     _finish(frames, revolute, pitch, mimic, joints, params, target, reference, state, q_out, buffers)
 
 
@@ -1031,21 +881,8 @@ def run_starts(
 ) -> None:
     """The attempts of :func:`solve_batch` for one target, a few starts at a time (time budgets)."""
     buffers = _buffers(revolute.shape[0], best_q.shape[0])
-    _run(
-        frames,
-        revolute,
-        pitch,
-        mimic,
-        joints,
-        params,
-        target,
-        starts,
-        shift,
-        restarting,
-        state,
-        best_q,
-        buffers,
-    )
+    flags = (1.0 if shift else 0.0, 1.0 if restarting else 0.0)
+    _run(frames, revolute, pitch, mimic, joints, params, target, starts, *flags, state, best_q, buffers)
 
 
 @jit

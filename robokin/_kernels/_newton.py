@@ -2,8 +2,10 @@
 
 Body form (MR p. 228): [Vb] = log(T_sb⁻¹(θⁱ) T_sd); stop if ‖ωb‖ ≤ εω and ‖vb‖ ≤ εv, else
 θⁱ⁺¹ = θⁱ + Jb†(θⁱ) Vb. Space form (MR p. 229): Vs = Ad_{T_sb(θⁱ)} Vb with the space Jacobian Js.
-J† is the Moore–Penrose pseudoinverse; twists are ordered (ω, v). No damping, no step limit, no
-wrapping, no limits: exactly the book's algorithm (see :mod:`robokin.ik._newton`).
+J† is the Moore–Penrose pseudoinverse (:func:`robokin._kernels._linalg.pseudo_inverse`, with
+numpy's rank rule: singular values ≤ 10⁻¹⁵ σ_max count as zero); twists are ordered (ω, v). No
+damping, no step limit, no wrapping, no limits: exactly the book's algorithm (see
+:mod:`robokin.ik._newton`).
 
 The chain is passed as the tip model of :class:`robokin.ik._problem.TipModel` (the leading
 arguments of :mod:`robokin._kernels._lm`); ``params`` only needs its ``P_MIMIC`` entry.
@@ -18,8 +20,10 @@ from numpy.typing import NDArray
 
 from .._lie import _SMALL_ANGLE_CUBIC
 from ._jit import jit
-from ._lm import _log_rotation, _pose_jacobian
+from ._linalg import PINV_RCOND, pseudo_inverse
+from ._lm import _pose_jacobian
 from ._poe import space_to_body
+from ._so3 import log_rotation
 
 Floats = NDArray[np.float64]
 Bools = NDArray[np.bool_]
@@ -41,7 +45,7 @@ def _error_twist(T: Floats, target: Floats, body: bool, out: Floats) -> None:
             + T[1, r] * (target[1, 3] - T[1, 3])
             + T[2, r] * (target[2, 3] - T[2, 3])
         )
-    wx, wy, wz = _log_rotation(e)
+    wx, wy, wz = log_rotation(e)
     theta = math.sqrt(wx * wx + wy * wy + wz * wz)
     # G⁻¹ = I − ½[φ] + D[φ]², D = (1 − (θ/2)cot(θ/2))/θ² → 1/12 + θ²/720 + θ⁴/30240 near 0.
     if theta < _SMALL_ANGLE_CUBIC:
@@ -123,7 +127,10 @@ def newton_raphson(
     raw = np.empty((4, 4))
     js_raw = np.empty((6, k))
     jac = np.empty((6, n))
-    q = q0.copy()
+    pinv = np.empty((n, 6))
+    q = np.empty(n)
+    for c in range(n):
+        q[c] = q0[c]
     i = 0
     while True:
         row = i if record else 0
@@ -131,7 +138,8 @@ def newton_raphson(
         _pose_jacobian(frames, revolute, pitch, mimic, params, q, qi, raw, T, js_raw, jac)
         twist = twists[row]
         _error_twist(T, target, body, twist)
-        qs[row] = q
+        for c in range(n):
+            qs[row, c] = q[c]
         w_norm = math.sqrt(twist[0] * twist[0] + twist[1] * twist[1] + twist[2] * twist[2])
         v_norm = math.sqrt(twist[3] * twist[3] + twist[4] * twist[4] + twist[5] * twist[5])
         converged = w_norm <= eps_omega and v_norm <= eps_v
@@ -139,7 +147,10 @@ def newton_raphson(
             return i, converged
         if body:
             space_to_body(T, jac)
-        step = np.linalg.pinv(jac) @ np.ascontiguousarray(twist)
+        pseudo_inverse(jac, PINV_RCOND, pinv)
         for c in range(n):
-            q[c] = q[c] + step[c]
+            acc = 0.0
+            for r in range(6):
+                acc += pinv[c, r] * twist[r]
+            q[c] = q[c] + acc
         i += 1

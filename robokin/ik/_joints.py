@@ -6,11 +6,11 @@ One home for what every solver does with joint values:
   (``Chain.periodic``); only these are ever wrapped or compared modulo 2π;
 * :func:`wrap_difference`, :func:`joint_difference`, :func:`same_solution` — differences and the
   "same solution" test modulo 2π;
-* :func:`wrap_principal` — periodic values into (−π, π];
-* :func:`nearest_equivalent` — the in-range 2π-equivalent of a value nearest a reference;
 * :class:`JointSpace` — everything above prepared once per chain and limits policy, plus the
-  wrap windows, the active-set limit test and the sampling box of random restarts (including
-  prismatic joints whose range dwarfs the arm, sampled around where the target needs them).
+  wrap windows and the sampling box of random restarts (including prismatic joints whose range
+  dwarfs the arm, sampled around where the target needs them). Its arrays are what the compiled
+  kernel of the robust solver (:mod:`robokin._kernels._lm`) wraps, clamps and relabels with;
+  the methods here serve the Python side (seeds, restart draws, comparisons).
 
 Joint vectors are ``(n,)`` or ``(..., n)`` in chain order, radians or metres.
 """
@@ -32,11 +32,9 @@ __all__ = [
     "JointSpace",
     "joint_difference",
     "length_scale_of",
-    "nearest_equivalent",
     "periodic_joints",
     "same_solution",
     "wrap_difference",
-    "wrap_principal",
 ]
 
 TWO_PI = 2.0 * math.pi
@@ -87,37 +85,6 @@ def same_solution(a: FloatArray, b: FloatArray, mask: Any, tolerance: float = SA
     return bool(close) if np.ndim(close) == 0 else close
 
 
-def wrap_principal(q: FloatArray, mask: Any) -> FloatArray:
-    """The ``mask``-ed (periodic) joint values moved by multiples of 2π into (−π, π]."""
-    out: FloatArray = np.where(mask, math.pi - np.mod(math.pi - q, TWO_PI), q)
-    return out
-
-
-def nearest_equivalent(
-    q: FloatArray, reference: FloatArray, mask: Any, lower: FloatArray, upper: FloatArray
-) -> FloatArray:
-    """Each periodic value of ``q`` replaced by its 2π-equivalent nearest ``reference`` within limits.
-
-    Args:
-        q: ``(..., n)`` joint values.
-        reference: ``(n,)`` or ``(..., n)`` preferred values.
-        mask: ``(n,)`` bool, True where the variable is periodic.
-        lower: ``(n,)`` lower limits (−inf where none).
-        upper: ``(n,)`` upper limits (+inf where none).
-
-    Returns:
-        A new array; values without an equivalent within the limits are kept as they are.
-    """
-    x = np.asarray(q, dtype=np.float64)
-    nearest = x + TWO_PI * np.round((reference - x) / TWO_PI)
-    candidates = np.stack((nearest, nearest - TWO_PI, nearest + TWO_PI))
-    valid = (candidates >= lower) & (candidates <= upper)
-    distance = np.where(valid, np.abs(candidates - reference), np.inf)
-    chosen = np.take_along_axis(candidates, np.argmin(distance, axis=0)[None], axis=0)[0]
-    out: FloatArray = np.where(mask & valid.any(axis=0), chosen, x)
-    return out
-
-
 def length_scale_of(chain: Chain) -> float:
     """A characteristic length of the chain [m]: the length of a path through its joint axes.
 
@@ -164,6 +131,16 @@ class JointSpace:
         sample_high: ``(n,)`` upper end of the restart sampling box.
         huge: Indices of the prismatic joints whose range dwarfs the arm (wider than
             ``HUGE_RANGE`` · L), sampled around the value the target needs.
+        aim: ``(len(huge), 3)`` least-squares map from a tip displacement [m] to the values of
+            the :attr:`huge` joints that produce it (the pseudo-inverse of their home axes).
+        home_tip: ``(3,)`` tip position at home [m]: a start of the huge joints is
+            ``aim · (p_target − home_tip)``.
+        wrap_low: ``(n,)`` lower end of each variable's 2π wrap window (−inf if not periodic).
+        wrap_high: ``(n,)`` upper end of each variable's wrap window (+inf if not periodic).
+        inner_low_array: ``(n,)`` lower end of the values that need neither wrapping nor clamping.
+        inner_high_array: ``(n,)`` upper end of those values.
+        multi_turn: Periodic variables whose admissible range spans more than one turn.
+        limited: Whether any limit is finite.
     """
 
     def __init__(self, chain: Chain, enforce_limits: bool = True, length_scale: float | None = None) -> None:
@@ -189,10 +166,6 @@ class JointSpace:
         # Values inside both the wrap window and the limits need neither wrapping nor clamping.
         self.inner_low_array = np.maximum(self.wrap_low, lower)
         self.inner_high_array = np.minimum(self.wrap_high, upper)
-        self.inner_low: list[float] = self.inner_low_array.tolist()
-        self.inner_high: list[float] = self.inner_high_array.tolist()
-        self.lower_list: list[float] = lower.tolist()
-        self.upper_list: list[float] = upper.tolist()
         # Periodic joints whose admissible range spans more than one turn have several valid
         # representatives; answers use the one nearest a reference (the seed, or the centre).
         span = self.inner_high_array - self.inner_low_array
@@ -221,10 +194,11 @@ class JointSpace:
         # least squares over their home axes (exact for base joints ahead of the arm).
         huge = ~revolute & ((s_hi - s_lo) > 2.0 * HUGE_RANGE * self.length)
         self.huge: list[int] = np.flatnonzero(huge).tolist()
+        self.aim: FloatArray = np.zeros((0, 3))
+        self.home_tip: FloatArray = np.array(chain.home[:3, 3], dtype=np.float64)
         if self.huge:
             directions = chain.screws_space[self.huge, 3:].T  # (3, k) unit axes at home
-            self._aim = np.linalg.pinv(directions)  # (k, 3)
-            self._home_tip = np.array(chain.home[:3, 3], dtype=np.float64)
+            self.aim = np.linalg.pinv(directions)
             s_lo = np.where(huge, -self.length, s_lo)
             s_hi = np.where(huge, self.length, s_hi)
         self.sample_low = s_lo
@@ -233,110 +207,11 @@ class JointSpace:
 
     # ------------------------------------------------------------------ comparisons
 
-    def difference(self, a: FloatArray, b: FloatArray) -> FloatArray:
-        """``a − b`` per joint, periodic joints modulo 2π into [−π, π)."""
-        return joint_difference(a, b, self.periodic)
-
     def same(self, a: FloatArray, b: FloatArray, tolerance: float = SAME_SOLUTION) -> Any:
         """:func:`same_solution` with this chain's periodic joints."""
         return same_solution(a, b, self.periodic, tolerance)
 
     # ------------------------------------------------------------------ wrapping and limits
-
-    def wrap(self, q: FloatArray) -> FloatArray:
-        """Shift periodic joints by multiples of 2π into their wrap windows where possible.
-
-        Works on ``(n,)`` and ``(N, n)`` arrays; returns a new array (or ``q`` itself when nothing
-        needs wrapping).
-        """
-        low, high = self.wrap_low, self.wrap_high
-        below = q < low
-        above = q > high
-        outside = below | above
-        if not outside.any():
-            return q
-        columns = np.nonzero(outside)[-1]
-        low, high = low[columns], high[columns]
-        x = q[outside]
-        up = x + TWO_PI * np.ceil((low - x) / TWO_PI)  # smallest equivalent ≥ low
-        down = x - TWO_PI * np.ceil((x - high) / TWO_PI)  # largest equivalent ≤ high
-        x = np.where(below[outside] & (up <= high), up, x)
-        x = np.where(above[outside] & (down >= low), down, x)
-        out = q.copy()
-        out[outside] = x
-        return out
-
-    def inside(self, q: FloatArray) -> bool:
-        """Whether ``(n,)`` q needs neither wrapping nor clamping (a fast scalar test)."""
-        for x, low, high in zip(q.tolist(), self.inner_low, self.inner_high, strict=True):
-            if x < low or x > high:
-                return False
-        return True
-
-    def canonical(self, q: FloatArray, reference: FloatArray | None) -> FloatArray:
-        """Move multi-turn periodic joints to their in-range 2π-equivalent nearest ``reference``.
-
-        Args:
-            q: ``(n,)`` or ``(N, n)`` joint values within the wrap windows and limits.
-            reference: Same shape (or ``(n,)``), or None for the centres of the ranges.
-
-        Returns:
-            ``q`` itself when nothing changes, else a new array.
-        """
-        if not self.multi_turn:
-            return q
-        cols = self.multi_turn
-        ref = self.centre[cols] if reference is None else np.asarray(reference)[..., cols]
-        x = q[..., cols]
-        low, high = self.inner_low_array[cols], self.inner_high_array[cols]
-        chosen = nearest_equivalent(x, ref, True, low, high)
-        if np.array_equal(chosen, x):
-            return q
-        out = q.copy()
-        out[..., cols] = chosen
-        return out
-
-    def canonical_single(self, q: FloatArray, reference: FloatArray | None) -> FloatArray:
-        """:meth:`canonical` for one ``(n,)`` configuration, in scalar code."""
-        if not self.multi_turn:
-            return q
-        values = q.tolist()
-        ref = (self.centre if reference is None else reference).tolist()
-        changed = False
-        for i in self.multi_turn:
-            x, r, low, high = values[i], ref[i], self.inner_low[i], self.inner_high[i]
-            turns = round((r - x) / TWO_PI)
-            best = x
-            for k in (turns, turns - 1, turns + 1):
-                candidate = x + TWO_PI * k
-                if low <= candidate <= high and abs(candidate - r) < abs(best - r):
-                    best = candidate
-            if best != x:
-                values[i] = best
-                changed = True
-        return np.array(values) if changed else q
-
-    def blocked(self, q: FloatArray, step: FloatArray) -> Any:
-        """Where joints sit on a limit and ``step`` points out of it (None if nowhere).
-
-        Works on ``(n,)`` or ``(N, n)`` arrays.
-        """
-        if not self.limited:
-            return None
-        out = ((q <= self.lower) & (step < 0.0)) | ((q >= self.upper) & (step > 0.0))
-        return out if out.any() else None
-
-    def within_limits(self, q: FloatArray) -> bool:
-        """Whether ``(n,)`` q lies within the enforced limits."""
-        for x, low, high in zip(q.tolist(), self.lower_list, self.upper_list, strict=True):
-            if x < low or x > high:
-                return False
-        return True
-
-    def within_limits_batch(self, q: FloatArray) -> np.ndarray:
-        """``(...)`` bool: whether each ``(..., n)`` configuration lies within the enforced limits."""
-        out: np.ndarray = np.all((q >= self.lower) & (q <= self.upper), axis=-1)
-        return out
 
     def without_wrapping(self) -> JointSpace:
         """A copy that never shifts joints by 2π (limits are still enforced)."""
@@ -346,18 +221,11 @@ class JointSpace:
         space.wrap_high = np.full(self.n, np.inf)
         space.inner_low_array = self.lower
         space.inner_high_array = self.upper
-        space.inner_low = self.lower.tolist()
-        space.inner_high = self.upper.tolist()
         return space
 
     def admit_continuous(self, q: FloatArray) -> FloatArray:
         """Clamp a seed into the limits without wrapping it."""
         return np.minimum(np.maximum(np.asarray(q, dtype=np.float64), self.lower), self.upper)
-
-    def admit(self, q: FloatArray) -> FloatArray:
-        """Wrap and clamp a seed into the limits."""
-        wrapped = self.wrap(np.asarray(q, dtype=np.float64))
-        return np.minimum(np.maximum(wrapped, self.lower), self.upper)
 
     # ------------------------------------------------------------------ sampling
 
@@ -382,7 +250,7 @@ class JointSpace:
         if self.huge:
             cols = self.huge
             if targets is not None:
-                need = (np.asarray(targets, dtype=np.float64) - self._home_tip) @ self._aim.T
+                need = (np.asarray(targets, dtype=np.float64) - self.home_tip) @ self.aim.T
                 out[..., cols] += need
             out[..., cols] = np.clip(out[..., cols], self.lower[cols], self.upper[cols])
         return out

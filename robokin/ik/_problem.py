@@ -55,22 +55,22 @@ class TipModel:
 
     @classmethod
     def of(cls, chain: Chain) -> TipModel:
-        """The tip model of ``chain`` (its :class:`~robokin._kinematics.PoEModel`, tool and mimics)."""
-        model = chain._model
-        k, local = chain._links[chain._tip]
+        """The tip model of ``chain``: its :attr:`~robokin.Chain.poe_model`, tip placement and mimic map."""
+        model = chain.poe_model
+        k, local = chain.frame_placement()
         n = chain.dof
         frames = np.empty((k + 2, 4, 4))
         frames[0] = model.first_frame
-        frames[1] = np.eye(4) if local is None else local
+        frames[1] = local
         frames[2:] = model.steps[:k]
-        matrix, offset = chain._mimic_matrix, chain._mimic_offset
+        mimic_map = chain.mimic_map
         mimic = np.zeros((k, n + 1))
-        if matrix is None or offset is None:
+        if mimic_map is None:
             mimic[:, :n] = np.eye(k, n)
         else:
-            mimic[:, :n] = matrix[:k]
-            mimic[:, n] = offset[:k]
-        mapped = matrix is not None or k < model.dof
+            mimic[:, :n] = mimic_map[0][:k]
+            mimic[:, n] = mimic_map[1][:k]
+        mapped = mimic_map is not None or k < model.dof
         arrays = (frames, np.array(model.revolute[:k], dtype=np.bool_), np.array(model.pitch[:k]), mimic)
         for array in arrays:
             array.setflags(write=False)
@@ -165,8 +165,8 @@ class LMProblem:
         params = np.zeros(lm.P_SIZE)
         if plan.huge:
             joints[lm.J_HUGE, plan.huge] = 1.0
-            joints[lm.J_AIM : lm.J_AIM + 3, plan.huge] = plan._aim.T
-            params[lm.P_HOME : lm.P_HOME + 3] = plan._home_tip
+            joints[lm.J_AIM : lm.J_AIM + 3, plan.huge] = plan.aim.T
+            params[lm.P_HOME : lm.P_HOME + 3] = plan.home_tip
             params[lm.P_HUGE] = 1.0
         params[lm.P_INV_LENGTH] = self.inv_length
         params[lm.P_TOL_P] = self.position_tolerance

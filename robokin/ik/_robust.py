@@ -371,7 +371,8 @@ class RobustSolver(IKSolver):
             reference = np.array(plan.centre)
             first = seed
         else:
-            reference = plan.admit(seed)
+            reference = np.array(seed, dtype=np.float64)
+            lm.admit(self.problem.kernel.joints, reference)
             first = reference
         q[:] = first
         lm.run_starts(*args, target, first.reshape(1, -1), random, False, state, q)

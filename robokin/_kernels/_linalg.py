@@ -1,0 +1,206 @@
+"""Small dense linear algebra for the IK kernels: Cholesky solves and a Jacobi pseudo-inverse.
+
+The solvers' systems are tiny (at most 6 task rows; as many columns as the chain has joints), so
+these loops are as fast as LAPACK's and compile in a fraction of the time numba needs for its
+own ``np.linalg.lstsq`` / ``pinv`` (several seconds each on an empty cache).
+
+* :func:`cholesky` — L Lᵀ = A − μI, or the answer that no such (positive definite) L exists;
+* :func:`solve_spd` — A x = b for symmetric positive-definite A by that factor, and the
+  minimum-norm least-squares solution (what ``np.linalg.lstsq(A, b, rcond=-1)`` returns) when
+  A is not positive definite in floating point;
+* :func:`orthogonalise` — one-sided (Hestenes) Jacobi rotations that make the columns of a
+  matrix mutually orthogonal: B W with W orthogonal, so the column norms are the singular
+  values, accurate to relative precision even when tiny (Demmel & Veselić, 1992);
+* :func:`pseudo_inverse` — the Moore–Penrose pseudo-inverse M⁺ = V Σ⁺ Uᵀ from those rotations,
+  with numpy's rank rule: singular values ≤ ``rcond`` · σ_max count as zero
+  (``np.linalg.pinv(M, rcond)``; ``np.linalg.lstsq``'s ``rcond=-1`` is ``rcond`` = machine ε).
+
+All of them work in preallocated arrays and run uncompiled (``NUMBA_DISABLE_JIT=1``) alike.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ._jit import jit
+
+Floats = NDArray[np.float64]
+
+__all__ = ["EPS", "PINV_RCOND", "cholesky", "orthogonalise", "pseudo_inverse", "solve_spd"]
+
+#: Machine ε of float64: LAPACK's cut-off for ``rcond < 0`` (``np.linalg.lstsq(a, b, -1)``).
+EPS = float(np.finfo(np.float64).eps)
+#: ``np.linalg.pinv``'s default ``rcond`` (numpy's and numba's alike).
+PINV_RCOND = 1e-15
+# Jacobi sweeps stop when every pair of columns is orthogonal to this relative level; a sweep
+# cap only guards against a pathological input (convergence is quadratic, 6-10 sweeps here).
+_ORTHOGONAL = 1e-15
+_MAX_SWEEPS = 60
+
+
+@jit
+def cholesky(a: Floats, size: int, shift: float, low: Floats) -> bool:
+    """Cholesky factor of ``a[:size, :size] − shift · I`` into the lower triangle of ``low``.
+
+    Args:
+        a: ``(≥ size, ≥ size)`` symmetric matrix (only its lower triangle is read).
+        size: Order of the leading block that is factored.
+        shift: μ subtracted from the diagonal.
+        low: ``(≥ size, ≥ size)`` scratch; receives L on and below the diagonal.
+
+    Returns:
+        Whether the shifted block is positive definite (else ``low`` is partly written).
+    """
+    for c in range(size):
+        d = a[c, c] - shift
+        for p in range(c):
+            d -= low[c, p] * low[c, p]
+        if not d > 0.0:
+            return False
+        root = math.sqrt(d)
+        low[c, c] = root
+        for r in range(c + 1, size):
+            v = a[r, c]
+            for p in range(c):
+                v -= low[r, p] * low[c, p]
+            low[r, c] = v / root
+    return True
+
+
+@jit
+def solve_spd(a: Floats, b: Floats, size: int, x: Floats, low: Floats, y: Floats) -> None:
+    """Solve ``a[:size, :size] x = b[:size]`` for symmetric positive-definite ``a``.
+
+    By Cholesky and two triangular solves; where the factorisation breaks down (``a`` is not
+    positive definite in floating point) ``x`` is the minimum-norm least-squares solution,
+    A⁺b with singular values ≤ ε σ_max taken as zero, as ``np.linalg.lstsq(a, b, rcond=-1)``.
+
+    Args:
+        a: ``(≥ size, ≥ size)`` symmetric matrix.
+        b: ``(≥ size,)`` right-hand side.
+        size: Order of the system.
+        x: ``(≥ size,)`` receives the solution.
+        low: ``(≥ size, ≥ size)`` scratch.
+        y: ``(≥ size,)`` scratch.
+    """
+    if cholesky(a, size, 0.0, low):
+        for r in range(size):
+            v = b[r]
+            for p in range(r):
+                v -= low[r, p] * y[p]
+            y[r] = v / low[r, r]
+        for r in range(size - 1, -1, -1):
+            v = y[r]
+            for p in range(r + 1, size):
+                v -= low[p, r] * x[p]
+            x[r] = v / low[r, r]
+        return
+    block = np.empty((size, size))
+    for r in range(size):
+        for c in range(size):
+            block[r, c] = a[r, c]
+    inverse = np.empty((size, size))
+    pseudo_inverse(block, EPS, inverse)
+    for r in range(size):
+        acc = 0.0
+        for c in range(size):
+            acc += inverse[r, c] * b[c]
+        x[r] = acc
+
+
+@jit
+def orthogonalise(b: Floats, w: Floats) -> None:
+    """Rotate the columns of ``b`` in place until they are mutually orthogonal (Hestenes).
+
+    Each step is the plane rotation of two columns that zeroes their inner product; sweeps over
+    all pairs repeat until none is left above ``_ORTHOGONAL`` relative. On return ``b`` holds
+    B₀ W, whose column norms are the singular values of the input B₀.
+
+    Args:
+        b: ``(L, c)`` matrix, rotated in place.
+        w: ``(c, c)`` receives the orthogonal W (the product of the rotations).
+    """
+    length, cols = b.shape
+    for i in range(cols):
+        for j in range(cols):
+            w[i, j] = 1.0 if i == j else 0.0
+    for _ in range(_MAX_SWEEPS):
+        rotated = False
+        for p in range(cols - 1):
+            for q in range(p + 1, cols):
+                alpha = 0.0
+                beta = 0.0
+                gamma = 0.0
+                for i in range(length):
+                    alpha += b[i, p] * b[i, p]
+                    beta += b[i, q] * b[i, q]
+                    gamma += b[i, p] * b[i, q]
+                if gamma == 0.0 or abs(gamma) <= _ORTHOGONAL * math.sqrt(alpha * beta):
+                    continue
+                rotated = True
+                zeta = (beta - alpha) / (2.0 * gamma)
+                t = (1.0 if zeta >= 0.0 else -1.0) / (abs(zeta) + math.sqrt(1.0 + zeta * zeta))
+                c = 1.0 / math.sqrt(1.0 + t * t)
+                s = c * t
+                for i in range(length):
+                    bp = b[i, p]
+                    bq = b[i, q]
+                    b[i, p] = c * bp - s * bq
+                    b[i, q] = s * bp + c * bq
+                for i in range(cols):
+                    wp = w[i, p]
+                    wq = w[i, q]
+                    w[i, p] = c * wp - s * wq
+                    w[i, q] = s * wp + c * wq
+        if not rotated:
+            break
+
+
+@jit
+def pseudo_inverse(m: Floats, rcond: float, out: Floats) -> None:
+    """Moore–Penrose pseudo-inverse ``out`` = M⁺ ``(c, r)`` of ``m`` ``(r, c)``.
+
+    With M = U Σ Vᵀ: the columns of M are rotated (``r ≥ c``: M V = U Σ) or those of Mᵀ
+    (``r < c``: Mᵀ U = V Σ) until orthogonal, so that M⁺ = V Σ⁺ Uᵀ is read off the rotated
+    columns (σⱼ uⱼ or σⱼ vⱼ) and the rotations; 1/σⱼ is replaced by 0 where
+    σⱼ ≤ ``rcond`` · σ_max, the rank rule of ``np.linalg.pinv(m, rcond)``.
+
+    Args:
+        m: ``(r, c)`` matrix (not modified).
+        rcond: Relative cut-off of the singular values.
+        out: ``(c, r)`` receives M⁺.
+    """
+    rows, cols = m.shape
+    tall = rows >= cols
+    k = cols if tall else rows
+    b = np.empty((rows, cols) if tall else (cols, rows))
+    for i in range(rows):
+        for j in range(cols):
+            if tall:
+                b[i, j] = m[i, j]
+            else:
+                b[j, i] = m[i, j]
+    w = np.empty((k, k))
+    orthogonalise(b, w)
+    inv_sq = np.empty(k)  # 1/σⱼ² (0 for a dropped σⱼ)
+    largest = 0.0
+    for j in range(k):
+        acc = 0.0
+        for i in range(b.shape[0]):
+            acc += b[i, j] * b[i, j]
+        inv_sq[j] = math.sqrt(acc)
+        largest = max(largest, inv_sq[j])
+    cut = rcond * largest
+    for j in range(k):
+        sigma = inv_sq[j]
+        inv_sq[j] = 1.0 / (sigma * sigma) if sigma > cut else 0.0
+    for i in range(cols):
+        for r in range(rows):
+            acc = 0.0
+            for j in range(k):
+                # tall: M⁺ = W Σ⁻² (M W)ᵀ; wide: M⁺ = (Mᵀ W) Σ⁻² Wᵀ.
+                acc += (w[i, j] * b[r, j] if tall else b[i, j] * w[r, j]) * inv_sq[j]
+            out[i, r] = acc
