@@ -54,6 +54,9 @@ def _leaves(name: str, seed: int) -> dict[str, list]:
     q = rng.uniform(np.maximum(chain.lower, -3), np.minimum(chain.upper, 3), (4, chain.dof))
     ref = rng.uniform(-3, 3, (4, chain.dof))
     leaves = solver._leaves(chain.fk(q), ref)
+    # the single-pose kernel: every solution of one target, and the one nearest a seed
+    every = solver.solve_all(chain.fk(q[0]))
+    near = solver.solve(chain.fk(q[1]), ref[1])
     return {
         "family": [solver._compiled[0]],
         "ok": leaves.ok.tolist(),
@@ -61,6 +64,11 @@ def _leaves(name: str, seed: int) -> dict[str, list]:
         "q": leaves.q.tolist(),
         "wrapped": leaves.wrapped.tolist(),
         "norms": leaves.norms.tolist(),
+        "labels": [list(label) for label in every.labels] + [list(near.label)],
+        "flags": every.singular.tolist() + every.within_limits.tolist() + [near.success, near.singular],
+        "one": np.concatenate(
+            [every.q.ravel(), every.position_error, every.orientation_error, near.q]
+        ).tolist(),
     }
 
 
@@ -89,12 +97,13 @@ def test_kernels_run_uncompiled_with_the_same_results() -> None:
     uncompiled = json.loads(done.stdout.strip().splitlines()[-1])
     for name in (*ARMS, "shoulder"):
         compiled = _leaves(name, 1)
-        for key in ("family", "ok", "singular"):
+        for key in ("family", "ok", "singular", "labels", "flags"):
             assert uncompiled[name][key] == compiled[key], (name, key)
         for key in ("q", "wrapped", "norms"):
             ok = np.array(compiled["ok"])
             a, b = np.array(uncompiled[name][key])[ok], np.array(compiled[key])[ok]
             np.testing.assert_allclose(a, b, rtol=0, atol=1e-12, err_msg=f"{name} {key}")
+        np.testing.assert_allclose(uncompiled[name]["one"], compiled["one"], rtol=0, atol=1e-12)
 
 
 def test_shoulder_mode_solves_its_targets() -> None:
@@ -200,3 +209,34 @@ def test_nearest_solution_pick_matches_its_definition(seed: int, robot: str, hug
     stacked = limits.nearest(np.broadcast_to(q, (k, k, n)), refs)
     for i in range(k):
         np.testing.assert_array_equal(stacked[i], limits.nearest(q, refs[i, 0]))
+
+
+@pytest.mark.parametrize("name", [*ARMS, "shoulder"])
+def test_the_single_pose_kernel_gives_the_answers_of_the_stages(name: str) -> None:
+    """solve_one (one kernel call) against the general path (the batch kernel, then the stages)."""
+    chain = _chain(name)
+    fast = get_solver(chain.analytic_solver).for_chain(chain)
+    staged = get_solver(chain.analytic_solver).for_chain(chain)
+    staged._fast = False  # every call through Pipeline._one
+    assert fast._fast
+    rng = np.random.default_rng(4)
+    q = rng.uniform(np.maximum(chain.lower, -3), np.minimum(chain.upper, 3), (40, chain.dof))
+    q[:10, -1] = 0.0  # some planar or wrist joints at zero
+    T = chain.fk(q)
+    T[35:, :3, 3] *= 10.0  # out of reach
+    seeds = q + rng.normal(0.0, 0.3, q.shape)
+    for i in range(len(T)):
+        a, b = fast.solve_all(T[i]), staged.solve_all(T[i])
+        assert a.labels == b.labels
+        np.testing.assert_array_equal(a.singular, b.singular)
+        np.testing.assert_array_equal(a.within_limits, b.within_limits)
+        for field in ("q", "position_error", "orientation_error"):
+            np.testing.assert_allclose(getattr(a, field), getattr(b, field), rtol=0, atol=1e-12)
+        assert not a.q.flags.writeable
+        assert not a.position_error.flags.writeable
+        for seed in (seeds[i], None):
+            x, y = fast.solve(T[i], seed), staged.solve(T[i], seed)
+            assert (x.success, x.label, x.singular, x.message) == (y.success, y.label, y.singular, y.message)
+            np.testing.assert_allclose(x.q, y.q, rtol=0, atol=1e-12)
+            assert x.position_error == pytest.approx(y.position_error, abs=1e-12)
+            assert x.orientation_error == pytest.approx(y.orientation_error, abs=1e-12)
