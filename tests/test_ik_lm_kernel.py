@@ -251,15 +251,19 @@ json.dump(out, sys.stdout)
 """
 
 
-def test_each_kernel_function_is_compiled_once() -> None:
+@pytest.mark.slow
+def test_each_kernel_function_is_compiled_once(tmp_path: Path) -> None:
     """The compile cost guard: no second specialisation of a kernel function in ordinary use.
 
     numba compiles a function once per distinct argument types, and a literal bool or int
     argument is a type of its own, as is a read-only array or a non-contiguous view; each
     duplicate would add its whole compile time (seconds) to the first solve on an empty cache.
+    An empty cache (kernels loaded from a filled one never compile their callees) makes this
+    a full compile of the solver: slow.
     """
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path), "NUMBA_DISABLE_JIT": "0"}
     done = subprocess.run(
-        [sys.executable, "-c", _SIGNATURES], cwd=ROOT, capture_output=True, text=True, check=True
+        [sys.executable, "-c", _SIGNATURES], cwd=ROOT, env=env, capture_output=True, text=True, check=True
     )
     compiled: dict[str, list[str]] = json.loads(done.stdout)
     assert "robokin._kernels._lm._run" in compiled
