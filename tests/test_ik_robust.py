@@ -424,7 +424,7 @@ def test_option_errors() -> None:
 
 
 def test_kernel_cholesky_solves_spd_systems_and_falls_back_on_others() -> None:
-    from robokin._kernels._lm import _solve_spd
+    from robokin._kernels._linalg import solve_spd
 
     rng = np.random.default_rng(15)
     for m in (2, 6):
@@ -435,5 +435,5 @@ def test_kernel_cholesky_solves_spd_systems_and_falls_back_on_others() -> None:
                 a = -np.eye(m)  # not positive definite: must fall back, not return garbage
             b = rng.normal(size=m)
             x = np.empty(m)
-            _solve_spd(a, b, m, x, np.empty((m, m)), np.empty(m))
+            solve_spd(a, b, m, x, np.empty((m, m)), np.empty(m))
             np.testing.assert_allclose(a @ x, b, atol=1e-8)
