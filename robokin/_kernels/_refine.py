@@ -16,6 +16,14 @@ every leaf of every target (a loop over :func:`_refine_leaf`, the one source of 
    masked steps lost: near a singularity of the idealised tree no error-lowering step may exist.
 3. **Local Newton** (:func:`local_newton`, body twist, truncated pseudoinverse, steps kept only
    while the error falls), which stays on the leaf's branch.
+4. **Near-null search** (:func:`_trace`) for the slots of a target whose leaf was lost or met a
+   root another leaf had found: near a singularity of the true chain (the PUMA 560's folded arm,
+   wrist centre near axis 2) a rounding of 1e-5 moves the true roots up to radians from the
+   idealised leaves, along the curve on which the true Jacobian is nearly singular. That curve
+   (the five well-conditioned task equations held, e ∥ u_min) is followed from the leaf in both
+   directions by predictor steps along v_min and rank-(r − 1) Newton corrections; where the
+   remaining residual uₘᵢₙᵀ e changes sign a root lies between, and Newton from there finds it.
+   New roots (distinct from every root of the target) fill the free slots.
 
 The task rows are (ω, v of the tip point) in base axes: column k is (zₖ, zₖ × (p − oₖ)) for a
 revolute joint (MR eq. 5.11 with the velocity taken at the tip point), or the three velocity rows
@@ -55,8 +63,11 @@ __all__ = [
     "P_POSITION",
     "P_POSITION_ROWS",
     "P_RCOND",
+    "P_SAME",
     "P_SIZE",
     "P_SQRT_SINGULAR",
+    "P_TRACE_LENGTH",
+    "P_TRACE_STEP",
     "dedupe",
     "local_newton",
     "norms",
@@ -67,7 +78,8 @@ __all__ = [
 #: ``params`` layout: position tolerance [m], orientation tolerance [rad], √singularity tolerance,
 #: iteration cap, 1.0 for position rows, the convergence threshold (relative to the tolerances),
 #: the contraction a chord step must reach, the pseudoinverse's relative cut-off, the size [rad or
-#: m] of a last step below which it is not evaluated.
+#: m] of a last step below which it is not evaluated, the largest joint difference [rad or m] of
+#: one solution, and the step and length [rad or m] of the near-null search (:func:`_trace`).
 P_POSITION = 0
 P_ORIENTATION = 1
 P_SQRT_SINGULAR = 2
@@ -77,7 +89,10 @@ P_POLISHED = 5
 P_CONTRACTION = 6
 P_RCOND = 7
 P_NEGLIGIBLE = 8
-P_SIZE = 9
+P_SAME = 9
+P_TRACE_STEP = 10
+P_TRACE_LENGTH = 11
+P_SIZE = 12
 
 _INV_SQRT2 = 1.0 / math.sqrt(2.0)
 # ‖R − R_target‖_F = 2√2 sin(θ/2): the factor from the Frobenius norm to sin(θ/2).
@@ -546,6 +561,138 @@ def _refine_leaf(
     return converged, kept, singular
 
 
+@jit
+def _weakest(s: Floats, rows: int) -> int:
+    """The index of the min(rows, c)-th largest of unsorted singular values ``s`` ``(c,)``."""
+    c = s.shape[0]
+    keep = min(rows, c)
+    for k in range(c):
+        larger = 0
+        for j in range(c):
+            if s[j] > s[k] or (s[j] == s[k] and j < k):
+                larger += 1
+        if larger == keep - 1:
+            return k
+    return 0
+
+
+@jit
+def _distinct(x: Floats, roots: Floats, count: int, revolute: Bools, same: float) -> bool:
+    """Whether ``x`` differs (revolute joints modulo 2π) by more than ``same`` from ``roots[:count]``."""
+    for j in range(count):
+        equal = True
+        for m in range(x.shape[0]):
+            d = x[m] - roots[j, m]
+            if revolute[m]:
+                d -= 2.0 * math.pi * np.rint(d * (0.5 / math.pi))
+            if not abs(d) <= same:  # False for NaN
+                equal = False
+                break
+        if equal:
+            return False
+    return True
+
+
+@jit
+def _trace(
+    chain: Chain,
+    target: Floats,
+    q0: Floats,
+    params: Floats,
+    roots: Floats,
+    count: int,
+    capacity: int,
+    frames: Frames,
+    work: Work,
+    x: Floats,
+    out: Floats,
+) -> int:
+    """Step 4 of the module docstring from ``q0``: new roots appended to ``roots``; returns the count.
+
+    The curve is followed in both directions for ``params[P_TRACE_LENGTH]`` in steps of
+    ``params[P_TRACE_STEP]`` (along the unit v_min, so in joint space). At each point x the
+    task Jacobian's SVD gives v_min, u_min and the correction Δ = Σₖ≠min vₖ uₖᵀ e / σₖ (the
+    rank-(r − 1) Newton step, which leaves uₘᵢₙᵀ e unchanged to first order, so g = uₘᵢₙᵀ e is
+    read before it). A sign change of g between two points brackets a root; :func:`_refine_leaf`
+    from the later point converges onto it. Stops when ``capacity`` roots are held.
+
+    Args:
+        chain: The true chain (see :data:`Chain`).
+        target: ``(4, 4)`` the target pose.
+        q0: ``(n,)`` the leaf the search starts from [rad or m].
+        params: ``(P_SIZE,)`` tolerances and tuning constants.
+        roots: ``(B, n)`` the target's distinct roots; rows ``count`` to ``capacity`` receive the
+            new ones.
+        count: Rows of ``roots`` held on entry.
+        capacity: Rows of ``roots`` that may be filled.
+        frames: One leaf's work arrays (:func:`_frames`).
+        work: Linear-algebra work arrays (:func:`_work`).
+        x: ``(n,)`` work array (the point on the curve).
+        out: ``(n,)`` work array (a root).
+    """
+    first, steps, revolute, pitch = chain
+    tip, space, task, _, e, _, _ = frames
+    w, v, s, _, _ = work
+    rows = task.shape[0]
+    n = q0.shape[0]
+    residual = e[:rows]
+    h = params[P_TRACE_STEP]
+    rcond = params[P_RCOND]
+    same = params[P_SAME]
+    direction = np.zeros(n)
+    leaf = np.empty(n)
+    for sign in (1.0, -1.0):
+        x[:] = q0
+        g_before = 0.0
+        for step in range(int(params[P_TRACE_LENGTH] / h) + 1):
+            if step:  # predictor along the curve
+                for m in range(n):
+                    x[m] += sign * h * direction[m]
+            _task(first, steps, revolute, pitch, x, tip, space, task)
+            _residual(tip, target, params, residual)
+            _svd(task, w, v, s)
+            weak = _weakest(s, rows)
+            top = 0.0
+            for k in range(n):
+                top = max(top, s[k])
+            if not top > 0.0:
+                break
+            dot = 0.0
+            for m in range(n):
+                dot += v[m, weak] * direction[m]
+            flip = -1.0 if step and dot < 0.0 else 1.0  # keep v_min (and u_min) oriented
+            g = 0.0
+            for i in range(rows):
+                g += w[i, weak] * residual[i]
+            g *= flip
+            for m in range(n):
+                direction[m] = flip * v[m, weak]
+            for k in range(n):  # corrector: the rank-(r − 1) Newton step
+                if k == weak or not s[k] > rcond * top:
+                    continue
+                f = 0.0
+                for i in range(rows):
+                    f += w[i, k] * residual[i]
+                f /= s[k] * s[k]
+                for m in range(n):
+                    x[m] += f * v[m, k]
+            finite = True
+            for m in range(n):
+                finite = finite and math.isfinite(x[m])
+            if not finite:
+                break
+            if step and (g > 0.0) != (g_before > 0.0):
+                leaf[:] = x
+                done, _, _ = _refine_leaf(chain, target, leaf, params, out, frames, work)
+                if done and _distinct(out, roots, count, revolute, same):
+                    roots[count] = out
+                    count += 1
+                    if count >= capacity:
+                        return count
+            g_before = g
+    return count
+
+
 # ---------------------------------------------------------------------------------- entry points
 
 
@@ -593,7 +740,8 @@ def refine(
         singular: ``(N, B)`` receives the true chain's rank test of each converged leaf.
 
     Returns:
-        The number of ``ok`` leaves that did not converge (their ``q`` is left as given).
+        The number of ``ok`` leaves that did not converge (their ``q`` is left as given) and
+        whose slot the near-null search (step 4) did not fill.
     """
     n = q.shape[2]
     rows = 3 if params[P_POSITION_ROWS] != 0.0 else 6
@@ -601,9 +749,17 @@ def refine(
     frames = _frames(rows, n)
     work = _work(rows, n)
     out = np.empty(n)
+    x = np.empty(n)
+    b_count = q.shape[1]
+    leaves = np.empty((b_count, n))
+    roots = np.empty((b_count, n))
+    free = np.empty(b_count, dtype=np.int64)
     lost = 0
     for i in range(q.shape[0]):
-        for b in range(q.shape[1]):
+        leaves[:] = q[i]
+        count = 0
+        spare = 0  # slots whose leaf was lost or met a root found already
+        for b in range(b_count):
             converged[i, b] = False
             if not ok[i, b]:
                 continue
@@ -613,8 +769,32 @@ def refine(
                 q[i, b] = out
                 iterations[i, b] = kept
                 singular[i, b] = flag
-            else:
-                lost += 1
+                if _distinct(out, roots, count, revolute, params[P_SAME]):
+                    roots[count] = out
+                    count += 1
+                    continue
+            free[spare] = b
+            spare += 1
+        if spare:  # step 4: roots the leaves missed, into the spare slots
+            held = count
+            filled = 0
+            for j in range(spare):
+                if filled == spare:
+                    break
+                count = _trace(
+                    chain, T[i], leaves[free[j]], params, roots, count, held + spare, frames, work, x, out
+                )
+                while filled < spare and held + filled < count:
+                    b = free[filled]
+                    q[i, b] = roots[held + filled]
+                    converged[i, b] = True
+                    iterations[i, b] = 0
+                    _task(first, steps, revolute, pitch, q[i, b], frames[0], frames[1], frames[2])
+                    singular[i, b] = _singular(frames[2], params, work, frames[3])
+                    filled += 1
+            for j in range(filled, spare):
+                if not converged[i, free[j]]:
+                    lost += 1
     return lost
 
 

@@ -52,6 +52,11 @@ __all__ = ["Repair"]
 #: A last chord step whose joints move by at most this [rad or m] is not evaluated: the leaf is
 #: that close to the root already (far below the 1e-9 at which two leaves are one solution).
 NEGLIGIBLE = 1e-12
+#: The near-null search (:func:`robokin._kernels._refine.refine`, step 4) follows the curve of a
+#: nearly singular true Jacobian this far [rad or m] each way from a leaf (a full turn of a joint
+#: in all), in predictor steps of this size (small enough that two roots are not stepped over).
+TRACE_LENGTH = math.pi
+TRACE_STEP = 0.05
 
 
 @functools.cache
@@ -109,7 +114,7 @@ class Repair:
     def _parameters(self, position_rows: bool) -> FloatArray:
         """The kernels' ``params`` (:mod:`robokin._kernels._refine`) for these settings."""
         s = self.settings
-        params = np.empty(9)
+        params = np.empty(12)
         params[:] = (
             s.position_tolerance,
             s.orientation_tolerance,
@@ -120,6 +125,9 @@ class Repair:
             CONTRACTION,
             RCOND,
             NEGLIGIBLE,
+            SAME_LEAF,
+            TRACE_STEP,
+            TRACE_LENGTH,
         )
         params.setflags(write=False)
         return params
