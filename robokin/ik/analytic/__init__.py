@@ -10,7 +10,9 @@ It also registers solvers that ``solver="auto"`` does not try (opt in by name; s
 ``docs/families.md``): ``spherical-wrist`` and ``spherical-shoulder`` (any 6R arm with three
 intersecting axes at one end), the 1-D searches ``search-wrist-pair`` and ``search-shoulder-pair``
 (two intersecting axes at one end), and ``free-joint`` (7R arms with one joint as the free
-parameter: ``Chain.ik_all(T, free=…)``, ``Chain.self_motion``).
+parameter: ``Chain.ik_all(T, free=…)``, ``Chain.self_motion``) and ``sew-angle`` (7R arms with a
+spherical shoulder and wrist, the shoulder–elbow–wrist angle as the free parameter:
+``free_joint="sew"``).
 """
 
 # isort: off
@@ -20,7 +22,7 @@ from ._ur import URType
 from ._spherical import PumaType, StanfordType
 from ._families import SphericalShoulder, SphericalWrist
 from ._search import SearchReport, ShoulderPairSearch, WristPairSearch
-from ._redundant import FreeJointSolver, SelfMotion
+from ._redundant import FreeJointSolver, SelfMotion, SEWAngleSolver
 
 # isort: on
 from .._base import IKSolutionsBatch
@@ -39,6 +41,7 @@ __all__ = [
     "Planar2R",
     "Planar3R",
     "PumaType",
+    "SEWAngleSolver",
     "SearchReport",
     "SelfMotion",
     "ShoulderPairSearch",
