@@ -1080,7 +1080,7 @@ class Chain:
         collision: CollisionChecker | None = None,
         collision_free_only: bool = False,
         free: ArrayLike | None = None,
-        free_joint: int | None = None,
+        free_joint: int | Literal["sew"] | None = None,
         **options: Any,
     ) -> IKSolutions | IKSolutionsBatch:
         """Every IK solution of one target, or of a stack of targets (all branches).
@@ -1099,7 +1099,9 @@ class Chain:
                 (:class:`~robokin.ik.analytic.FreeJointSolver`). Default with ``free_joint``:
                 the joint's reference value (0, or the limit nearest it).
             free_joint: 0-based index of the joint used as the free parameter (default: chosen
-                automatically, stated in :meth:`solver_report` of the ``free-joint`` solver).
+                automatically, stated in :meth:`solver_report` of the ``free-joint`` solver), or
+                ``"sew"`` for a 7R arm with a spherical shoulder and wrist: then ``free`` is the
+                shoulder–elbow–wrist angle ψ [rad] (:class:`~robokin.ik.analytic.SEWAngleSolver`).
             **options: Settings passed to the solver.
 
         Returns:
@@ -1130,7 +1132,7 @@ class Chain:
         return result
 
     def _free_joint_solver(
-        self, solver: str | IKSolver, free_joint: int | None, options: dict[str, Any]
+        self, solver: str | IKSolver, free_joint: int | Literal["sew"] | None, options: dict[str, Any]
     ) -> Any:
         """The prepared ``free-joint`` solver (``solver`` must be "auto" or "free-joint")."""
         from .ik._dispatch import resolve_solver
@@ -1151,7 +1153,7 @@ class Chain:
         T_base_target: ArrayLike,
         solver: str | IKSolver,
         free: ArrayLike | None,
-        free_joint: int | None,
+        free_joint: int | Literal["sew"] | None,
         options: dict[str, Any],
     ) -> IKSolutions | IKSolutionsBatch:
         prepared = self._free_joint_solver(solver, free_joint, options)
@@ -1169,7 +1171,7 @@ class Chain:
         T_base_target: ArrayLike,
         samples: int = 64,
         *,
-        free_joint: int | None = None,
+        free_joint: int | Literal["sew"] | None = None,
         **options: Any,
     ) -> Any:
         """Self-motion of a 7R arm: the solutions of one target as the free parameter sweeps its range.
@@ -1178,7 +1180,8 @@ class Chain:
             T_base_target: ``(4, 4)`` target pose of the tip.
             samples: Number of free-parameter values, evenly over the free joint's range.
             free_joint: 0-based index of the joint used as the free parameter (default: chosen
-                automatically, as for :meth:`ik_all` with ``free=``).
+                automatically, as for :meth:`ik_all` with ``free=``), or ``"sew"`` to sweep the
+                shoulder–elbow–wrist angle ψ of a 7R arm with a spherical shoulder and wrist.
             **options: Settings of the ``free-joint`` solver and its 6R solver.
 
         Returns:
