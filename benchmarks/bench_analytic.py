@@ -13,7 +13,8 @@ the batch size). Figures are medians of repeated runs on a shared machine: compa
   returned solution, measured with ``Chain.fk`` (not with the solver's own check).
 * Approximate geometry (issue 12): vendor-style files with rounded constants
   (``tests/fixtures/industrial/``: rpy written as 1.57076 or 1.5708, π as 3.1416, a wrist offset of
-  0.18 mm or 0.02 mm) against the same file with the constants written exactly, in the same run:
+  0.18 mm or 0.02 mm; a KUKA KR 6 and a UR5 with their quarter and half turns to 4 decimals)
+  against the same file with the constants written exactly, in the same run:
   ``ik_all`` of one pose (median over targets), ``ik_all`` of N poses per pose, their ratios to the
   exact twin (target ≤ 2), ``ik`` through ``solver="robust"`` from q = 0 for comparison, completeness
   (share of q found to 1e-9; target ≥ 99.9 %) and the largest pose error of a returned solution.
@@ -44,7 +45,14 @@ SINGULAR = ("puma560", "stanford", "ur5")
 TARGETS = {"single": 50.0, "batched": 5.0, "complete": 99.99, "error": 1e-9}
 FIXTURES = Path(__file__).resolve().parents[1] / "tests" / "fixtures" / "industrial"
 # Vendor-style fixtures with rounded constants, and how to write them exactly.
-APPROXIMATE = ("abb_irb4600_like", "abb_irb2400_like", "kinova_gen3_6dof_like", "puma560_rounded")
+APPROXIMATE = (
+    "abb_irb4600_like",
+    "abb_irb2400_like",
+    "kinova_gen3_6dof_like",
+    "puma560_rounded",
+    "kuka_kr6_rounded",
+    "ur5_rounded",
+)
 _EXACT = (
     (re.compile(r"(?<![\d.])-?1\.57(?:08|076)(?!\d)"), None),  # quarter turns
     (re.compile(r"(?<![\d.])3\.1416(?!\d)"), repr(math.pi)),

@@ -37,9 +37,13 @@ VENDOR = {
     "abb_irb2400": (FIXTURES / "abb_irb2400_like.urdf", "tool0", "puma-type", 1.0),
     "kinova_gen3_6dof": (FIXTURES / "kinova_gen3_6dof_like.urdf", None, "puma-type", 0.99),
     "puma560_rounded": (FIXTURES / "puma560_rounded.urdf", None, "puma-type", 0.99),
+    "kuka_kr6_rounded": (FIXTURES / "kuka_kr6_rounded.urdf", None, "puma-type", 1.0),
+    "ur5_rounded": (FIXTURES / "ur5_rounded.urdf", None, "ur-type", 1.0),
 }
-# Issue 12 asks ≥ 99.9 %; the rounded PUMA stays near 99.5 % over larger samples (benchmarks/
-# bench_analytic.py, docs/analytic.md), so its bar here is what it reaches, not the issue's target.
+# The rounded PUMA's targets near its folded arm (forearm back over the upper arm, wrist centre
+# near axis 2) have true roots up to radians from the idealised leaves, some with more roots than
+# the 8 slots: 150 poses may miss one, so its bar here is 99 %; over 3000 poses the issue's 99.9 %
+# is asserted by test_rounded_puma_near_its_folded_arm.
 
 
 def _load(path: Path, tip: str | None, base: str | None = None) -> Chain:
@@ -236,3 +240,24 @@ def test_position_task_is_refused_by_the_six_dof_families_with_not_applicable() 
     chain = _load(erd_path(arm.urdf), arm.tip, arm.base)
     with pytest.raises(NotApplicable, match="task='position'"):
         get_solver("ur-type").for_chain(chain, task="position")
+
+
+def test_rounded_puma_near_its_folded_arm() -> None:
+    # 3000 poses hold ~40 targets whose drawn q lies far from every idealised leaf (the true
+    # Jacobian there has σ_min/σ_max ~1e-3): the near-null search of the refinement finds them.
+    path, tip, _, _ = VENDOR["puma560_rounded"]
+    chain = _load(path, tip)
+    solver = get_solver(chain.analytic_solver).for_chain(chain)
+    q = _random_q(chain, np.random.default_rng(1), 3000)
+    T = chain.fk(q)
+    found = solver.solve_all_batch(T)
+    gaps = np.where(found.valid, _gaps(chain, np.nan_to_num(found.q, nan=1e9), q[:, None]), np.inf)
+    assert float(np.mean(gaps.min(axis=1) <= TOL)) >= 0.999
+    rows, slots = np.nonzero(found.valid)
+    dp, dw = _pose_gaps(chain.fk(found.q[rows, slots]), T[rows])
+    assert max(dp.max(), dw.max()) <= TOL
+    # every solution of a target listed once (the search adds roots only where they are new)
+    for i in range(len(q)):
+        rows_i = found.q[i][found.valid[i]]
+        for k in range(1, len(rows_i)):
+            assert _gaps(chain, rows_i[:k], rows_i[k]).min() > 1e-9
