@@ -639,6 +639,7 @@ def main(argv: list[str] | None = None) -> None:
     )
     startup = "" if args.no_startup else startup_costs()
     closed = "" if args.no_ik else closed_form_table(args.quick, skipped)
+    auto = "" if args.no_ik else auto_table(args.quick)
     print()
     print(speed)
     if not args.no_ik:
@@ -647,13 +648,18 @@ def main(argv: list[str] | None = None) -> None:
     if closed:
         print()
         print(closed)
+    if auto:
+        print()
+        print(auto)
     if startup:
         print()
         print(startup)
     for message in skipped:
         print(message)
     if args.write_docs is not None:
-        write_docs(args.write_docs, speed, "\n\n".join(p for p in (ik, closed) if p), skipped, argv, startup)
+        write_docs(
+            args.write_docs, speed, "\n\n".join(p for p in (ik, closed, auto) if p), skipped, argv, startup
+        )
 
 
 def closed_form_table(quick: bool, skipped: list[str]) -> str:
@@ -670,6 +676,18 @@ def closed_form_table(quick: bool, skipped: list[str]) -> str:
         "ratio = robokin / EAIK, medians of alternating blocks)",
         list(HEADER),
         rows(quick=quick),
+    )
+
+
+def auto_table(quick: bool) -> str:
+    """``Chain.ik`` through ``auto`` against every applicable robokin solver (issue 12's ≤ 1.2× rule)."""
+    from benchmarks.peers_closed_form import AUTO_HEADER, auto_rows
+
+    return table(
+        "Chain.ik(T, q0) through solver='auto' against the analytic and the robust solver, near "
+        "(q + 0.05 rad noise) and random seeds (process CPU time, medians; auto/best from this run)",
+        list(AUTO_HEADER),
+        auto_rows(quick=quick),
     )
 
 
