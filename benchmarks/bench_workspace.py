@@ -85,13 +85,19 @@ def _baseline(solver: Any, targets: np.ndarray) -> None:
 
 
 def _timed(fn: Any, repeat: int) -> float:
+    return _timed_cpu(fn, repeat)[0]
+
+
+def _timed_cpu(fn: Any, repeat: int) -> tuple[float, float]:
+    """Median wall and median CPU seconds of this process over ``repeat`` calls after a warm-up."""
     fn()  # warm-up
-    samples = []
+    wall, cpu = [], []
     for _ in range(repeat):
-        t = time.perf_counter()
+        c, t = time.process_time(), time.perf_counter()
         fn()
-        samples.append(time.perf_counter() - t)
-    return statistics.median(samples)
+        wall.append(time.perf_counter() - t)
+        cpu.append(time.process_time() - c)
+    return statistics.median(wall), statistics.median(cpu)
 
 
 def _cluster_processes(client: Any) -> list[Any]:
@@ -131,10 +137,14 @@ def throughput(repeat: int, quick: bool, res: float = 0.05) -> None:
 
     n = targets.shape[0]
     rows = []
-    t_base = _timed(lambda: _baseline(solver, targets), repeat)
-    rows.append(["solve_all_batch (baseline)", "no", 1, f"{n / t_base:,.0f}", "1.00", "", "", ""])
-    t_bm = _timed(baseline_manip, repeat)
-    rows.append(["solve_all_batch + manipulability", "yes", 1, f"{n / t_bm:,.0f}", "1.00", "", "", ""])
+    t_base, c_base = _timed_cpu(lambda: _baseline(solver, targets), repeat)
+    rows.append(
+        ["solve_all_batch (baseline)", "no", 1, f"{n / t_base:,.0f}", "1.00", "", f"{c_base:.2f}", ""]
+    )
+    t_bm, c_bm = _timed_cpu(baseline_manip, repeat)
+    rows.append(
+        ["solve_all_batch + manipulability", "yes", 1, f"{n / t_bm:,.0f}", "1.00", "", f"{c_bm:.2f}", ""]
+    )
     reference = {False: t_base, True: t_bm}
     clusters = {}
     try:
@@ -142,7 +152,7 @@ def throughput(repeat: int, quick: bool, res: float = 0.05) -> None:
             clusters[workers] = _cluster(workers)
         for manip in (False, True):
             ref = reference[manip]
-            t_proc = _timed(
+            t_proc, c_proc = _timed_cpu(
                 lambda manip=manip: reachability_map(
                     ur5, res, m, bounds=bounds, client="process", manipulability=manip
                 ),
@@ -157,7 +167,7 @@ def throughput(repeat: int, quick: bool, res: float = 0.05) -> None:
                     f"{n / t_proc:,.0f}",
                     f"{ref / t_proc:.2f}",
                     "",
-                    "",
+                    f"{c_proc:.2f}",
                     "",
                 ]
             )
@@ -205,7 +215,7 @@ def throughput(repeat: int, quick: bool, res: float = 0.05) -> None:
                 "solves/s",
                 "vs 1-process batched solver",
                 "scaling",
-                "driver CPU s",
+                "driver CPU s (in-process: all)",
                 "workers CPU s",
             ],
             rows,
