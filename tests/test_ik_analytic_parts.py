@@ -275,20 +275,8 @@ def test_empty_batches_and_read_only_defaults() -> None:
 
 
 # ---------------------------------------------------------------------------------------------
-# IK-Geo subproblems 4–6 and the numpy building blocks (vectorised over leading axes)
+# IK-Geo's subproblem 5 (three circles), the compiled kernel every general family calls
 # ---------------------------------------------------------------------------------------------
-
-from robokin.ik.analytic._subproblems import (  # noqa: E402
-    rotate,
-    rotation_terms,
-    sp1,
-    sp2,
-    sp4,
-    sp5,
-    sp6,
-    three_joint_position,
-    trig_pair,
-)
 
 
 def _rot(k, theta):
@@ -303,171 +291,56 @@ def _angle_gap(a, b):
     return np.abs((np.asarray(a) - np.asarray(b) + np.pi) % (2 * np.pi) - np.pi)
 
 
-seeds = st.integers(0, 2**32 - 1)
-
-
-@settings(max_examples=100)
-@given(seeds)
-def test_rotation_terms_and_rotate_match_rodrigues(seed):
-    rng = np.random.default_rng(seed)
-    h, k, p = rng.normal(size=3), _unit(rng.normal(size=3)), rng.normal(size=3)
-    theta = rng.uniform(-np.pi, np.pi)
-    a, b, c = rotation_terms(h, k, p)
-    assert a * math.cos(theta) + b * math.sin(theta) + c == pytest.approx(h @ _rot(k, theta) @ p, abs=1e-12)
-    np.testing.assert_allclose(rotate(k, np.float64(theta), p), _rot(k, theta) @ p, atol=1e-12)
-
-
-@settings(max_examples=100)
-@given(seeds)
-def test_sp1_and_sp2_recover_the_drawn_angles(seed):
-    rng = np.random.default_rng(seed)
-    k1, k2, p = _unit(rng.normal(size=3)), _unit(rng.normal(size=3)), rng.normal(size=3)
-    t1, t2 = rng.uniform(-np.pi, np.pi, 2)
-    theta, free = sp1(k2, p, _rot(k2, t2) @ p)
-    assert not free
-    assert _angle_gap(theta, t2) < 1e-10
-    q = _rot(k1, t1) @ _rot(k2, t2) @ p
-    angles, status = sp2(k1, k2, p, q)
-    assert status[:, 0].any()
-    for (a, b), (ok, _sing, _free) in zip(angles, status, strict=True):
-        if ok:  # every reported branch solves the equation
-            np.testing.assert_allclose(_rot(k1, a) @ _rot(k2, b) @ p, q, atol=1e-9)
-    assert min(_angle_gap(angles[i], (t1, t2)).max() for i in range(2) if status[i, 0]) < 1e-9
-
-
-def test_sp1_flags_a_vector_on_the_axis_free():
-    theta, free = sp1(np.array([0.0, 0.0, 1.0]), np.array([0.0, 0.0, 2.0]), np.array([0.0, 0.0, 2.0]))
-    assert free
-    assert theta == 0.0
-
-
-@settings(max_examples=200)
-@given(seeds)
-def test_sp4_circle_against_plane(seed):
-    rng = np.random.default_rng(seed)
-    h, k, p = _unit(rng.normal(size=3)), _unit(rng.normal(size=3)), rng.normal(size=3)
-    theta = rng.uniform(-np.pi, np.pi)
-    d = h @ _rot(k, theta) @ p
-    roots, ok = sp4(h, k, p, d)
-    assert ok[0]
-    for r, good in zip(roots, ok, strict=True):
-        if good:
-            assert h @ _rot(k, r) @ p == pytest.approx(d, abs=1e-9)
-    assert min(_angle_gap(r, theta) for r, good in zip(roots, ok, strict=True) if good) < 1e-8
-    # a plane out of the circle's reach: no solution
-    a, b, c = rotation_terms(h, k, p)
-    _, far = sp4(h, k, p, c + math.hypot(a, b) * 1.01 + 1e-3)
-    assert not far.any()
-
-
-def test_sp4_tangent_plane_gives_one_double_root():
-    h, k, p = np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.5])
-    roots, ok = sp4(h, k, p, np.float64(1.0))
-    assert ok.tolist() == [True, False]
-    assert abs(roots[0]) < 1e-12
-
-
-@settings(max_examples=200)
-@given(seeds)
-def test_sp5_three_circles_finds_the_drawn_solution(seed):
-    rng = np.random.default_rng(seed)
+def _three_circles_problem(rng, t):
+    """d1 + R(k1, −θ1) v1 = R(k2, θ2)(d3 + R(k3, θ3) v3) with the drawn angles t as a root."""
     k1, k2, k3 = (_unit(rng.normal(size=3)) for _ in range(3))
-    p1, p2, p3 = rng.normal(size=(3, 3))
+    v1, d3, v3 = rng.normal(size=(3, 3))
+    d1 = _rot(k2, t[1]) @ (d3 + _rot(k3, t[2]) @ v3) - _rot(k1, -t[0]) @ v1
+    return k1, k2, k3, d1, v1, d3, v3
+
+
+def _solve_three_circles(problem):
+    from robokin._kernels._subproblems import three_circles_checked
+
+    out, ok, singular = np.zeros((4, 3)), np.zeros(4, bool), np.zeros(4, bool)
+    count = three_circles_checked(*problem, 1.0, 1e-9, out, ok, singular, np.zeros((11, 5)))
+    return out, ok, count
+
+
+@settings(max_examples=200)
+@given(st.integers(0, 2**32 - 1))
+def test_three_circles_finds_the_drawn_solution_and_only_true_distinct_roots(seed):
+    rng = np.random.default_rng(seed)
     t = rng.uniform(-np.pi, np.pi, 3)
-    p0 = _rot(k2, t[1]) @ (p2 + _rot(k3, t[2]) @ p3) - _rot(k1, t[0]) @ p1
-    theta, ok, _singular = sp5(p0, p1, p2, p3, k1, k2, k3)
-    assert ok.any()
-    for (a, b, c), good in zip(theta, ok, strict=True):
-        if good:
-            lhs = p0 + _rot(k1, a) @ p1
-            np.testing.assert_allclose(lhs, _rot(k2, b) @ (p2 + _rot(k3, c) @ p3), atol=1e-8)
-    gaps = [_angle_gap(row, t).max() for row, good in zip(theta, ok, strict=True) if good]
-    assert min(gaps) < 1e-7
-    # distinct slots hold distinct solutions
-    kept = theta[ok]
-    for i in range(len(kept)):
+    problem = _three_circles_problem(rng, t)
+    k1, k2, k3, d1, v1, d3, v3 = problem
+    out, ok, count = _solve_three_circles(problem)
+    assert count == int(ok.sum()) >= 1
+    kept = out[ok]
+    for a, b, c in kept:  # every root kept solves the equation (against scipy's rotations)
+        np.testing.assert_allclose(d1 + _rot(k1, -a) @ v1, _rot(k2, b) @ (d3 + _rot(k3, c) @ v3), atol=1e-8)
+    assert min(_angle_gap(row, t).max() for row in kept) < 1e-7
+    for i in range(len(kept)):  # distinct slots hold distinct roots
         for j in range(i):
             assert _angle_gap(kept[i], kept[j]).max() > 1e-9
 
 
-@settings(max_examples=200)
-@given(seeds)
-def test_sp6_four_circles_finds_the_drawn_solution(seed):
-    rng = np.random.default_rng(seed)
-    h = np.array([_unit(rng.normal(size=3)) for _ in range(4)])
-    k = np.array([_unit(rng.normal(size=3)) for _ in range(4)])
-    p = rng.normal(size=(4, 3))
-    t1, t2 = rng.uniform(-np.pi, np.pi, 2)
-    d = np.array(
-        [
-            h[0] @ _rot(k[0], t1) @ p[0] + h[1] @ _rot(k[1], t2) @ p[1],
-            h[2] @ _rot(k[2], t1) @ p[2] + h[3] @ _rot(k[3], t2) @ p[3],
-        ]
-    )
-    theta, ok, _ = sp6(h, k, p, d)
-    for (a, b), good in zip(theta, ok, strict=True):
-        if good:
-            got = [
-                h[0] @ _rot(k[0], a) @ p[0] + h[1] @ _rot(k[1], b) @ p[1],
-                h[2] @ _rot(k[2], a) @ p[2] + h[3] @ _rot(k[3], b) @ p[3],
-            ]
-            np.testing.assert_allclose(got, d, atol=1e-8)
-    assert min(_angle_gap(row, (t1, t2)).max() for row, good in zip(theta, ok, strict=True) if good) < 1e-7
-
-
-def test_trig_pair_batch_matches_one_by_one_and_theta_pi_is_no_special_case():
+def test_three_circles_theta_pi_is_no_special_case_and_unreachable_gives_none():
     rng = np.random.default_rng(3)
-    A, C = rng.normal(size=(50, 2, 2)), rng.normal(size=(50, 2, 2))
-    t1 = np.full(50, np.pi)  # every drawn θ1 at π: a half-angle substitution would lose it
-    t2 = rng.uniform(-np.pi, np.pi, 50)
-    g = np.einsum("nij,nj->ni", A, np.stack((np.cos(t1), np.sin(t1)), -1)) + np.einsum(
-        "nij,nj->ni", C, np.stack((np.cos(t2), np.sin(t2)), -1)
+    for _ in range(50):
+        t = np.array([np.pi, rng.uniform(-np.pi, np.pi), np.pi])  # a half-angle substitution loses these
+        out, ok, _ = _solve_three_circles(_three_circles_problem(rng, t))
+        assert min(_angle_gap(row, t).max() for row in out[ok]) < 1e-7
+    k = np.array([0.0, 0.0, 1.0])
+    far = (
+        k,
+        k,
+        k,
+        np.array([10.0, 0.0, 0.0]),
+        np.array([1.0, 0.0, 0.0]),
+        np.zeros(3),
+        np.array([1.0, 0.0, 0.0]),
     )
-    theta, ok, _singular = trig_pair(A, C, g)
-    for i in range(50):
-        one, ok1, _sing1 = trig_pair(A[i], C[i], g[i])
-        assert ok1.tolist() == ok[i].tolist()
-        np.testing.assert_allclose(
-            np.where(ok1[:, None], one, 0), np.where(ok[i][:, None], theta[i], 0), atol=1e-12
-        )
-        assert min(_angle_gap(row, (t1[i], t2[i])).max() for row in theta[i][ok[i]]) < 1e-8
-    assert theta.shape == (50, 4, 2)
-
-
-def test_trig_pair_without_real_roots_reports_none():
-    # cos θ1 + cos θ2 = 3 has no solution
-    A = np.array([[1.0, 0.0], [0.0, 0.0]])
-    C = np.array([[1.0, 0.0], [0.0, 1.0]])
-    _, ok, _ = trig_pair(A, C, np.array([3.0, 0.0]))
+    _, ok, count = _solve_three_circles(far)  # |d1| = 10 is out of reach of two unit circles
+    assert count == 0
     assert not ok.any()
-
-
-def test_trig_pair_inputs_are_not_modified():
-    rng = np.random.default_rng(4)
-    A, C, g = rng.normal(size=(2, 2)), rng.normal(size=(2, 2)), rng.normal(size=2)
-    copies = [x.copy() for x in (A, C, g)]
-    trig_pair(A, C, g)
-    for x, y in zip((A, C, g), copies, strict=True):
-        np.testing.assert_array_equal(x, y)
-
-
-@settings(max_examples=100)
-@given(seeds)
-def test_three_joint_position_inverts_a_random_3r_arm(seed):
-    rng = np.random.default_rng(seed)
-    k = np.array([_unit(rng.normal(size=3)) for _ in range(3)])
-    c = rng.normal(size=(3, 3))
-    x = rng.normal(size=3)
-    t = rng.uniform(-np.pi, np.pi, 3)
-
-    def move(angles):
-        y = x
-        for j in (2, 1, 0):
-            y = c[j] + _rot(k[j], angles[j]) @ (y - c[j])
-        return y
-
-    theta, ok, _ = three_joint_position(k, c, x, move(t))
-    for row, good in zip(theta, ok, strict=True):
-        if good:
-            np.testing.assert_allclose(move(row), move(t), atol=1e-8)
-    assert min(_angle_gap(row, t).max() for row, good in zip(theta, ok, strict=True) if good) < 1e-7
