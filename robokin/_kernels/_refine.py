@@ -15,7 +15,8 @@ every leaf of every target (a loop over :func:`_refine_leaf`, the one source of 
 2. **Plain Newton** from the leaf (fresh Jacobian each step, every step accepted) for a leaf the
    masked steps lost: near a singularity of the idealised tree no error-lowering step may exist.
 3. **Local Newton** (:func:`local_newton`, body twist, truncated pseudoinverse, steps kept only
-   while the error falls), which stays on the leaf's branch.
+   while the error falls), which stays on the leaf's branch, then the book's Newton in body form
+   (:func:`_book`: the exact log twist, every step taken), which may change branch.
 4. **Near-null search** (:func:`_trace`) for the slots of a target whose leaf was lost or met a
    root another leaf had found: near a singularity of the true chain (the PUMA 560's folded arm,
    wrist centre near axis 2) a rounding of 1e-5 moves the true roots up to radians from the
@@ -469,6 +470,53 @@ def _local(
 
 
 @jit
+def _book(
+    chain: Chain, target: Floats, q: Floats, max_steps: int, params: Floats, frames: Frames, work: Work
+) -> int:
+    """Newton–Raphson in body form (MR §6.2.2) from ``q``, in place.
+
+    Every step is taken: θ ← θ + J_b⁺ V_b with V_b = log(T⁻¹ T_target), the exact twist (the
+    residual of :func:`_residual` is its first-order form, which misleads far from the root),
+    and J_b⁺ truncated at ``params[P_RCOND]`` (tip position and velocity rows for position rows).
+    It may change branch (duplicates are removed by the caller); revolute joints are kept
+    within (−π, π] (whole turns taken off after each step).
+
+    Returns:
+        The steps taken to bring the error below ``params[P_POLISHED]``, or −1 (``q`` is then
+        left at the last iterate).
+    """
+    first, steps, revolute, pitch = chain
+    tip, space, task, inverse, twist, trial, _ = frames
+    w, v, s, _, _ = work
+    position_rows = task.shape[0] == 3
+    for step in range(max_steps + 1):
+        _task(first, steps, revolute, pitch, q, tip, space, task)
+        error = _relative_error(tip, target, params, position_rows)
+        if error <= params[P_POLISHED]:
+            return step
+        if step == max_steps or not math.isfinite(error):
+            break
+        if position_rows:
+            for i in range(3):
+                twist[i] = target[i, 3] - tip[i, 3]
+            _truncated_pinv(task, params[P_RCOND], w, v, s, inverse)
+            finite = _step(inverse, twist[:3], q, trial)
+        else:
+            _error_twist(tip, target, True, twist)
+            space_to_body(tip, space)
+            _truncated_pinv(space, params[P_RCOND], w, v, s, inverse)
+            finite = _step(inverse, twist[:6], q, trial)
+        if not finite:
+            break
+        for m in range(q.shape[0]):  # revolute joints back to (−π, π]: far steps may leave turns behind
+            x = trial[m]
+            if revolute[m]:
+                x -= 2.0 * math.pi * np.rint(x * (0.5 / math.pi))
+            q[m] = x
+    return -1
+
+
+@jit
 def _refine_leaf(
     chain: Chain, target: Floats, q0: Floats, params: Floats, q: Floats, frames: Frames, work: Work
 ) -> tuple[bool, int, bool]:
@@ -551,6 +599,14 @@ def _refine_leaf(
             converged = True
             kept = local_steps
             ratio = 0.0  # decide the rank at the answer
+    if not converged:  # the book's Newton–Raphson from the leaf (body twist, every step taken)
+        x[:] = q0
+        book = _book(chain, target, x, max_iterations, params, frames, work)
+        if book >= 0:
+            q[:] = x
+            converged = True
+            kept = book
+            ratio = 0.0
     moved = 0.0
     for j in range(q.shape[0]):
         moved = max(moved, abs(q[j] - q0[j]))

@@ -6,9 +6,9 @@ steps (MR §6.2) on the true chain afterwards:
 * **Approximate geometry** (a vendor file with rounded constants): the tree runs on the
   idealised axes and every leaf of every target is refined together by :meth:`Repair.refine`,
   one compiled call (:func:`robokin._kernels._refine.refine`: chord-Newton steps that reuse the
-  Jacobian at the leaf, per-leaf convergence, plain and local Newton for the leaves they lose).
-  Leaves it cannot bring to the tolerances go one by one through the book's Newton–Raphson
-  (:func:`robokin.ik._newton.newton_raphson`).
+  Jacobian at the leaf, per-leaf convergence, plain, local and the book's Newton for the leaves
+  they lose, and a search along the near-null curve of the true Jacobian for roots the leaves
+  missed).
 * **Near-singular roots** of an exact match: :meth:`Repair.polish` (a few local steps that
   stay on the leaf's branch), :meth:`Repair.slide` (a free wrist pair shifted into the limits)
   and :meth:`Repair.track` (``solve`` follows a seed that solves a singular target).
@@ -41,7 +41,6 @@ from ._tuning import (
     POLISHED,
     RCOND,
     SAME_LEAF,
-    TINY,
     TRACK_STEPS,
     TRACKED,
 )
@@ -146,12 +145,11 @@ class Repair:
         """Refine every valid leaf of ``q`` ``(N, B, n)`` towards ``T`` ``(N, 4, 4)``, in place.
 
         All leaves of all targets go through one kernel call
-        (:func:`robokin._kernels._refine.refine`); the few that it does not converge (a target
-        the idealised chain reaches but the true one does not, a root near a singularity) are
-        retried one by one by the book's Newton–Raphson (:meth:`_book`); leaves that still fail
-        are dropped from ``ok``. The singular flags of the idealised tree are replaced by those
-        of the true chain's task Jacobian (a near-double root of the idealised equations is not
-        a singularity of the true chain). ``refined`` and ``iterations`` are set for the
+        (:func:`robokin._kernels._refine.refine`); leaves it does not converge (a target the
+        idealised chain reaches but the true one does not) are dropped from ``ok``. The
+        singular flags of the idealised tree are replaced by those of the true chain's task
+        Jacobian (a near-double root of the idealised equations is not a singularity of the
+        true chain). ``refined`` and ``iterations`` are set for the
         converged leaves.
 
         Returns:
@@ -169,49 +167,8 @@ class Repair:
             q[...], iterations[...], singular[...] = x, steps, rank
         refined |= converged
         if lost:
-            for i, k in zip(*np.nonzero(ok & ~converged), strict=True):
-                answer = self._book(target[i], q[i, k])
-                if answer is None:
-                    ok[i, k] = False
-                    continue
-                q[i, k], iterations[i, k] = answer
-                refined[i, k] = converged[i, k] = True
-                singular[i, k] = self.singular_at(q[i, k])
+            ok &= converged
         return converged
-
-    def _book(self, T: FloatArray, q: FloatArray) -> tuple[FloatArray, int] | None:
-        """A leaf the compiled refinement did not converge: the book's Newton–Raphson (body form).
-
-        It may change branch (duplicates are removed afterwards).
-
-        Returns:
-            ``(q, steps)`` or None when it does not converge.
-        """
-        from .._newton import newton_raphson
-
-        s = self.settings
-        result = newton_raphson(
-            self.chain,
-            T,
-            q,
-            form="body",
-            eps_omega=s.refine_eps_omega,
-            eps_v=s.refine_eps_v,
-            max_iterations=s.refine_max_iterations,
-        )
-        if not (result.success and np.isfinite(result.q).all()):
-            return None
-        # One more step: the twist test stops as soon as ‖V_b‖ ≤ ε, which leaves the joints off
-        # by up to ε/σ_min on an ill-conditioned arm; the quadratic step removes that.
-        polished = newton_raphson(
-            self.chain, T, result.q, form="body", eps_omega=TINY, eps_v=TINY, max_iterations=1
-        )
-        better = (
-            np.isfinite(polished.q).all()
-            and polished.position_error <= max(result.position_error, TINY)
-            and polished.orientation_error <= max(result.orientation_error, TINY)
-        )
-        return (polished.q if better else result.q), result.iterations + 1
 
     def _norms(self, q: FloatArray, T: FloatArray) -> FloatArray:
         """``(M, 2)`` ‖p − p_target‖ [m] and ‖R − R_target‖_F of ``(M, n)`` rows.
