@@ -42,14 +42,29 @@ def shoulder_arm() -> robokin.Chain:
     return robokin.Chain.from_screws(np.array(rows), home)
 
 
+def decoupled_arm() -> robokin.Chain:
+    """A random 6R arm with a spherical wrist on general positioning axes (the DECOUPLED family)."""
+    from tests.test_ik_families import decoupled_chain
+
+    screws, home = decoupled_chain(np.random.default_rng(12), False)
+    return robokin.Chain.from_screws(screws, home)
+
+
 def _chain(name: str) -> robokin.Chain:
+    if name == "decoupled":
+        return decoupled_arm()
     return shoulder_arm() if name == "shoulder" else robokin.robots.load(name)
+
+
+def _solver(name: str, chain: robokin.Chain):
+    """The compiled closed form of an arm (the decoupled families are opt-in by name)."""
+    return get_solver("spherical-wrist" if name == "decoupled" else chain.analytic_solver).for_chain(chain)
 
 
 def _leaves(name: str, seed: int) -> dict[str, list]:
     """The compiled trees' leaves of a few random targets (run in this process or a subprocess)."""
     chain = _chain(name)
-    solver = get_solver(chain.analytic_solver).for_chain(chain)
+    solver = _solver(name, chain)
     rng = np.random.default_rng(seed)
     q = rng.uniform(np.maximum(chain.lower, -3), np.minimum(chain.upper, 3), (4, chain.dof))
     ref = rng.uniform(-3, 3, (4, chain.dof))
@@ -73,7 +88,7 @@ def _leaves(name: str, seed: int) -> dict[str, list]:
 
 
 def test_the_arms_cover_every_family() -> None:
-    found = {_leaves(name, 0)["family"][0] for name in (*ARMS, "shoulder")}
+    found = {_leaves(name, 0)["family"][0] for name in (*ARMS, "shoulder", "decoupled")}
     assert found == {
         codes.UR,
         codes.PUMA_ELBOW,
@@ -81,13 +96,14 @@ def test_the_arms_cover_every_family() -> None:
         codes.STANFORD,
         codes.PLANAR_2R,
         codes.PLANAR_3R,
+        codes.DECOUPLED,
     }
 
 
 def test_kernels_run_uncompiled_with_the_same_results() -> None:
     script = (
         "import json, sys; sys.path.insert(0, 'tests'); import test_closed_form_kernels as t; "
-        f"print(json.dumps({{n: t._leaves(n, 1) for n in {[*ARMS, 'shoulder']!r}}}))"
+        f"print(json.dumps({{n: t._leaves(n, 1) for n in {[*ARMS, 'shoulder', 'decoupled']!r}}}))"
     )
     env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -95,7 +111,7 @@ def test_kernels_run_uncompiled_with_the_same_results() -> None:
         [sys.executable, "-c", script], env=env, cwd=root, capture_output=True, text=True, check=True
     )
     uncompiled = json.loads(done.stdout.strip().splitlines()[-1])
-    for name in (*ARMS, "shoulder"):
+    for name in (*ARMS, "shoulder", "decoupled"):
         compiled = _leaves(name, 1)
         for key in ("family", "ok", "singular", "labels", "flags"):
             assert uncompiled[name][key] == compiled[key], (name, key)
@@ -211,12 +227,12 @@ def test_nearest_solution_pick_matches_its_definition(seed: int, robot: str, hug
         np.testing.assert_array_equal(stacked[i], limits.nearest(q, refs[i, 0]))
 
 
-@pytest.mark.parametrize("name", [*ARMS, "shoulder"])
+@pytest.mark.parametrize("name", [*ARMS, "shoulder", "decoupled"])
 def test_the_single_pose_kernel_gives_the_answers_of_the_stages(name: str) -> None:
     """solve_one (one kernel call) against the general path (the batch kernel, then the stages)."""
     chain = _chain(name)
-    fast = get_solver(chain.analytic_solver).for_chain(chain)
-    staged = get_solver(chain.analytic_solver).for_chain(chain)
+    fast = _solver(name, chain)
+    staged = _solver(name, chain)
     staged._fast = False  # every call through Pipeline._one
     assert fast._fast
     rng = np.random.default_rng(4)

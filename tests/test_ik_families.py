@@ -198,26 +198,33 @@ def test_batch_and_single_agree_and_inputs_are_untouched():
 
 
 @pytest.mark.parametrize(("cls", "first"), CLASSES)
-def test_tree_in_the_closed_form_interface_gives_the_same_leaves(cls, first):
-    # family_tree is what robokin._kernels._closed_form._tree would call to run this family
-    from robokin._kernels._decoupled import family_tree
+def test_the_closed_form_kernels_run_the_decoupled_tree(cls, first):
+    # The pipeline runs the family through robokin._kernels._closed_form (code DECOUPLED): its
+    # leaves are the angles of robokin._kernels._decoupled.tree, slot by slot.
+    from robokin._kernels._closed_form_codes import DECOUPLED
+    from robokin._kernels._decoupled import tree
 
     rng = np.random.default_rng(21)
     screws, home = decoupled_chain(rng, first)
     chain = robokin.Chain.from_screws(screws, home)
     solver = cls.for_chain(chain)
+    assert solver._compiled is not None
+    assert solver._compiled[0] == DECOUPLED
     q = rng.uniform(-np.pi, np.pi, (20, 6))
     T = chain.fk(q)
     block = solver._leaves(np.ascontiguousarray(T), None)
-    ref = np.stack((np.cos(solver._default_ref_q[0]), np.sin(solver._default_ref_q[0])), axis=-1)
-    values, oks, flags = np.empty((8, 12)), np.empty(8, dtype=bool), np.empty(8, dtype=bool)
+    ref = np.array(solver._default_ref_q[0])
+    angles, oks, flags = np.empty((8, 6)), np.empty(8, dtype=bool), np.empty(8, dtype=bool)
+    scratch, bits = np.empty((30, 5)), np.empty((4, 4), dtype=bool)
     for i in range(20):
-        family_tree(solver._geometry, np.ascontiguousarray(T[i]), ref, 1.0, values, oks, flags)
+        tree(solver._geometry, np.ascontiguousarray(T[i]), ref, angles, oks, flags, scratch, bits)
         np.testing.assert_array_equal(oks, block.ok[i])
         np.testing.assert_array_equal(flags, block.singular[i])
-        angles = np.arctan2(values[:, 1::2], values[:, 0::2])
         gap = np.abs((angles - block.q[i] + np.pi) % (2 * np.pi) - np.pi)
         assert gap[oks].max() < 1e-12
+        # and the one-pose path (one kernel call) lists the same solutions
+        one = solver.solve_all(T[i])
+        np.testing.assert_allclose(one.q, block.wrapped[i][block.ok[i]], rtol=0, atol=1e-12)
 
 
 def test_the_kernels_uncompiled_give_the_compiled_answers():

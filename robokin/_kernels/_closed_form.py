@@ -7,7 +7,8 @@ one target pose and writes every leaf: per joint (cos θ, sin θ) for a revolute
 (d, 0) for a prismatic one, whether the leaf has a root (``ok``) and whether it is singular (a
 near-double root or a free joint, which then takes the reference angle). The derivations are in
 the solver modules that prepare the constants (``robokin.ik.analytic._ur``, ``_spherical``,
-``_planar``); the subproblems are :mod:`._subproblems`.
+``_planar``, ``_families``; the decoupled tree itself is in :mod:`._decoupled`); the
+subproblems are :mod:`._subproblems`.
 
 :func:`solve` runs one family's tree on each of N targets and then checks every leaf: its joint
 values θ = atan2(sin, cos) in (−π, π] and the position and rotation errors
@@ -25,7 +26,9 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
+from . import _decoupled  # its module, not its names: _decoupled imports this module too
 from ._closed_form_codes import (
+    DECOUPLED,
     HEADER,
     MAP,
     P_ANGLE,
@@ -656,6 +659,8 @@ def _tree(
         _stanford(c, T, ref, reach, values, oks, flags)
     elif family == PLANAR_2R:
         _planar_2r(c, T, ref, reach, values, oks, flags)
+    elif family == DECOUPLED:
+        _decoupled.family_tree(c, T, ref, reach, values, oks, flags)
     else:
         _planar_3r(c, T, ref, reach, values, oks, flags)
 

@@ -7,6 +7,7 @@ solve (and so before numba is loaded); they read the codes from here.
 from __future__ import annotations
 
 __all__ = [
+    "DECOUPLED",
     "FREE",
     "HEADER",
     "MAP",
@@ -40,6 +41,8 @@ PUMA_SHOULDER = 2
 STANFORD = 3
 PLANAR_2R = 4
 PLANAR_3R = 5
+#: The decoupled 6R families on general axes (:func:`._decoupled.family_tree`).
+DECOUPLED = 6
 #: A packed solver (:func:`._closed_form.solve`) is one float64 array: the family's constants
 #: from entry 0, then the true chain and its limits, then HEADER scalars, at these positions
 #: counted from the start of the header: the family code (−1: none, the chain only), the number

@@ -10,9 +10,12 @@ branch w.
 * **wrist** (axes 4–6 meet at C): x = C, y = T M⁻¹ C; R₄R₅R₆ = (R₁R₂R₃)ᵀ R_T R_Mᵀ.
 * **shoulder** (axes 1–3 meet at C): x = M T⁻¹ C, y = C; R₁R₂R₃ = R_T R_Mᵀ (R₄R₅R₆)ᵀ.
 
-:func:`solve` has the outputs and the per-leaf stages of :func:`._closed_form.solve` (angles in
-(−π, π], :func:`._closed_form.wrap` into the limits, the pose errors on the true chain by
-:func:`._poe.tip_pose`), so the pipeline reads both alike.
+:func:`family_tree` is :func:`tree` in the interface of the closed-form families' trees: the
+pipeline runs it through :func:`._closed_form.solve` / :func:`._closed_form.solve_one` (family
+code :data:`._closed_form_codes.DECOUPLED`), which wrap and check its leaves as for every other
+family. :func:`sew_solve` runs the 7R shoulder–elbow–wrist tree (:func:`sew_tree`) with the same
+outputs and per-leaf stages (angles in (−π, π], :func:`._closed_form.wrap` into the limits, the
+pose errors on the true chain by :func:`._poe.tip_pose`).
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from ._closed_form import wrap
+from . import _closed_form  # its module, not its names: _closed_form imports this module too
 from ._jit import jit
 from ._poe import tip_pose
 from ._subproblems import (
@@ -42,7 +45,6 @@ __all__ = [
     "pack_layout",
     "sew_solve",
     "sew_tree",
-    "solve",
     "tree",
 ]
 
@@ -201,40 +203,6 @@ def family_tree(
 
 
 @jit
-def solve(
-    pack: Floats,
-    T: Floats,
-    ref: Floats,
-    compact: bool,
-    joints: Floats,
-    flags: Bools,
-    norms: Floats,
-    slots: NDArray[np.int64],
-) -> tuple[int, bool]:
-    """Every leaf of N targets: joint values, wrapped into the limits, and pose errors on the true chain.
-
-    Args:
-        pack: The packed solver (:func:`pack_layout`): the idealised 6R arm as :func:`tree` reads
-            it, then the true chain (G₁, Kₖ, revolute flags as 0/1, pitches of
-            :class:`robokin._kinematics.PoEModel`), the :func:`._closed_form.wrap` table of its
-            limits, its mode and the two sharp bounds.
-        T: ``(N, 4, 4)`` target poses.
-        ref: ``(1, 6)`` or ``(N, 6)`` per joint the value a free joint takes [rad].
-        compact: For one target: move the leaves with a root to the front (in slot order).
-        joints: ``(2, N, 8, 6)`` receives the angles in (−π, π] and wrapped into the limits.
-        flags: ``(3, N, 8)`` receives per leaf: has a root, singular, within the limits.
-        norms: ``(N, 8, 2)`` receives ‖p − p_target‖ [m] and ‖R − R_target‖_F of each leaf.
-        slots: ``(8,)`` receives the slots of the kept leaves (``compact``).
-
-    Returns:
-        ``(k, sharp)``: the number of leaves with a root (of all targets), and whether every one
-        is within the sharp bounds and none is singular outside the limits (as
-        :func:`._closed_form.solve`).
-    """
-    return _solve_packed(pack, 0, T, ref, np.zeros(1), compact, joints, flags, norms, slots)
-
-
-@jit
 def pack_layout(n: int, geometry: int) -> tuple[int, int, int, int, int, int, int]:
     """Offsets in a packed solver of ``n`` joints after ``geometry`` floats of its tree.
 
@@ -253,7 +221,6 @@ def pack_layout(n: int, geometry: int) -> tuple[int, int, int, int, int, int, in
 @jit
 def _solve_packed(
     pack: Floats,
-    kind: int,
     T: Floats,
     ref: Floats,
     psi: Floats,
@@ -263,9 +230,9 @@ def _solve_packed(
     norms: Floats,
     slots: NDArray[np.int64],
 ) -> tuple[int, bool]:
-    """:func:`solve` (``kind`` 0, the 6R tree) or :func:`sew_solve` (1, the SEW tree at angles ``psi``)."""
+    """:func:`sew_solve`: the SEW tree at angles ``psi``, then every leaf's stages (:func:`_stages`)."""
     n = joints.shape[3]
-    size = GEOMETRY if kind == 0 else SEW_GEOMETRY
+    size = SEW_GEOMETRY
     o_first, o_steps, o_rev, o_pitch, o_limits, o_mode, o_sharp = pack_layout(n, size)
     geometry = pack[:size]
     first = pack[o_first : o_first + 16].reshape((4, 4))
@@ -284,12 +251,7 @@ def _solve_packed(
     clean = True
     for i in range(T.shape[0]):
         r = ref[0 if shared else i]
-        if kind == 0:
-            tree(geometry, T[i], r, q_leaf, flags[0, i], flags[1, i], scratch, bits)
-        else:
-            sew_tree(
-                geometry, T[i], psi[0 if one_psi else i], r, q_leaf, flags[0, i], flags[1, i], scratch, bits
-            )
+        sew_tree(geometry, T[i], psi[0 if one_psi else i], r, q_leaf, flags[0, i], flags[1, i], scratch, bits)
         count, sharp_i = _stages(
             q_leaf,
             T[i],
@@ -330,10 +292,10 @@ def _stages(
     norms: Floats,
     slots: NDArray[np.int64],
 ) -> tuple[int, bool]:
-    """Target ``i``'s leaves ``q_leaf (8, n)`` [rad] into ``joints``, ``flags``, ``norms`` (:func:`solve`).
+    """Target ``i``'s leaves ``q_leaf (8, n)`` [rad] into ``joints``, ``flags``, ``norms``.
 
     Angles into (−π, π], wrapped into the limits, the pose of each leaf with a root checked against
-    ``T``. Returns the number of leaves with a root and whether all are sharp (as :func:`solve`).
+    ``T``. Returns the number of leaves with a root and whether all are sharp (as :func:`sew_solve`).
     """
     n = joints.shape[3]
     pose = np.empty((4, 4))
@@ -350,7 +312,7 @@ def _stages(
             x = (q_leaf[b, j] + math.pi) % (2.0 * math.pi) - math.pi
             # [−π, π) → (−π, π]: −π is moved to π.
             q[j] = math.pi if x == -math.pi else x
-        within = wrap(q, limits, mode, True, joints[1, i, at])
+        within = _closed_form.wrap(q, limits, mode, True, joints[1, i, at])
         if compact:
             oks[at] = True
             singular[at] = singular[b]
@@ -549,9 +511,25 @@ def sew_solve(
     norms: Floats,
     slots: NDArray[np.int64],
 ) -> tuple[int, bool]:
-    """:func:`solve` for a 7R SEW arm (:func:`sew_tree`) at SEW angles ``psi`` ``(1,)`` or ``(N,)`` [rad].
+    """Every leaf of N targets of a 7R SEW arm (:func:`sew_tree`) at SEW angles ``psi`` [rad].
 
-    ``pack`` starts with :data:`SEW_GEOMETRY` floats (:func:`pack_layout`); the other arguments
-    are as for :func:`solve`, for the 7R chain (``joints (2, N, 8, 7)``).
+    Args:
+        pack: The packed solver (:func:`pack_layout`): :data:`SEW_GEOMETRY` floats of the arm as
+            :func:`sew_tree` reads it, then the true chain (G₁, Kₖ, revolute flags as 0/1,
+            pitches of :class:`robokin._kinematics.PoEModel`), the :func:`._closed_form.wrap`
+            table of its limits, its mode and the two sharp bounds.
+        T: ``(N, 4, 4)`` target poses.
+        psi: ``(1,)`` or ``(N,)`` SEW angles [rad].
+        ref: ``(1, 7)`` or ``(N, 7)`` per joint the value a free joint takes [rad].
+        compact: For one target: move the leaves with a root to the front (in slot order).
+        joints: ``(2, N, 8, 7)`` receives the angles in (−π, π] and wrapped into the limits.
+        flags: ``(3, N, 8)`` receives per leaf: has a root, singular, within the limits.
+        norms: ``(N, 8, 2)`` receives ‖p − p_target‖ [m] and ‖R − R_target‖_F of each leaf.
+        slots: ``(8,)`` receives the slots of the kept leaves (``compact``).
+
+    Returns:
+        ``(k, sharp)``: the number of leaves with a root (of all targets), and whether every one
+        is within the sharp bounds and none is singular outside the limits (as
+        :func:`._closed_form.solve`).
     """
-    return _solve_packed(pack, 1, T, ref, psi, compact, joints, flags, norms, slots)
+    return _solve_packed(pack, T, ref, psi, compact, joints, flags, norms, slots)

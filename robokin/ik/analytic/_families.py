@@ -20,24 +20,26 @@ the roots of subproblem 5 in order of their first angle (the labels are stable f
 target, not along a path: roots are not continued). A double root (a tangency of the circles)
 and a free angle (axes aligned) are flagged singular, the free joint taking its reference.
 
-The tree is one compiled kernel (:mod:`robokin._kernels._decoupled`, on the subproblems of
-:mod:`robokin._kernels._subproblems`) that also wraps every leaf into the limits and checks it on
-the true chain, for one target or a batch (the batch of one).
+The tree is one compiled kernel (:func:`robokin._kernels._decoupled.family_tree`, on the
+subproblems of :mod:`robokin._kernels._subproblems`), run by the closed-form kernels of the
+bundled families (:mod:`robokin._kernels._closed_form`, family code ``DECOUPLED``), which also
+wrap every leaf into the limits and check it on the true chain, for one target (one kernel call
+with the pick of the nearest solution) or a batch.
 """
 
 from __future__ import annotations
 
-import functools
 from typing import Any, ClassVar
 
 import numpy as np
 
 from ..._chain import Chain
+from ..._kernels import _closed_form_codes as codes
 from ...typing import FloatArray
 from .._base import NotApplicable, register_solver
 from ._geometry import AxisMatcher, IdealAxes
 from ._options import AnalyticSettings
-from ._pipeline import _Leaves, frozen
+from ._pipeline import frozen
 from ._solver import ClosedFormSolver
 
 __all__ = ["SphericalShoulder", "SphericalWrist", "pack_solver", "self_test"]
@@ -51,7 +53,8 @@ _SELF_TEST = 6
 def pack_solver(geometry: FloatArray, fk: tuple[Any, ...], limits: Any, sharp: FloatArray) -> FloatArray:
     """One float array: a tree's geometry, the true chain, its limits and the sharp bounds.
 
-    The order of :func:`robokin._kernels._decoupled.pack_layout`: geometry, G₁ ``(4, 4)``, Kₖ
+    The order of :func:`robokin._kernels._decoupled.pack_layout` (the SEW-angle solver's kernel
+    reads it): geometry, G₁ ``(4, 4)``, Kₖ
     ``(n, 4, 4)``, revolute flags (0/1), pitches, the limits' wrap table ``(6, n)``, its mode,
     the two sharp bounds.
     """
@@ -67,14 +70,6 @@ def pack_solver(geometry: FloatArray, fk: tuple[Any, ...], limits: Any, sharp: F
         np.ravel(sharp),
     )
     return np.ascontiguousarray(np.concatenate([np.asarray(p, dtype=np.float64).ravel() for p in parts]))
-
-
-@functools.cache
-def _kernel() -> Any:
-    """The compiled tree (imported on first use: ``import robokin`` does not load numba)."""
-    from ..._kernels._decoupled import solve
-
-    return solve
 
 
 def self_test(solver: ClosedFormSolver, samples: int = _SELF_TEST, allowed: int = 1) -> None:
@@ -129,8 +124,9 @@ class _Decoupled(ClosedFormSolver):
                 )
             ).astype(np.float64)
         )
-        #: The packed solver the kernel reads (robokin._kernels._decoupled.pack_layout order).
-        self._pack6 = frozen(pack_solver(self._geometry, self._fk, self._limits, self._sharp))
+        # The tree runs in the closed-form kernels (robokin._kernels._closed_form, which wrap and
+        # check its leaves on the true chain): one compiled call per pose or batch.
+        self._compiled = (codes.DECOUPLED, self._geometry)
 
     @classmethod
     def _build(cls, chain: Chain, matcher: AxisMatcher, settings: AnalyticSettings) -> Any:
@@ -141,36 +137,6 @@ class _Decoupled(ClosedFormSolver):
         solver = cls(chain, matcher.finish(), settings, centre)
         self_test(solver)
         return solver
-
-    def _leaves(self, T: FloatArray, ref: FloatArray | None, *, compact: bool = False) -> _Leaves:
-        """Every leaf of ``(N, 4, 4)`` targets in one compiled call (see :meth:`Pipeline._leaves`).
-
-        The kernel (:func:`robokin._kernels._decoupled.solve`) also wraps each leaf into the
-        limits and checks its pose on the true chain, as the bundled families' kernels do.
-        """
-        n_targets, b, n = T.shape[0], len(self._labels), self._n
-        joints = np.empty((2, n_targets, b, n))
-        flags = np.empty((3, n_targets, b), dtype=bool)
-        norms = np.empty((n_targets, b, 2))
-        slots = np.empty(b, dtype=np.int64)
-        refs = (
-            self._default_ref_q if ref is None else np.ascontiguousarray(ref, dtype=np.float64).reshape(-1, n)
-        )
-        count, clean = _kernel()(self._pack6, T, refs, compact, joints, flags, norms, slots)
-        clean = clean and not self.approximate
-        if compact:
-            return _Leaves(
-                flags[0, :, :count],
-                flags[1, :, :count],
-                joints[0, :, :count],
-                joints[1, :, :count],
-                flags[2, :, :count],
-                norms[:, :count],
-                slots[:count],
-                count,
-                clean,
-            )
-        return _Leaves(flags[0], flags[1], joints[0], joints[1], flags[2], norms, None, count, clean)
 
 
 @register_solver
