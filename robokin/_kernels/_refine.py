@@ -41,6 +41,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ._jit import jit
+from ._linalg import orthogonalise
 from ._newton import _error_twist
 from ._poe import space_to_body, tip_and_space_jacobian, tip_pose
 
@@ -100,11 +101,6 @@ _INV_SQRT2 = 1.0 / math.sqrt(2.0)
 _HALF_CHORD = 0.25 * math.sqrt(2.0)
 # Entries of an inverse are bounded by this for its condition number (‖J⁻¹‖_F may overflow).
 _HUGE = 1e100
-# Two columns count as orthogonal when |cos| of their angle is below this (a few hundred ulps of
-# rounding in the dot products of a 6-row matrix; a tighter test stalls the Jacobi sweeps).
-_ORTHOGONAL = 1e-14
-# Jacobi sweeps at most (6×6 converges in 5–8).
-_SWEEPS = 30
 
 
 # ---------------------------------------------------------------------------------- small linear algebra
@@ -114,47 +110,15 @@ _SWEEPS = 30
 def _svd(a: Floats, w: Floats, v: Floats, s: Floats) -> None:
     """One-sided Jacobi SVD of ``a`` ``(r, c)``: a V = W, W's columns orthogonal with norms ``s``.
 
-    Rotations of column pairs (Hestenes' method) until every pair is orthogonal to rounding;
-    ``w`` ``(r, c)`` receives W (its columns are σₖ uₖ), ``v`` ``(c, c)`` the orthogonal V and
-    ``s`` ``(c,)`` the singular values σₖ = ‖wₖ‖, unsorted (a ``c`` beyond ``r`` gives zeros).
+    ``w`` ``(r, c)`` receives W (its columns are σₖ uₖ), ``v`` ``(c, c)`` the orthogonal V
+    (:func:`._linalg.orthogonalise`, Hestenes' rotations) and ``s`` ``(c,)`` the singular values
+    σₖ = ‖wₖ‖, unsorted (a ``c`` beyond ``r`` gives zeros).
     """
     r, c = a.shape
     for i in range(r):
         for j in range(c):
             w[i, j] = a[i, j]
-    for i in range(c):
-        for j in range(c):
-            v[i, j] = 1.0 if i == j else 0.0
-    for _ in range(_SWEEPS):
-        rotated = False
-        for p in range(c - 1):
-            for q in range(p + 1, c):
-                alpha = 0.0
-                beta = 0.0
-                gamma = 0.0
-                for i in range(r):
-                    alpha += w[i, p] * w[i, p]
-                    beta += w[i, q] * w[i, q]
-                    gamma += w[i, p] * w[i, q]
-                if gamma == 0.0 or abs(gamma) <= _ORTHOGONAL * math.sqrt(alpha * beta):
-                    continue
-                rotated = True
-                zeta = (beta - alpha) / (2.0 * gamma)
-                t = (1.0 if zeta >= 0.0 else -1.0) / (abs(zeta) + math.hypot(1.0, zeta))
-                cs = 1.0 / math.sqrt(1.0 + t * t)
-                sn = cs * t
-                for i in range(r):
-                    x = w[i, p]
-                    y = w[i, q]
-                    w[i, p] = cs * x - sn * y
-                    w[i, q] = sn * x + cs * y
-                for i in range(c):
-                    x = v[i, p]
-                    y = v[i, q]
-                    v[i, p] = cs * x - sn * y
-                    v[i, q] = sn * x + cs * y
-        if not rotated:
-            break
+    orthogonalise(w, v)
     for j in range(c):
         total = 0.0
         for i in range(r):
