@@ -25,6 +25,10 @@ Without EAIK installed the robokin columns are still measured.
   counterpart). For the 1-D search the robust numerical solver's single solve (one
   answer from a random seed, not every solution) is timed too, the question being whether the
   search could serve ``solver="auto"``.
+* ``--search``: only the two 1-D search arms, timed by process CPU time as well as wall time (on
+  a shared machine the CPU time is the steadier figure: it leaves out the time spent waiting for
+  a core), batched in calls of ``--batch`` poses over ``--samples`` poses, with their completeness.
+  Compare trees by alternating runs of each.
 * Completeness: for N random in-limit configurations q, the share of poses fk(q) whose
   solutions (at q's own free value for 7-DOF arms) include q to 1e-9 rad and to 1e-6 rad, and the
   largest pose error of any returned solution (measured with ``Chain.fk``).
@@ -196,12 +200,68 @@ def completeness(chain, solve_batch, rng, samples: int, free: int | None = None)
     return 100.0 * strict / samples, 100.0 * loose / samples, worst
 
 
+def search_rows(samples: int, n_batch: int) -> None:
+    """The 1-D search alone: per pose batched and single (wall and CPU [µs], medians), completeness."""
+    import time
+
+    rng = np.random.default_rng(0)
+    random_wrist_arm(rng)  # the arms of the full run (same seeds)
+    arms = (
+        ("random 6R, wrist pair (1-D search)", WristPairSearch, random_pair_arm(rng, "wrist")),
+        ("random 6R, shoulder pair (1-D search)", ShoulderPairSearch, random_pair_arm(rng, "shoulder")),
+    )
+    rows = []
+    for name, cls, chain in arms:
+        solver = cls.for_chain(chain)
+        lo, hi = np.maximum(chain.lower, -np.pi), np.minimum(chain.upper, np.pi)
+        q = np.random.default_rng(1).uniform(lo, hi, (samples, chain.dof))
+        T = chain.fk(q)
+        solver.solve_all_batch(T[:2])
+        wall, cpu = time.perf_counter(), time.process_time()
+        batches = [solver.solve_all_batch(T[i : i + n_batch]) for i in range(0, samples, n_batch)]
+        wall, cpu = (time.perf_counter() - wall) / samples, (time.process_time() - cpu) / samples
+        single_wall, single_cpu = [], []
+        for t in T[:200]:
+            w0, c0 = time.perf_counter(), time.process_time()
+            solver.solve_all(t)
+            single_wall.append(time.perf_counter() - w0)
+            single_cpu.append(time.process_time() - c0)
+        strict = 0
+        for b, batch in enumerate(batches):
+            for i in range(batch.q.shape[0]):
+                found = batch.q[i][batch.valid[i]]
+                gap = np.abs((found - q[b * n_batch + i] + np.pi) % (2 * np.pi) - np.pi)
+                strict += len(found) > 0 and gap.max(axis=1).min() <= 1e-9
+        rows.append(
+            (
+                name,
+                f"{wall * 1e6:.0f}",
+                f"{cpu * 1e6:.0f}",
+                f"{np.median(single_wall) * 1e6:.0f}",
+                f"{np.median(single_cpu) * 1e6:.0f}",
+                f"{100.0 * strict / samples:.2f}",
+            )
+        )
+    print(
+        table(
+            f"The 1-D search: per pose of batches of {n_batch} over {samples} poses, single (median of 200) "
+            "[µs], completeness [%]",
+            ("arm", "batched wall", "batched CPU", "single wall", "single CPU", "q found to 1e-9 rad"),
+            rows,
+        )
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="a smoke run: few samples and repeats")
     parser.add_argument("--samples", type=int, default=2000, help="configurations per completeness row")
     parser.add_argument("--batch", type=int, default=1000, help="poses per batched call")
+    parser.add_argument("--search", action="store_true", help="only the 1-D search rows (CPU and wall time)")
     args = parser.parse_args()
+    if args.search:
+        search_rows(args.samples, args.batch)
+        return
     samples, n_batch, repeat = (200, 100, 3) if args.quick else (args.samples, args.batch, 7)
     rng = np.random.default_rng(0)
 

@@ -151,3 +151,53 @@ def test_a_degenerate_subproblem_moves_the_search_to_the_far_joint():
     for i in range(60):
         rows = batch.q[i][batch.valid[i]]
         assert np.abs((rows - q[i] + np.pi) % (2 * np.pi) - np.pi).max(axis=1).min() <= 1e-9
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_three_circles_cs_gives_the_roots_of_three_circles_with_their_cosines_and_sines(seed):
+    """The search's subproblem 5 carries (cos, sin) of every root: they match the angles, each root
+    solves the equation, and :func:`three_circles` (the compatible entry point) gives the same angles."""
+    from robokin._kernels._subproblems import rotate_vector, three_circles, three_circles_cs
+
+    rng = np.random.default_rng(seed)
+    k1, k2, k3 = (_unit(v) for v in rng.normal(size=(3, 3)))
+    # A reachable instance: both sides built from drawn angles, so at least one root exists.
+    t1, t2, t3 = rng.uniform(-np.pi, np.pi, 3)
+    d3, v3, v1 = rng.normal(size=(3, 3)) * 0.5
+    right = np.array(rotate_vector(k2, t2, *(d3 + np.array(rotate_vector(k3, t3, *v3)))))
+    d1 = right - np.array(rotate_vector(k1, -t1, *v1))
+    out, work = np.empty((4, 9)), np.empty((7, 5))
+    count = three_circles_cs(k1, k2, k3, d1, v1, d3, v3, 1.0, out, work)
+    assert 1 <= count <= 4
+    plain = np.empty((4, 3))
+    assert three_circles(k1, k2, k3, d1, v1, d3, v3, 1.0, plain, np.empty((7, 5))) == count
+    np.testing.assert_allclose(plain[:count], out[:count, :3], atol=1e-12)
+    for a, b, c in out[:count, :3]:
+        lhs = d1 + np.array(rotate_vector(k1, -a, *v1))
+        rhs = np.array(rotate_vector(k2, b, *(d3 + np.array(rotate_vector(k3, c, *v3)))))
+        np.testing.assert_allclose(lhs, rhs, atol=1e-9)
+    for j in range(3):
+        np.testing.assert_allclose(out[:count, 3 + 2 * j], np.cos(out[:count, j]), atol=1e-12)
+        np.testing.assert_allclose(out[:count, 4 + 2 * j], np.sin(out[:count, j]), atol=1e-12)
+    drawn = (out[:count, :3] - [t1, t2, t3] + np.pi) % (2 * np.pi) - np.pi
+    assert np.abs(drawn).max(axis=1).min() < 1e-8  # the drawn angles are one of the roots
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_quartic_roots_are_the_real_roots_of_the_polynomial(seed):
+    """Ferrari with the resolvent's largest root taken directly: every real root found, no other."""
+    from robokin._kernels._subproblems import quartic_roots
+
+    rng = np.random.default_rng(seed)
+    real = rng.uniform(-3.0, 3.0, rng.integers(0, 3) * 2)
+    pairs = [
+        np.poly([complex(a, b), complex(a, -b)]) for a, b in rng.uniform(0.2, 2.0, (2 - len(real) // 2, 2))
+    ]
+    coeffs = np.poly(real) if len(real) else np.array([1.0])
+    for p in pairs:
+        coeffs = np.polymul(coeffs, p.real)
+    coeffs = coeffs * rng.uniform(0.5, 2.0)
+    roots = np.empty(4)
+    n = quartic_roots(*coeffs, 1e-12, roots)
+    assert n == len(real)
+    np.testing.assert_allclose(np.sort(roots[:n]), np.sort(real), atol=1e-8)

@@ -43,16 +43,20 @@ import math
 import numpy as np
 
 from ._jit import jit
-from ._subproblems import rotate_vector as _rv
-from ._subproblems import three_circles
+from ._subproblems import rotate_cs as _rc
+from ._subproblems import three_circles_cs
 from ._subproblems import wrap_angle as _wrap
 
 __all__ = ["search_wrist_pair"]
 
 #: Most solutions of a 6R arm.
 SLOTS = 16
-# Illinois steps locating a zero in θ4.
+# Columns of a root row: θ1–θ3, their (cos, sin) (the layout of three_circles_cs), then e.
+_E = 9
+_ROW = 10
+# Illinois steps locating a zero in θ4, and the |e| at which it counts as located.
 _BRACKET = 10
+_LOCATED = 1e-10
 # |e| under which a root at a fold is a start for Newton.
 _NEAR = 1e-3
 # Most candidates polished per pose.
@@ -153,26 +157,28 @@ def _column(
     P: np.ndarray,
     y: np.ndarray,
     Rd: np.ndarray,
-    t4: float,
+    c4: float,
+    s4: float,
     row: float,
     out: np.ndarray,
     work: np.ndarray,
     off: int,
 ) -> int:
-    """Subproblem 5 and the error at a value ``t4`` of the searched joint; the root count.
+    """Subproblem 5 and the error at a value θ of the searched joint (``c4`` = cos θ, ``s4`` = sin θ).
 
     ``off`` 0: joint 4 is searched, subproblem 5 solves joints 1–3; ``off`` 1: joint 1 is
-    searched (joints 2–4 carry P to e^(−[S₁]θ1) y). Rows of ``out (4, 4)``: the three
-    subproblem-5 angles in joint order, then e. ``work`` is an ``(11, 5)`` scratch array.
+    searched (joints 2–4 carry P to e^(−[S₁]θ1) y). Rows of ``out (4, 10)``: the three
+    subproblem-5 angles in joint order, their (cos, sin) (:func:`three_circles_cs`), then e
+    (column ``_E``). ``work`` is an ``(11, 5)`` scratch array. Returns the root count.
     """
     i0, i1, i2 = off, off + 1, off + 2
     if off == 0:  # x = e^[S₄]θ4 P, y as given
-        x0, x1, x2 = _rv(k[3], t4, P[0] - c[3, 0], P[1] - c[3, 1], P[2] - c[3, 2])
+        x0, x1, x2 = _rc(k[3], c4, s4, P[0] - c[3, 0], P[1] - c[3, 1], P[2] - c[3, 2])
         x0, x1, x2 = x0 + c[3, 0], x1 + c[3, 1], x2 + c[3, 2]
         y0, y1, y2 = y[0], y[1], y[2]
     else:  # x = P, y ← e^(−[S₁]θ1) y
         x0, x1, x2 = P[0], P[1], P[2]
-        y0, y1, y2 = _rv(k[0], -t4, y[0] - c[0, 0], y[1] - c[0, 1], y[2] - c[0, 2])
+        y0, y1, y2 = _rc(k[0], c4, -s4, y[0] - c[0, 0], y[1] - c[0, 1], y[2] - c[0, 2])
         y0, y1, y2 = y0 + c[0, 0], y1 + c[0, 1], y2 + c[0, 2]
     d1, v1, d3, v3 = work[0], work[1], work[2], work[3]
     for i in range(3):
@@ -180,9 +186,9 @@ def _column(
     v1[0], v1[1], v1[2] = y0 - c[i0, 0], y1 - c[i0, 1], y2 - c[i0, 2]
     v3[0], v3[1], v3[2] = x0 - c[i2, 0], x1 - c[i2, 1], x2 - c[i2, 2]
     # Subproblem 5 (one source: robokin._kernels._subproblems) writes θ1–θ3 of each root.
-    count = three_circles(k[i0], k[i1], k[i2], d1, v1, d3, v3, row, out, work[4:11])
+    count = three_circles_cs(k[i0], k[i1], k[i2], d1, v1, d3, v3, row, out, work[4:11])
     if off == 0:
-        h0, h1, h2 = _rv(k[3], t4, k[4, 0], k[4, 1], k[4, 2])
+        h0, h1, h2 = _rc(k[3], c4, s4, k[4, 0], k[4, 1], k[4, 2])
     else:
         h0, h1, h2 = k[4, 0], k[4, 1], k[4, 2]
     k6 = k[5]
@@ -192,22 +198,29 @@ def _column(
     k56 = k[4, 0] * k6[0] + k[4, 1] * k6[1] + k[4, 2] * k6[2]
     n = 0
     for i in range(count):
-        t1, t2, t3 = out[i, 0], out[i, 1], out[i, 2]
+        r = out[i]
         # e = (R₁R₂R₃R₄ k₅)·(R_d k₆) − k₅·k₆.
-        u0, u1, u2 = _rv(k[i2], t3, h0, h1, h2)
-        u0, u1, u2 = _rv(k[i1], t2, u0, u1, u2)
-        u0, u1, u2 = _rv(k[i0], t1, u0, u1, u2)
+        u0, u1, u2 = _rc(k[i2], r[7], r[8], h0, h1, h2)
+        u0, u1, u2 = _rc(k[i1], r[5], r[6], u0, u1, u2)
+        u0, u1, u2 = _rc(k[i0], r[3], r[4], u0, u1, u2)
         if off == 1:
-            u0, u1, u2 = _rv(k[0], t4, u0, u1, u2)
-        out[n, 3] = u0 * g0 + u1 * g1 + u2 * g2 - k56
+            u0, u1, u2 = _rc(k[0], c4, s4, u0, u1, u2)
+        out[n, _E] = u0 * g0 + u1 * g1 + u2 * g2 - k56
         n += 1
     return n
 
 
 @jit
+def _turn(a: float, b: float) -> float:
+    """|a − b| wrapped to [0, π] for angles a, b in [−π, π] (no modulo: this runs in every pairing)."""
+    d = abs(a - b)
+    return 2.0 * math.pi - d if d > math.pi else d
+
+
+@jit
 def _gap(a: np.ndarray, b: np.ndarray) -> float:
     """Joint distance of two roots: max of the wrapped differences of θ1, θ2 and θ3."""
-    return max(abs(_wrap(a[0] - b[0])), abs(_wrap(a[1] - b[1])), abs(_wrap(a[2] - b[2])))
+    return max(_turn(a[0], b[0]), _turn(a[1], b[1]), _turn(a[2], b[2]))
 
 
 @jit
@@ -237,23 +250,24 @@ def _bracket(
     cand: np.ndarray,
     n: int,
     off: int,
+    col: np.ndarray,
+    work: np.ndarray,
+    track: np.ndarray,
 ) -> int:
     """Append the zero of e on the branch from root ``ra`` (θ4 = ta) to ``rb`` (tb), of opposite signs.
 
     Illinois (modified regula falsi) steps, the branch followed by its nearest root: the zero
     is located in θ4 before the six-joint Newton steps, so that two zeros close together (near a
-    double root) each get a start of their own.
+    double root) each get a start of their own. ``col (4, 10)``, ``work (11, 5)`` and
+    ``track (10,)`` are scratch.
     """
-    col = np.empty((4, 4))
-    work = np.empty((11, 5))
-    a, fa, b, fb = ta, ra[3], tb, rb[3]
-    track = ra.copy()
+    a, fa, b, fb = ta, ra[_E], tb, rb[_E]
+    track[:] = ra
     side = 0
-    best = ra.copy()
     t_best = ta
     for _ in range(_BRACKET):
         t = (a * fb - b * fa) / (fb - fa) if fb != fa else 0.5 * (a + b)
-        m = _column(k, c, P, y, Rd, t, row, col, work, off)
+        m = _column(k, c, P, y, Rd, math.cos(t), math.sin(t), row, col, work, off)
         pick, near = -1, _STEP
         for i in range(m):
             g = _gap(col[i], track)
@@ -261,10 +275,10 @@ def _bracket(
                 pick, near = i, g
         if pick < 0:
             break
-        track = col[pick].copy()
-        best, t_best = track, t
-        fc = track[3]
-        if abs(fc) <= 1e-14:
+        track[:] = col[pick]
+        t_best = t
+        fc = track[_E]
+        if abs(fc) <= _LOCATED:
             break
         if (fc > 0.0) == (fa > 0.0):
             a, fa = t, fc
@@ -277,29 +291,35 @@ def _bracket(
                 fa *= 0.5
             side = 1
     if t_best == ta:  # the branch was lost: fall back to interpolation
-        return _add(cand, n, ra, rb, ta, tb, ra[3] / (ra[3] - rb[3]))
-    return _add(cand, n, best, best, t_best, t_best, 0.0)
+        return _add(cand, n, ra, rb, ta, tb, ra[_E] / (ra[_E] - rb[_E]))
+    return _add(cand, n, track, track, t_best, t_best, 0.0)
 
 
 @jit
-def _interval(A: np.ndarray, na: int, B: np.ndarray, nb: int, pair: np.ndarray, loose: bool) -> bool:
+def _interval(
+    A: np.ndarray, na: int, B: np.ndarray, nb: int, pair: np.ndarray, loose: bool, gaps: np.ndarray
+) -> bool:
     """Continue the roots of one sample to the next: ``pair[a]`` (−1: none); True when clean.
 
     Clean: as many roots on both sides, each the mutual nearest of one root of the other side
     (distance: :func:`_gap`) within ``_STEP``. With ``loose`` every mutual nearest pair is kept.
+    ``gaps`` is a ``(4, 4)`` scratch array (the distances, computed once).
     """
     clean = na == nb
     for a in range(na):
+        for b in range(nb):
+            gaps[a, b] = _gap(A[a], B[b])
+    for a in range(na):
         best, pick = np.inf, -1
         for b in range(nb):
-            g = _gap(A[a], B[b])
+            g = gaps[a, b]
             if g < best:
                 best, pick = g, b
         mutual = False
         if pick >= 0:
             near, x_best = np.inf, -1
             for x in range(na):
-                g = _gap(A[x], B[pick])
+                g = gaps[x, pick]
                 if g < near:
                     near, x_best = g, x
             mutual = x_best == a
@@ -434,23 +454,27 @@ def _search_one(
     w: np.ndarray,
     T: np.ndarray,
     samples: int,
+    trig: np.ndarray,
     scale: float,
     q_out: np.ndarray,
     sing_out: np.ndarray,
     report: np.ndarray,
     off: int,
 ) -> int:
-    """Every solution of one target ``T (4, 4)`` into ``q_out (16, 6)``; returns their count."""
+    """Every solution of one target ``T (4, 4)`` into ``q_out (16, 6)``; returns their count.
+
+    ``trig (samples, 2)`` holds (cos, sin) of the samples, shared by every target.
+    """
     Rt, pt = T[:3, :3], T[:3, 3]
     y = _mv(Rt, w) + pt
     Rd = _mmt(Rt, M[:3, :3])
     row = scale if scale > 0.0 else 1.0
     step = 2.0 * math.pi / samples
-    cols = np.empty((samples, 4, 4))
+    cols = np.empty((samples, 4, _ROW))
     work = np.empty((11, 5))
     count = np.zeros(samples, np.int64)
     for i in range(samples):
-        count[i] = _column(k, c, P, y, Rd, -math.pi + i * step, row, cols[i], work, off)
+        count[i] = _column(k, c, P, y, Rd, trig[i, 0], trig[i, 1], row, cols[i], work, off)
     cand = np.empty((_CANDIDATES, 4))
     n = 0
     grazes = 0
@@ -458,12 +482,16 @@ def _search_one(
     # Depth-first refinement of each sample interval: (θ4 at both ends, their roots, depth).
     cap = _DEPTH + 2
     st_t = np.empty((cap, 2))
-    st_c = np.empty((cap, 2, 4, 4))
+    st_c = np.empty((cap, 2, 4, _ROW))
     st_n = np.empty((cap, 2), np.int64)
     st_d = np.empty(cap, np.int64)
     pair = np.empty(4, np.int64)
     back = np.empty(4, np.int64)
-    mid_col = np.empty((4, 4))
+    mid_col = np.empty((4, _ROW))
+    gaps = np.empty((4, 4))
+    b_col = np.empty((4, _ROW))
+    b_work = np.empty((11, 5))
+    b_track = np.empty(_ROW)
     for i in range(samples):
         j = (i + 1) % samples
         top = 0
@@ -477,21 +505,21 @@ def _search_one(
             A, B = st_c[top, 0], st_c[top, 1]
             na, nb, depth = st_n[top, 0], st_n[top, 1], st_d[top]
             last = depth >= _DEPTH
-            clean = _interval(A, na, B, nb, pair, last)
+            clean = _interval(A, na, B, nb, pair, last, gaps)
             if clean and not last:
                 # A pair of zeros may hide in a clean interval only where |e| is small for how
                 # far the joints move (e'' is bounded by the squared motion).
                 for a in range(na):
                     b = pair[a]
-                    if (A[a, 3] > 0.0) == (B[b, 3] > 0.0):
+                    if (A[a, _E] > 0.0) == (B[b, _E] > 0.0):
                         move = tb - ta
                         for x in range(3):
-                            move += abs(_wrap(B[b, x] - A[a, x]))
-                        if min(abs(A[a, 3]), abs(B[b, 3])) < _CURVE * move * move:
+                            move += _turn(B[b, x], A[a, x])
+                        if min(abs(A[a, _E]), abs(B[b, _E])) < _CURVE * move * move:
                             clean = False
             if not clean and not last:
                 tm = 0.5 * (ta + tb)
-                m = _column(k, c, P, y, Rd, tm, row, mid_col, work, off)
+                m = _column(k, c, P, y, Rd, math.cos(tm), math.sin(tm), row, mid_col, work, off)
                 halved += 1
                 # Right half, then left half on top (processed first).
                 st_t[top + 1, 0], st_t[top + 1, 1] = ta, tm
@@ -506,9 +534,11 @@ def _search_one(
             # Sign changes along the continued roots.
             for a in range(na):
                 b = pair[a]
-                if b >= 0 and (A[a, 3] > 0.0) != (B[b, 3] > 0.0):
-                    n = _bracket(k, c, P, y, Rd, row, A[a], B[b], ta, tb, cand, n, off)
-                elif b >= 0 and last and min(abs(A[a, 3]), abs(B[b, 3])) < _CURVE * (tb - ta):
+                if b >= 0 and (A[a, _E] > 0.0) != (B[b, _E] > 0.0):
+                    n = _bracket(
+                        k, c, P, y, Rd, row, A[a], B[b], ta, tb, cand, n, off, b_col, b_work, b_track
+                    )
+                elif b >= 0 and last and min(abs(A[a, _E]), abs(B[b, _E])) < _CURVE * (tb - ta):
                     grazes += 1
                     n = _add(cand, n, A[a], B[b], ta, tb, 0.5)
             if not last:
@@ -538,11 +568,11 @@ def _search_one(
                                 best, pick = g, v
                     back[u] = 1
                     if pick < 0:
-                        if abs(here[u, 3]) < _NEAR:
+                        if abs(here[u, _E]) < _NEAR:
                             n = _add(cand, n, here[u], here[u], t_here, t_here, 0.0)
                         continue
                     back[pick] = 1
-                    eu, ev = here[u, 3], here[pick, 3]
+                    eu, ev = here[u, _E], here[pick, _E]
                     if (eu > 0.0) != (ev > 0.0):
                         n = _add(cand, n, here[u], here[pick], t_here, t_here, eu / (eu - ev))
                     elif min(abs(eu), abs(ev)) < _NEAR:  # a zero pair may sit at the fold
@@ -654,8 +684,12 @@ def search_wrist_pair(
     order = np.empty(SLOTS, np.int64)
     qs = np.empty((SLOTS, 6))
     ss = np.zeros(SLOTS, np.bool_)
+    step = 2.0 * math.pi / samples
+    trig = np.empty((samples, 2))
+    for i in range(samples):
+        trig[i, 0], trig[i, 1] = math.cos(-math.pi + i * step), math.sin(-math.pi + i * step)
     for i in range(T.shape[0]):
-        found = _search_one(k, c, M, P, w, T[i], samples, scale, qs, ss, report[i], off)
+        found = _search_one(k, c, M, P, w, T[i], samples, trig, scale, qs, ss, report[i], off)
         order[:found] = np.argsort(qs[:found, 3 if off == 0 else 0])
         for s in range(SLOTS):
             if s < found:

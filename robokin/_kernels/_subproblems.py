@@ -30,8 +30,9 @@ The primitives:
 
 On general axes in base coordinates (IK-Geo; the decoupled families and the 1-D search):
 
-* :func:`three_circles` / :func:`three_circles_checked` — subproblem 5 (three circles, up to
-  four roots), through :func:`circle_sides`, :func:`trig2_roots` and :func:`quartic_roots`;
+* :func:`three_circles` / :func:`three_circles_cs` / :func:`three_circles_checked` — subproblem 5
+  (three circles, up to four roots), through :func:`circle_sides`, :func:`trig2_roots` and
+  :func:`quartic_roots`;
 * :func:`three_axes_orientation` — subproblem 2 then 1: three joints on axes through one point
   making a given rotation (two branches).
 
@@ -59,10 +60,12 @@ __all__ = [
     "quartic_roots",
     "root",
     "root_branch",
+    "rotate_cs",
     "rotate_vector",
     "three_axes_orientation",
     "three_circles",
     "three_circles_checked",
+    "three_circles_cs",
     "trig",
     "trig2_roots",
     "two_axes",
@@ -297,7 +300,12 @@ def wrap_angle(a: float) -> float:
 @jit
 def rotate_vector(k: Floats, t: float, v0: float, v1: float, v2: float) -> tuple[float, float, float]:
     """R(k, θ) v (Rodrigues) for a unit axis ``k`` ``(3,)``, θ = ``t`` [rad] and v by its components."""
-    c, s = math.cos(t), math.sin(t)
+    return rotate_cs(k, math.cos(t), math.sin(t), v0, v1, v2)
+
+
+@jit
+def rotate_cs(k: Floats, c: float, s: float, v0: float, v1: float, v2: float) -> tuple[float, float, float]:
+    """:func:`rotate_vector` with the angle given by ``c`` = cos θ and ``s`` = sin θ."""
     kv = (k[0] * v0 + k[1] * v1 + k[2] * v2) * (1.0 - c)
     x = k[1] * v2 - k[2] * v1
     y = k[2] * v0 - k[0] * v2
@@ -375,12 +383,9 @@ def quartic_roots(c4: float, c3: float, c2: float, c1: float, c0: float, slack: 
     if R * R < Q**3:
         theta = math.acos(max(-1.0, min(1.0, R / math.sqrt(Q**3))))
         sq = -2.0 * math.sqrt(Q)
-        m = max(
-            sq * math.cos(theta / 3.0),
-            sq * math.cos((theta + 2.0 * math.pi) / 3.0),
-            sq * math.cos((theta - 2.0 * math.pi) / 3.0),
-        )
-        m -= A / 3.0
+        # The largest of the three roots sq · cos((θ + 2πj)/3), sq < 0: (θ + 2π)/3 ∈ [2π/3, π]
+        # has the most negative cosine for every θ ∈ [0, π] (ties only at the ends, equal values).
+        m = sq * math.cos((theta + 2.0 * math.pi) / 3.0) - A / 3.0
     else:
         big = (abs(R) + math.sqrt(R * R - Q**3)) ** (1.0 / 3.0)
         big = -big if R > 0.0 else big
@@ -443,10 +448,15 @@ def trig2_roots(f: Floats, slack: float, out: Floats, ts: Floats) -> int:
     )
     n = 0
     for i in range(count):
-        phi = wrap_angle(2.0 * math.atan(ts[i]) + phi0)
+        # 2 atan(t) + φ₀ lies in (−π, 5π/2): one conditional turn wraps it (no modulo: this runs
+        # for every root of every sample of the 1-D search).
+        phi = 2.0 * math.atan(ts[i]) + phi0
+        if phi >= math.pi:
+            phi -= 2.0 * math.pi
         dup = False
         for j in range(n):
-            if abs(wrap_angle(out[j] - phi)) < 1e-9:
+            gap = abs(out[j] - phi)
+            if min(gap, 2.0 * math.pi - gap) < 1e-9:
                 dup = True
         if not dup:
             out[n] = phi
@@ -457,6 +467,9 @@ def trig2_roots(f: Floats, slack: float, out: Floats, ts: Floats) -> int:
 @jit
 def _eliminate(L: Floats, Rr: Floats, slack: float, phis: Floats, out: Floats, ts: Floats, f: Floats) -> int:
     """The (θ1, θ3) of L·(1, cos θ1, sin θ1) = Rr·(1, cos θ3, sin θ3) into ``out[:, 0]``, ``out[:, 2]``.
+
+    An ``out`` of 9 or more columns also receives (cos θ1, sin θ1) in columns 3–4 and
+    (cos θ3, sin θ3) in columns 7–8 (the layout of :func:`three_circles_cs`).
 
     The block with the larger determinant is solved for its unit vector (linear in the other
     angle's), and |u|² = 1 is a trigonometric polynomial of degree 2 (:func:`trig2_roots`).
@@ -486,6 +499,7 @@ def _eliminate(L: Floats, Rr: Floats, slack: float, phis: Floats, out: Floats, t
     f[3] = 0.5 * (Q00 - Q11)
     f[4] = Q01
     count = trig2_roots(f, slack, phis, ts)
+    cs = out.shape[1] >= 9
     for i in range(count):
         cr, sr = math.cos(phis[i]), math.sin(phis[i])
         uo0, uo1 = M00 * cr + M01 * sr + m0, M10 * cr + M11 * sr + m1
@@ -494,6 +508,11 @@ def _eliminate(L: Floats, Rr: Floats, slack: float, phis: Floats, out: Floats, t
             out[i, 0], out[i, 2] = phis[i], to
         else:
             out[i, 0], out[i, 2] = to, phis[i]
+        if cs:  # the layout of :func:`three_circles_cs`
+            size = math.sqrt(uo0 * uo0 + uo1 * uo1)
+            co, so = (uo0 / size, uo1 / size) if size > 0.0 else (1.0, 0.0)
+            a, b = (3, 7) if first else (7, 3)
+            out[i, a], out[i, a + 1], out[i, b], out[i, b + 1] = cr, sr, co, so
     return count
 
 
@@ -505,9 +524,30 @@ def _middle_angle(
 
     Returns ``(θ2, free)``: free (θ2 = 0) where either side lies on axis 2.
     """
-    a0, a1, a2 = rotate_vector(k3, t3, v3[0], v3[1], v3[2])
+    t2, _, _, free = _middle_angle_cs(
+        k1, k2, k3, d1, v1, d3, v3, math.cos(t1), math.sin(t1), math.cos(t3), math.sin(t3)
+    )
+    return t2, free
+
+
+@jit
+def _middle_angle_cs(
+    k1: Floats,
+    k2: Floats,
+    k3: Floats,
+    d1: Floats,
+    v1: Floats,
+    d3: Floats,
+    v3: Floats,
+    c1: float,
+    s1: float,
+    c3: float,
+    s3: float,
+) -> tuple[float, float, float, bool]:
+    """:func:`_middle_angle` from (cos, sin) of θ1 and θ3; returns ``(θ2, cos θ2, sin θ2, free)``."""
+    a0, a1, a2 = rotate_cs(k3, c3, s3, v3[0], v3[1], v3[2])
     a0, a1, a2 = a0 + d3[0], a1 + d3[1], a2 + d3[2]
-    b0, b1, b2 = rotate_vector(k1, -t1, v1[0], v1[1], v1[2])
+    b0, b1, b2 = rotate_cs(k1, c1, -s1, v1[0], v1[1], v1[2])
     b0, b1, b2 = b0 + d1[0], b1 + d1[1], b2 + d1[2]
     ak, bk = a0 * k2[0] + a1 * k2[1] + a2 * k2[2], b0 * k2[0] + b1 * k2[1] + b2 * k2[2]
     size = math.sqrt((a0 * a0 + a1 * a1 + a2 * a2) * (b0 * b0 + b1 * b1 + b2 * b2))
@@ -516,9 +556,10 @@ def _middle_angle(
     cx, cy, cz = a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
     y = k2[0] * cx + k2[1] * cy + k2[2] * cz
     x = a0 * b0 + a1 * b1 + a2 * b2
-    if math.hypot(x, y) <= 1e-14 * size:
-        return 0.0, True
-    return math.atan2(y, x), False
+    h = math.hypot(x, y)
+    if h <= 1e-14 * size:
+        return 0.0, 1.0, 0.0, True
+    return math.atan2(y, x), x / h, y / h, False
 
 
 @jit
@@ -556,12 +597,56 @@ def three_circles(
     Returns:
         The number of roots (≤ 4).
     """
+    roots = np.empty((4, 9))
+    count = three_circles_cs(k1, k2, k3, d1, v1, d3, v3, row, roots, work)
+    for i in range(count):
+        out[i, 0], out[i, 1], out[i, 2] = roots[i, 0], roots[i, 1], roots[i, 2]
+    return count
+
+
+@jit
+def three_circles_cs(
+    k1: Floats,
+    k2: Floats,
+    k3: Floats,
+    d1: Floats,
+    v1: Floats,
+    d3: Floats,
+    v3: Floats,
+    row: float,
+    out: Floats,
+    work: Floats,
+) -> int:
+    """:func:`three_circles` with the cosines and sines of the roots too (no trigonometric calls for them).
+
+    The 1-D search evaluates subproblem 5 hundreds of times per pose and then rotates by every
+    root's angles: their (cos, sin) come out of the elimination and of subproblem 1 at no cost.
+
+    Args:
+        k1: ``(3,)`` unit axis of θ1 (turned by −θ1).
+        k2: ``(3,)`` unit axis of θ2.
+        k3: ``(3,)`` unit axis of θ3.
+        d1: ``(3,)`` offset on the left.
+        v1: ``(3,)`` vector turned by −θ1.
+        d3: ``(3,)`` offset on the right, turned by θ2.
+        v3: ``(3,)`` vector turned by θ3, then θ2.
+        row: Length scale [m] of the second equation.
+        out: ``(4, ≥9)`` receives, per root, (θ1, θ2, θ3, cos θ1, sin θ1, cos θ2, sin θ2, cos θ3,
+            sin θ3) in its first nine columns.
+        work: ``(7, 5)`` scratch.
+
+    Returns:
+        The number of roots (≤ 4).
+    """
     L, Rr = work[0:2, :3], work[2:4, :3]
     circle_sides(k1, d1, v1, k2, -1.0, row, L)  # d₁ + R(k₁, −θ1) v₁
     circle_sides(k3, d3, v3, k2, 1.0, row, Rr)  # d₃ + R(k₃, θ3) v₃
     count = _eliminate(L, Rr, SEARCH_SLACK, work[5], out, work[6], work[4])
     for i in range(count):
-        out[i, 1], _ = _middle_angle(k1, k2, k3, d1, v1, d3, v3, out[i, 0], out[i, 2])
+        t2, c2, s2, _ = _middle_angle_cs(
+            k1, k2, k3, d1, v1, d3, v3, out[i, 3], out[i, 4], out[i, 7], out[i, 8]
+        )
+        out[i, 1], out[i, 5], out[i, 6] = t2, c2, s2
     return count
 
 
