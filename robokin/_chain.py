@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 from ._geometry import Inertial, Visual
 from ._kinematics import PoEModel, kernels
 from ._lie import _adjoint, _inverse
-from ._validate import as_float_array, choice, require_finite, transform_batch
+from ._validate import as_float_array, choice, require_finite, transform_batch, transform_single
 from .errors import InputError, InvalidScrewError, ShapeError, UnknownNameError
 from .typing import ArrayLike, FloatArray, Frame, FrameLike, JacobianFrame, JacobianFrameLike
 
@@ -1157,7 +1157,12 @@ class Chain:
         options: dict[str, Any],
     ) -> IKSolutions | IKSolutionsBatch:
         prepared = self._free_joint_solver(solver, free_joint, options)
-        targets = transform_batch(T_base_target, "T_base_target")
+        if isinstance(T_base_target, np.ndarray) and T_base_target.shape == (4, 4):
+            # One target: the scalar checks (the same ones; any failure raises transform_batch's
+            # error). The solver reads the target without keeping or changing it.
+            targets = transform_single(T_base_target, "T_base_target")
+        else:
+            targets = transform_batch(T_base_target, "T_base_target")
         if targets.ndim == 2:
             single: IKSolutions = prepared.solve_all(targets, free=free)
             return single
@@ -1192,8 +1197,6 @@ class Chain:
             NotApplicable: The chain is not a 7R arm that a locked joint reduces to a solvable 6R arm.
             ShapeError, NonFiniteError, NotSE3Error: Bad target.
         """
-        from ._validate import transform_single
-
         prepared = self._free_joint_solver("free-joint", free_joint, options)
         return prepared.self_motion(transform_single(T_base_target, "T_base_target"), samples)
 
@@ -1203,7 +1206,11 @@ class Chain:
         dispatch = _dispatch()
         resolve_solver, solve_all = dispatch.resolve_solver, dispatch.solve_all
 
-        if as_float_array(T_base_target, "T_base_target").ndim < 3:
+        # One target (the usual call): dispatch's solve_all validates it (dtype, finiteness, SE(3)).
+        # The shape test skips a conversion here for the common ndarray; anything else is converted
+        # (and its dtype checked) to tell one target from a stack.
+        one = isinstance(T_base_target, np.ndarray) and T_base_target.shape == (4, 4)
+        if one or as_float_array(T_base_target, "T_base_target").ndim < 3:
             return solve_all(self, T_base_target, solver, options)
         targets = transform_batch(T_base_target, "T_base_target")
         if targets.ndim != 3:

@@ -184,6 +184,43 @@ class IKResult:
     def __post_init__(self) -> None:
         object.__setattr__(self, "q", _frozen_array(self.q))
 
+    @classmethod
+    def _trusted(
+        cls,
+        q: FloatArray,
+        success: bool,
+        position_error: float,
+        orientation_error: float,
+        iterations: int,
+        solver: str,
+        message: str,
+        label: tuple[str, ...],
+        singular: bool,
+        refined: bool,
+    ) -> IKResult:
+        """Wrap an answer that is already final, without the copy of the checked constructor.
+
+        For solvers' hot paths only (the closed-form single-pose answer): ``q`` must be a
+        read-only ``(n,)`` float64 array the solver made for this answer, the other fields plain
+        Python values of their annotated types (``restarts`` 0, no trace).
+        """
+        self = object.__new__(cls)
+        self.__dict__.update(
+            q=q,
+            success=success,
+            position_error=position_error,
+            orientation_error=orientation_error,
+            iterations=iterations,
+            solver=solver,
+            restarts=0,
+            message=message,
+            label=label,
+            singular=singular,
+            refined=refined,
+            trace=None,
+        )
+        return self
+
 
 @dataclass(frozen=True, eq=False)
 class IKSolutions:

@@ -235,7 +235,6 @@ class Pipeline(AnalyticSolver):
         model = PoEModel.build(np.asarray(chain.screws_space, float), np.asarray(chain.home, float))
         # The true chain for the compiled check: G₁, Kₖ, revolute flags, pitches.
         self._fk = (model.first_frame, model.steps, model.revolute, model.pitch)
-        self._check = StackedCheck(model)
         # Acceptance of a solution: bounds on ‖p − p_target‖ [m] and ‖R − R_target‖_F.
         rotation_bound = math.inf if self.position_only else frobenius_bound(settings.orientation_tolerance)
         self._bounds = frozen(np.array([settings.position_tolerance, rotation_bound]))
@@ -245,7 +244,7 @@ class Pipeline(AnalyticSolver):
         self._repair = Repair(
             chain,
             model,
-            self._check,
+            StackedCheck(model),  # unused by Repair (its compiled checks serve every stage)
             self._limits,
             settings,
             position_rows=self.position_rows or self.position_only,

@@ -56,6 +56,7 @@ from .._base import (
 from . import _families, _search  # noqa: F401  (register the families the locked arms may need)
 from ._families import pack_solver
 from ._options import AnalyticSettings
+from ._solver import ClosedFormSolver
 
 __all__ = ["FreeJointSolver", "SEWAngleSolver", "SelfMotion", "locked_target"]
 
@@ -246,7 +247,17 @@ class FreeJointSolver(AnalyticSolver):
         self._end = joint in (0, chain.dof - 1)
         self._factor = _factor(chain, joint) if self._end else None
         self._keep = np.array(locked.keep)
+        # The locked arm's joints as a slice of the 7R row (an end joint: contiguous).
+        self._columns = slice(1, None) if joint == 0 else slice(0, -1) if self._end else self._keep
+        # The compiled single-pose path of the locked arm's closed form (an end joint only: one
+        # solver serves every value), or None.
+        self._fast_inner = self.inner if self._end and isinstance(self.inner, ClosedFormSolver) else None
         lo, hi = float(chain.lower[joint]), float(chain.upper[joint])
+        # The free value counts as within the limits to 1e-12 rad (as every joint of an answer).
+        self._free_bounds = (lo - 1e-12, hi + 1e-12)
+        self._lower_tol = np.asarray(chain.lower, dtype=np.float64) - 1e-12
+        self._upper_tol = np.asarray(chain.upper, dtype=np.float64) + 1e-12
+        self._zeros = np.zeros(chain.dof)
         self._range = (max(lo, -math.pi), min(hi, math.pi)) if hi - lo >= 2 * math.pi else (lo, hi)
         self.reference = min(max(0.0, lo), hi)
         where = "the first" if joint == 0 else "the last" if joint == chain.dof - 1 else f"joint {joint + 1}"
@@ -344,9 +355,17 @@ class FreeJointSolver(AnalyticSolver):
         return np.asarray(T, dtype=np.float64)
 
     def _insert(self, q6: FloatArray, value: Any) -> FloatArray:
+        """``(..., 7)`` configurations from the locked arm's ``(..., 6)`` and the free value(s)."""
         out = np.empty((*q6.shape[:-1], self.chain.dof))
-        out[..., self._keep] = q6
+        out[..., self._columns] = q6
         out[..., self.free_joint] = value
+        return out
+
+    @staticmethod
+    def _no_flags(k: int) -> np.ndarray:
+        """``(k,)`` read-only all-False flags."""
+        out = np.zeros(k, bool)
+        out.setflags(write=False)
         return out
 
     def _free_within(self, value: FloatArray) -> np.ndarray:
@@ -364,17 +383,28 @@ class FreeJointSolver(AnalyticSolver):
             free: The free joint's value; default :attr:`reference` (0 clipped into its limits).
         """
         value = self.reference if free is None else self._check_value(free)
-        inner = self._inner_for(value)
         T = np.asarray(T_base_target, dtype=np.float64)
+        lo, hi = self._free_bounds
+        if self._fast_inner is not None and self._factor is not None:
+            # One kernel call of the locked arm's closed form; its arrays are final and read-only.
+            fast = self._fast_inner._fast_all(self._factor.apply(value, T))
+            if fast is not None:
+                q6, labels, singular, within, position, orientation, refined = fast
+                q = self._insert(q6, value)
+                q.setflags(write=False)
+                if not lo <= value <= hi:
+                    within = self._no_flags(len(labels))
+                return IKSolutions._trusted(
+                    q, labels, singular, within, position, orientation, self.name, refined
+                )
+        inner = self._inner_for(value)
         found = inner.solve_all(T if self._factor is None else self._factor.apply(value, T))
         k = len(found)
         q = self._insert(np.asarray(found.q).reshape(k, 6), value)
         q.setflags(write=False)
         within = np.asarray(found.within_limits, bool)
-        j = self.free_joint
-        if not self.chain.lower[j] - 1e-12 <= value <= self.chain.upper[j] + 1e-12:
-            within = np.zeros(k, bool)
-            within.setflags(write=False)
+        if not lo <= value <= hi:
+            within = self._no_flags(k)
         refined = found.refined if found.refined is not None else np.zeros(k, bool)
         # The inner solver's arrays are final and read-only: shared, not copied.
         return IKSolutions._trusted(
@@ -448,32 +478,39 @@ class FreeJointSolver(AnalyticSolver):
         return best
 
     def _nearest(self, found: IKSolutions, seed: FloatArray | None, value: float) -> IKResult:
-        ref = np.zeros(self.chain.dof) if seed is None else seed
-        diff = (found.q - ref + np.pi) % (2.0 * np.pi) - np.pi
-        dist = np.linalg.norm(diff, axis=1)
-        within = np.asarray(found.within_limits, bool)
-        best = int(np.argmin(np.where(within, dist, np.inf))) if within.any() else int(np.argmin(dist))
-        q = found.q[best]
+        """The solution of ``found`` nearest ``seed`` (wrapped joint distances), in-limit ones first."""
+        ref = self._zeros if seed is None else seed
+        # (q − ref + π) mod 2π − π, in place on the one fresh array; its row norms (as
+        # np.linalg.norm computes them) rank the solutions.
+        diff = found.q - ref
+        diff += math.pi
+        np.remainder(diff, 2.0 * math.pi, out=diff)
+        diff -= math.pi
+        dist = np.sqrt(np.add.reduce(diff * diff, axis=1))
+        within = found.within_limits
+        best = int(np.argmin(np.where(within, dist, math.inf))) if within.any() else int(np.argmin(dist))
+        q = found.q[best]  # a row of a read-only array
         if seed is not None:  # the 2π-equivalent nearest the seed, when it stays within the limits
             near = ref + diff[best]
-            if np.all(near >= self.chain.lower - 1e-12) and np.all(near <= self.chain.upper + 1e-12):
+            if (near >= self._lower_tol).all() and (near <= self._upper_tol).all():
+                near.setflags(write=False)
                 q = near
         ok = bool(within[best])
-        return IKResult(
-            q=q,
-            success=ok,
-            position_error=float(found.position_error[best]),
-            orientation_error=float(found.orientation_error[best]),
-            iterations=0,
-            solver=self.name,
-            message=(
+        return IKResult._trusted(
+            q,
+            ok,
+            float(found.position_error[best]),
+            float(found.orientation_error[best]),
+            0,
+            self.name,
+            (
                 f"closed-form solution with joint {self.free_joint + 1} fixed at {value:.6g} rad"
                 if ok
                 else "no solution within the joint limits"
             ),
-            label=found.labels[best],
-            singular=bool(found.singular[best]),
-            refined=bool(found.refined[best]) if found.refined is not None else False,
+            found.labels[best],
+            bool(found.singular[best]),
+            bool(found.refined[best]) if found.refined is not None else False,
         )
 
     def solve_batch(self, T_base_target: FloatArray, q0: FloatArray | None = None) -> IKBatchResult:

@@ -31,7 +31,6 @@ from .._joints import length_scale_of
 from ._geometry import AxisMatcher
 from ._options import OPTION_DEFAULTS, AnalyticSettings
 from ._pipeline import Block, Emit, Leaf, Pipeline, _kernels, frozen
-from ._verify import interleave
 
 __all__ = ["OPTION_DEFAULTS", "AnalyticSettings", "ClosedFormSolver", "Emit", "Leaf"]
 
@@ -98,21 +97,9 @@ class ClosedFormSolver(Pipeline):
         revolute joint value is listed too.
         """
         T = np.ascontiguousarray(T_base_target, dtype=np.float64)
-        if self._fast and not self.settings.all_equivalents and T.shape == (4, 4):
-            fast = self._one_fast(T, self._default_ref_row, self._no_seed)
-            if fast is not None:  # one kernel call gave the final answers
-                count = fast.kept
-                q, errors, flags = frozen(fast.q), frozen(fast.errors), frozen(fast.flags)
-                return IKSolutions._trusted(
-                    q[:count],
-                    self._labels_of(fast.mask),
-                    flags[0, :count],
-                    flags[1, :count],
-                    errors[0, :count],
-                    errors[2, :count] if self._small_angles else frozen(self._angle_of(errors[1, :count])),
-                    self.name,
-                    self._no_flags[count],
-                )
+        fast = self._fast_all(T)
+        if fast is not None:  # one kernel call gave the final answers
+            return IKSolutions._trusted(*fast[:6], self.name, fast[6])
         found = self._one(T, None)
         slots = found.slots
         labels = self._labels if len(slots) == len(self._labels) else tuple(self._labels[k] for k in slots)
@@ -142,6 +129,39 @@ class ClosedFormSolver(Pipeline):
             frozen(found.orientation_error),
             self.name,
             frozen(found.refined),
+        )
+
+    def _fast_all(
+        self, T: FloatArray
+    ) -> tuple[FloatArray, tuple[tuple[str, ...], ...], Any, Any, FloatArray, FloatArray, Any] | None:
+        """Every solution of one target from one kernel call, or None when :meth:`solve_all` needs the stages.
+
+        Args:
+            T: The validated target, a C-contiguous float64 array (any shape: only ``(4, 4)``
+                takes this path).
+
+        Returns:
+            ``(q (k, n), labels, singular (k,), within (k,), position_error (k,) [m],
+            orientation_error (k,) [rad], refined (k,))``, all read-only (the fields of
+            :class:`~robokin.ik.IKSolutions` in its order, without the solver name), or None: no
+            compiled single-pose path (:attr:`_fast`), ``all_equivalents``, or a leaf that needs
+            repair (see :meth:`_one_fast`).
+        """
+        if not self._fast or self.settings.all_equivalents or T.shape != (4, 4):
+            return None
+        fast = self._one_fast(T, self._default_ref_row, self._no_seed)
+        if fast is None:
+            return None
+        count = fast.kept
+        q, errors, flags = frozen(fast.q), frozen(fast.errors), frozen(fast.flags)
+        return (
+            q[:count],
+            self._labels_of(fast.mask),
+            flags[0, :count],
+            flags[1, :count],
+            errors[0, :count],
+            errors[2, :count] if self._small_angles else frozen(self._angle_of(errors[1, :count])),
+            self._no_flags[count],
         )
 
     def _equivalents(
@@ -280,7 +300,7 @@ class ClosedFormSolver(Pipeline):
                         "no branch meets the target orientation (this arm's orientation follows "
                         "from its tip position): the nearest branch that reaches the position"
                     )
-            pos, ori = self._check.errors(interleave(start[None]), start[None], T[:3])
+            pos, ori = self._errors_at(start[None], T[None])
             return IKResult(
                 q=start,
                 success=False,
@@ -327,7 +347,8 @@ class ClosedFormSolver(Pipeline):
     ) -> IKResult:
         """The :class:`IKResult` of :meth:`solve` from the solution nearest the seed ``start``.
 
-        ``answer`` is that solution (each revolute joint as its 2π-equivalent nearest the seed),
+        ``answer`` is that solution (each revolute joint as its 2π-equivalent nearest the seed), a
+        row of an array made by this call (it is frozen and returned without a copy),
         ``distance`` its squared distance to the seed; the other arguments are its flags and
         errors, and ``ref`` the seed as given (None: no seed).
         """
@@ -336,6 +357,7 @@ class ClosedFormSolver(Pipeline):
             ok = ok and orientation_error <= self.settings.orientation_tolerance
         # Near a singularity the representative may lie far from a seed that solves the target
         # too; on approximate geometry a branch may also be lost there: then follow the seed.
+        tracked = None
         if ref is not None and (
             (ok and singular)
             or (
@@ -355,6 +377,20 @@ class ClosedFormSolver(Pipeline):
             message = "closed-form solution, refined by Newton–Raphson"
         else:
             message = "closed-form solution"
+        if tracked is None:  # a row of an array this call made (the kernel's or the pick's): final
+            answer.setflags(write=False)
+            return IKResult._trusted(
+                answer,
+                ok,
+                position_error,
+                orientation_error,
+                iterations,
+                self.name,
+                message,
+                label,
+                singular,
+                refined,
+            )
         return IKResult(
             q=answer,
             success=ok,
