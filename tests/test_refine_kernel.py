@@ -95,3 +95,24 @@ def test_far_roots_are_found_and_uncompiled_agrees() -> None:
     assert uncompiled["singular"] == compiled["singular"]
     assert uncompiled["lost"] == compiled["lost"]
     np.testing.assert_allclose(np.array(uncompiled["q"])[converged], q[converged], rtol=0, atol=1e-12)
+
+
+def test_book_tolerances_reach_the_kernel_and_never_admit_an_answer_off_the_tolerances() -> None:
+    """refine_eps_omega / refine_eps_v are the book iteration's twist tolerances; loose ones
+    stop it sooner but a leaf is still kept only within the pose tolerances."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the fixture's missing meshes
+        chain = Chain.from_urdf(str(PUMA))
+    loose = get_solver(chain.analytic_solver).for_chain(chain, refine_eps_omega=0.5, refine_eps_v=0.5)
+    from robokin._kernels import _refine
+
+    params = loose._repair._params
+    assert params.shape == (_refine.P_SIZE,)
+    assert (params[_refine.P_BOOK_OMEGA], params[_refine.P_BOOK_V]) == (0.5, 0.5)
+    rng = np.random.default_rng(5)
+    q = rng.uniform(chain.lower, chain.upper, (200, chain.dof))
+    T = chain.fk(q)
+    batch = loose.solve_all_batch(T)
+    found = chain.fk(np.where(batch.valid[..., None], batch.q, 0.0))
+    for i, j in zip(*np.nonzero(batch.valid), strict=True):
+        assert np.linalg.norm(found[i, j, :3, 3] - T[i, :3, 3]) <= loose.settings.position_tolerance

@@ -57,6 +57,8 @@ Work = tuple[Floats, Floats, Floats, Floats, Ints]
 Frames = tuple[Floats, Floats, Floats, Floats, Floats, Floats, Floats]
 
 __all__ = [
+    "P_BOOK_OMEGA",
+    "P_BOOK_V",
     "P_CONTRACTION",
     "P_MAX_ITERATIONS",
     "P_NEGLIGIBLE",
@@ -81,7 +83,8 @@ __all__ = [
 #: iteration cap, 1.0 for position rows, the convergence threshold (relative to the tolerances),
 #: the contraction a chord step must reach, the pseudoinverse's relative cut-off, the size [rad or
 #: m] of a last step below which it is not evaluated, the largest joint difference [rad or m] of
-#: one solution, and the step and length [rad or m] of the near-null search (:func:`_trace`).
+#: one solution, the step and length [rad or m] of the near-null search (:func:`_trace`), and the
+#: book Newton–Raphson's twist tolerances εω [rad] and εv [m] (:func:`_book`).
 P_POSITION = 0
 P_ORIENTATION = 1
 P_SQRT_SINGULAR = 2
@@ -94,7 +97,9 @@ P_NEGLIGIBLE = 8
 P_SAME = 9
 P_TRACE_STEP = 10
 P_TRACE_LENGTH = 11
-P_SIZE = 12
+P_BOOK_OMEGA = 12
+P_BOOK_V = 13
+P_SIZE = 14
 
 _INV_SQRT2 = 1.0 / math.sqrt(2.0)
 # ‖R − R_target‖_F = 2√2 sin(θ/2): the factor from the Frobenius norm to sin(θ/2).
@@ -392,6 +397,51 @@ def _step(inverse: Floats, e: Floats, q: Floats, out: Floats) -> bool:
 
 
 @jit
+def _twist_step(
+    tip: Floats,
+    space: Floats,
+    task: Floats,
+    target: Floats,
+    q: Floats,
+    params: Floats,
+    inverse: Floats,
+    twist: Floats,
+    trial: Floats,
+    work: Work,
+    book: float,
+) -> bool:
+    """One Newton–Raphson step θ + J⁺ V from ``q`` into ``trial``, J and T(θ) already evaluated.
+
+    V is the body twist log(T⁻¹ T_target) with the body Jacobian (``space`` turned in place), or
+    the tip's position gap with the position rows of ``task``; J⁺ is truncated at
+    ``params[P_RCOND]``. With ``book`` > 0 no step is taken where the book's criterion holds
+    (‖ω_b‖ ≤ εω and ‖v_b‖ ≤ εv, or ‖Δp‖ ≤ εv): ``twist[0]`` is then set to NaN.
+
+    Returns:
+        False where the step is not finite.
+    """
+    w, v, s, _, _ = work
+    if task.shape[0] == 3:
+        for i in range(3):
+            twist[i] = target[i, 3] - tip[i, 3]
+        if book > 0.0 and math.sqrt(twist[0] ** 2 + twist[1] ** 2 + twist[2] ** 2) <= params[P_BOOK_V]:
+            twist[0] = math.nan
+            return True
+        _truncated_pinv(task, params[P_RCOND], w, v, s, inverse)
+        return _step(inverse, twist[:3], q, trial)
+    _error_twist(tip, target, True, twist)
+    if book > 0.0:
+        omega = math.sqrt(twist[0] ** 2 + twist[1] ** 2 + twist[2] ** 2)
+        speed = math.sqrt(twist[3] ** 2 + twist[4] ** 2 + twist[5] ** 2)
+        if omega <= params[P_BOOK_OMEGA] and speed <= params[P_BOOK_V]:
+            twist[0] = math.nan
+            return True
+    space_to_body(tip, space)
+    _truncated_pinv(space, params[P_RCOND], w, v, s, inverse)
+    return _step(inverse, twist[:6], q, trial)
+
+
+@jit
 def _local(
     chain: Chain,
     target: Floats,
@@ -409,18 +459,7 @@ def _local(
     worst = _relative_error(tip, target, params, position_rows)
     kept = 0
     while kept < max_steps and worst > params[P_POLISHED]:
-        if position_rows:
-            for i in range(3):
-                twist[i] = target[i, 3] - tip[i, 3]
-            w, v, s, _, _ = work
-            _truncated_pinv(task, params[P_RCOND], w, v, s, inverse)
-            finite = _step(inverse, twist[:3], q, trial)
-        else:
-            _error_twist(tip, target, True, twist)
-            space_to_body(tip, space)
-            w, v, s, _, _ = work
-            _truncated_pinv(space, params[P_RCOND], w, v, s, inverse)
-            finite = _step(inverse, twist[:6], q, trial)
+        finite = _twist_step(tip, space, task, target, q, params, inverse, twist, trial, work, -1.0)
         if not finite:
             break
         _task(first, steps, revolute, pitch, trial, tip, space, task)
@@ -446,12 +485,13 @@ def _book(
     within (−π, π] (whole turns taken off after each step).
 
     Returns:
-        The steps taken to bring the error below ``params[P_POLISHED]``, or −1 (``q`` is then
-        left at the last iterate).
+        The steps taken to bring the error below ``params[P_POLISHED]`` or to meet the book's
+        criterion ‖ω_b‖ ≤ εω and ‖v_b‖ ≤ εv (``params[P_BOOK_OMEGA]``, ``params[P_BOOK_V]``;
+        position rows: ‖Δp‖ ≤ εv) within the tolerances, or −1 (``q`` is then left at the last
+        iterate).
     """
     first, steps, revolute, pitch = chain
     tip, space, task, inverse, twist, trial, _ = frames
-    w, v, s, _, _ = work
     position_rows = task.shape[0] == 3
     for step in range(max_steps + 1):
         _task(first, steps, revolute, pitch, q, tip, space, task)
@@ -460,16 +500,9 @@ def _book(
             return step
         if step == max_steps or not math.isfinite(error):
             break
-        if position_rows:
-            for i in range(3):
-                twist[i] = target[i, 3] - tip[i, 3]
-            _truncated_pinv(task, params[P_RCOND], w, v, s, inverse)
-            finite = _step(inverse, twist[:3], q, trial)
-        else:
-            _error_twist(tip, target, True, twist)
-            space_to_body(tip, space)
-            _truncated_pinv(space, params[P_RCOND], w, v, s, inverse)
-            finite = _step(inverse, twist[:6], q, trial)
+        finite = _twist_step(tip, space, task, target, q, params, inverse, twist, trial, work, 1.0)
+        if finite and twist[0] != twist[0]:  # the book's criterion is met: no step taken
+            return step if error <= 1.0 else -1  # accepted only within the tolerances
         if not finite:
             break
         for m in range(q.shape[0]):  # revolute joints back to (−π, π]: far steps may leave turns behind

@@ -52,9 +52,11 @@ class AnalyticSettings:
             checked for ``task="position"``.
         all_equivalents: If True, ``solve_all`` also lists every 2π-equivalent of a revolute
             joint value that lies within a joint range wider than 2π (default False).
-        refine_eps_omega: Newton–Raphson tolerance on ‖ω_b‖ [rad] of the book solver that
-            refines a leaf the vectorised refinement did not converge (1e-12).
-        refine_eps_v: Its tolerance on ‖v_b‖ [m] (1e-12).
+        refine_eps_omega: Newton–Raphson tolerance on ‖ω_b‖ [rad] of the book iteration that
+            refines a leaf the chord-Newton refinement did not converge (1e-12; it also stops
+            once the leaf meets the tolerances, and a leaf is kept only within them); on a
+            planar arm, the step size at which its refinement stops.
+        refine_eps_v: Its tolerance on ‖v_b‖ [m] (1e-12; for position rows on ‖Δp‖).
         refine_max_iterations: Newton steps per leaf when refining (20).
         task: ``"pose"`` (default): a 4×4 target is the full pose, for every solver, the
             planar ones included; ``"position"``: the tip position alone (only solvers whose

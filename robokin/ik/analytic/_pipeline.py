@@ -53,7 +53,7 @@ from ._options import AnalyticSettings
 from ._repair import Repair
 from ._subproblems import Ops, Vectorised
 from ._tuning import INV_SQRT2, SHARP
-from ._verify import StackedCheck, frobenius_bound, rotation_angle
+from ._verify import frobenius_bound, rotation_angle
 
 __all__ = ["Emit", "Fast", "Leaf", "Pipeline"]
 
@@ -244,7 +244,6 @@ class Pipeline(AnalyticSolver):
         self._repair = Repair(
             chain,
             model,
-            StackedCheck(model),  # unused by Repair (its compiled checks serve every stage)
             self._limits,
             settings,
             position_rows=self.position_rows or self.position_only,

@@ -44,7 +44,7 @@ from ._tuning import (
     TRACK_STEPS,
     TRACKED,
 )
-from ._verify import StackedCheck, rotation_angle
+from ._verify import rotation_angle
 
 __all__ = ["Repair"]
 
@@ -56,6 +56,11 @@ NEGLIGIBLE = 1e-12
 #: in all), in predictor steps of this size (small enough that two roots are not stepped over).
 TRACE_LENGTH = math.pi
 TRACE_STEP = 0.05
+
+
+# Length of the kernels' ``params`` (``robokin._kernels._refine.P_SIZE``; tested equal, kept here
+# so that building a solver does not load numba).
+_PARAMS = 14
 
 
 @functools.cache
@@ -72,7 +77,6 @@ class Repair:
     Args:
         chain: The true chain.
         model: Its factored product of exponentials.
-        check: The stacked forward-kinematics check of its solutions.
         limits: Its joint limits.
         settings: The solver's options.
         position_rows: Newton steps act on the tip position only (a 2R arm cannot correct its
@@ -85,7 +89,6 @@ class Repair:
         self,
         chain: Chain,
         model: PoEModel,
-        check: StackedCheck,
         limits: JointLimits,
         settings: AnalyticSettings,
         *,
@@ -93,7 +96,6 @@ class Repair:
         position_task: bool,
         scale: float,
     ) -> None:
-        del check  # the compiled forward kinematics serves every stage (see the module docstring)
         self.chain = chain
         self.settings = settings
         self.position_rows = position_rows
@@ -113,7 +115,7 @@ class Repair:
     def _parameters(self, position_rows: bool) -> FloatArray:
         """The kernels' ``params`` (:mod:`robokin._kernels._refine`) for these settings."""
         s = self.settings
-        params = np.empty(12)
+        params = np.empty(_PARAMS)
         params[:] = (
             s.position_tolerance,
             s.orientation_tolerance,
@@ -127,6 +129,8 @@ class Repair:
             SAME_LEAF,
             TRACE_STEP,
             TRACE_LENGTH,
+            s.refine_eps_omega,
+            s.refine_eps_v,
         )
         params.setflags(write=False)
         return params

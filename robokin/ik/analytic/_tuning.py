@@ -21,15 +21,11 @@ __all__ = [
     "RCOND",
     "SAME_LEAF",
     "SHARP",
-    "SMALL_ROWS",
     "TINY",
     "TRACKED",
     "TRACK_STEPS",
 ]
 
-#: Up to this many rows the repair evaluates poses by stacked 4×4 products (:mod:`._verify`), more
-#: by the chain model's batched sweep (measured crossover of the two).
-SMALL_ROWS = 256
 #: θ = 2 asin(‖ΔR‖_F / (2√2)) = ‖ΔR‖_F / √2 to a relative θ²/24: the small-angle shortcut.
 INV_SQRT2 = 1.0 / math.sqrt(2.0)
 #: A twist tolerance no step meets: one unconditional Newton–Raphson step of the book solver.
