@@ -54,7 +54,16 @@ from ._jit import jit
 from ._poe import advance_by
 from ._subproblems import angle, branch, root, root_branch, trig, two_axes, two_axes_branch, unit
 
-__all__ = ["check", "nearest_rows", "pick_nearest", "solve", "solve_one", "wrap", "wrap_rows"]
+__all__ = [
+    "check",
+    "nearest_rows",
+    "pick_nearest",
+    "pose_residual",
+    "solve",
+    "solve_one",
+    "wrap",
+    "wrap_rows",
+]
 
 Floats = NDArray[np.float64]
 Bools = NDArray[np.bool_]
@@ -726,7 +735,7 @@ def _advance(
 
 
 @jit
-def _residual(pose: Floats, T: Floats, out: Floats) -> None:
+def pose_residual(pose: Floats, T: Floats, out: Floats) -> None:
     """``out`` = (‖p − p_target‖ [m], ‖R − R_target‖_F) of ``pose`` at the target ``T``."""
     position = 0.0
     rotation = 0.0
@@ -835,7 +844,7 @@ def _target_leaves(
                 start += 1
         _advance(prefix, start, steps, revolute, pitch, values[b], wrapped[row])
         posed = b
-        _residual(prefix[n], T, norms[row])
+        pose_residual(prefix[n], T, norms[row])
         # not (≤): a NaN error is not sharp either.
         if not (norms[row, 0] <= sharp_p and norms[row, 1] <= sharp_r) or (singular[row] and not inside):
             clean = False
@@ -1015,7 +1024,7 @@ def check(pack: Floats, T: Floats, q: Floats, norms: Floats) -> None:
             values[2 * j] = math.cos(q[i, j])
             values[2 * j + 1] = math.sin(q[i, j])
         _advance(prefix, 0, steps, revolute, pitch, values, q[i])
-        _residual(prefix[n], T[i], norms[i])
+        pose_residual(prefix[n], T[i], norms[i])
 
 
 @jit

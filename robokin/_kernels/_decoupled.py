@@ -58,21 +58,6 @@ GEOMETRY = 58
 
 
 @jit
-def _residual(pose: Floats, T: Floats, out: Floats) -> None:
-    """``out`` = (‖p − p_target‖ [m], ‖R − R_target‖_F) of ``pose`` at the target ``T``."""
-    position = 0.0
-    rotation = 0.0
-    for r in range(3):
-        for col in range(3):
-            d = pose[r, col] - T[r, col]
-            rotation += d * d
-        d = pose[r, 3] - T[r, 3]
-        position += d * d
-    out[0] = math.sqrt(position)
-    out[1] = math.sqrt(rotation)
-
-
-@jit
 def tree(
     geometry: Floats,
     T: Floats,
@@ -324,7 +309,7 @@ def _stages(
             continue
         count += 1
         tip_pose(first, steps, revolute, pitch, joints[1, i, at], pose)
-        _residual(pose, T, norms[i, at])
+        _closed_form.pose_residual(pose, T, norms[i, at])
         # not (≤): a NaN error is not sharp either.
         if not (norms[i, at, 0] <= sharp[0] and norms[i, at, 1] <= sharp[1]) or (singular[at] and not within):
             clean = False
