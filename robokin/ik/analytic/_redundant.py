@@ -63,6 +63,7 @@ __all__ = ["FreeJointSolver", "SEWAngleSolver", "SelfMotion", "locked_target"]
 # The solver solve() falls back to when no in-limit solution exists near the seed's free value.
 _FALLBACK = "robust"
 _EYE4 = np.eye(4)
+_EYE4.setflags(write=False)
 # Seed-value offsets [rad] tried by solve() when no in-limit solution exists at the seed's value.
 _STEPS = (0.0, 0.02, -0.02, 0.05, -0.05, 0.1, -0.1, 0.2, -0.2, 0.4, -0.4, 0.8, -0.8, 1.6, -1.6)
 
