@@ -405,6 +405,62 @@ def test_spd_solve_and_its_least_squares_fallback() -> None:
             np.testing.assert_allclose(x, ref, rtol=0, atol=1e-10 * max(1.0, np.abs(ref).max()))
 
 
+@pytest.mark.parametrize("kind", ["random", "rank-deficient", "zero-column", "near-singular"])
+def test_lu_inverse_determinant_volume_and_svd_equal_numpys(kind: str) -> None:
+    from robokin._kernels._linalg import determinant, invert, jacobi_svd, lu_factor, triangular_volume
+
+    rng = np.random.default_rng(13)
+    for _ in range(200):
+        m = _matrices(rng, kind)
+        r, c = m.shape
+        before = m.copy()
+        size = max(1.0, float(np.abs(m).max()))  # the rounding of a product of k σ is ~ε · sizeᵏ
+        # Jacobi SVD: the unsorted σ are numpy's, and a V = W with V orthogonal.
+        w, v, s = np.empty((r, c)), np.empty((c, c)), np.empty(c)
+        jacobi_svd(m, w, v, s)
+        np.testing.assert_array_equal(m, before)  # the input is left alone
+        ref = np.zeros(c)
+        ref[: min(r, c)] = np.linalg.svd(m, compute_uv=False)
+        np.testing.assert_allclose(np.sort(s)[::-1], ref, rtol=0, atol=1e-12 * max(1.0, ref[0]))
+        np.testing.assert_allclose(v.T @ v, np.eye(c), atol=1e-12)
+        np.testing.assert_allclose(m @ v, w, atol=1e-12 * max(1.0, ref[0]))
+        # Householder QR volume of the tall orientation: the product of the singular values.
+        tall = m if r >= c else m.T.copy()
+        volume = triangular_volume(tall.copy())
+        assert volume == pytest.approx(
+            float(np.prod(np.linalg.svd(tall, compute_uv=False))), rel=1e-9, abs=1e-12 * size ** tall.shape[1]
+        )
+        # LU of the square part: P A = L U, its determinant and inverse.
+        k = min(r, c)
+        a = np.ascontiguousarray(m[:k, :k])
+        lu, perm = a.copy(), np.empty(k, dtype=np.int64)
+        sign = lu_factor(lu, perm)
+        det = np.linalg.det(a)
+        scale = size**k
+        assert determinant(a.copy(), np.empty(k, dtype=np.int64)) == pytest.approx(
+            det, rel=1e-9, abs=1e-12 * scale
+        )
+        inverse = np.full((k, k), np.nan)
+        if sign == 0.0:  # a zero pivot column: exactly singular
+            assert abs(det) < 1e-12 * scale
+            assert not invert(a, np.empty((k, k)), perm, inverse)
+            continue
+        low = np.tril(lu, -1) + np.eye(k)
+        np.testing.assert_allclose(low @ np.triu(lu), a[perm], atol=1e-12 * max(1.0, np.abs(a).max()))
+        assert sign == np.linalg.det(np.eye(k)[perm])
+        assert invert(a, np.empty((k, k)), perm, inverse)
+        condition = np.linalg.cond(a)
+        if condition < 1e8:
+            np.testing.assert_allclose(
+                inverse @ a, np.eye(k), atol=1e-14 * condition * max(1.0, np.abs(a).max())
+            )
+    # Exactly singular by a zero column: no pivot, determinant 0, no inverse.
+    a = rng.normal(size=(4, 4))
+    a[:, 2] = 0.0
+    assert determinant(a.copy(), np.empty(4, dtype=np.int64)) == 0.0
+    assert not invert(a, np.empty((4, 4)), np.empty(4, dtype=np.int64), np.empty((4, 4)))
+
+
 # ----------------------------------------------------------------------------- pose errors
 
 

@@ -1,4 +1,4 @@
-"""Small dense linear algebra for the IK kernels: Cholesky solves and a Jacobi pseudo-inverse.
+"""Small dense linear algebra for the kernels: Cholesky, LU, QR volumes, Jacobi SVD and pseudo-inverse.
 
 The solvers' systems are tiny (at most 6 task rows; as many columns as the chain has joints), so
 these loops are as fast as LAPACK's and compile in a fraction of the time numba needs for its
@@ -8,9 +8,16 @@ own ``np.linalg.lstsq`` / ``pinv`` (several seconds each on an empty cache).
 * :func:`solve_spd` — A x = b for symmetric positive-definite A by that factor, and the
   minimum-norm least-squares solution (what ``np.linalg.lstsq(A, b, rcond=-1)`` returns) when
   A is not positive definite in floating point;
+* :func:`lu_factor` — P A = L U by Gaussian elimination with partial pivoting, in place, and
+  from it :func:`lu_inverse` / :func:`invert` (A⁻¹) and :func:`determinant` (the signed product
+  of the pivots);
+* :func:`triangular_volume` — |det R| of a Householder QR factorisation A = QR of a tall matrix:
+  √det(AᵀA), the product of its singular values, without forming AᵀA;
 * :func:`orthogonalise` — one-sided (Hestenes) Jacobi rotations that make the columns of a
   matrix mutually orthogonal: B W with W orthogonal, so the column norms are the singular
   values, accurate to relative precision even when tiny (Demmel & Veselić, 1992);
+* :func:`jacobi_svd` — the singular values σₖ of a matrix and its rotated columns σₖ uₖ from
+  those rotations (unsorted);
 * :func:`pseudo_inverse` — the Moore–Penrose pseudo-inverse M⁺ = V Σ⁺ Uᵀ from those rotations,
   with numpy's rank rule: singular values ≤ ``rcond`` · σ_max count as zero
   (``np.linalg.pinv(M, rcond)``; ``np.linalg.lstsq``'s ``rcond=-1`` is ``rcond`` = machine ε).
@@ -28,8 +35,22 @@ from numpy.typing import NDArray
 from ._jit import jit
 
 Floats = NDArray[np.float64]
+Ints = NDArray[np.int64]
 
-__all__ = ["EPS", "PINV_RCOND", "cholesky", "orthogonalise", "pseudo_inverse", "solve_spd"]
+__all__ = [
+    "EPS",
+    "PINV_RCOND",
+    "cholesky",
+    "determinant",
+    "invert",
+    "jacobi_svd",
+    "lu_factor",
+    "lu_inverse",
+    "orthogonalise",
+    "pseudo_inverse",
+    "solve_spd",
+    "triangular_volume",
+]
 
 #: Machine ε of float64: LAPACK's cut-off for ``rcond < 0`` (``np.linalg.lstsq(a, b, -1)``).
 EPS = float(np.finfo(np.float64).eps)
@@ -112,6 +133,127 @@ def solve_spd(a: Floats, b: Floats, size: int, x: Floats, low: Floats, y: Floats
 
 
 @jit
+def lu_factor(lu: Floats, perm: Ints) -> float:
+    """Factor the square ``lu`` ``(n, n)`` in place as P A = L U (Gaussian elimination, partial pivoting).
+
+    On return the strict lower triangle holds L's multipliers (its unit diagonal implied), the
+    upper triangle U, and ``perm`` ``(n,)`` the row order: row i of P A is row ``perm[i]`` of A.
+
+    Returns:
+        The sign of the permutation, ±1.0; 0.0 when a pivot column is all zeros (A is singular
+        and ``lu`` only partly factored).
+    """
+    n = lu.shape[0]
+    for i in range(n):
+        perm[i] = i
+    sign = 1.0
+    for k in range(n):
+        pivot = k
+        best = abs(lu[k, k])
+        for i in range(k + 1, n):
+            if abs(lu[i, k]) > best:
+                best = abs(lu[i, k])
+                pivot = i
+        if best == 0.0:
+            return 0.0
+        if pivot != k:
+            for j in range(n):
+                x = lu[k, j]
+                lu[k, j] = lu[pivot, j]
+                lu[pivot, j] = x
+            m = perm[k]
+            perm[k] = perm[pivot]
+            perm[pivot] = m
+            sign = -sign
+        for i in range(k + 1, n):
+            f = lu[i, k] / lu[k, k]
+            lu[i, k] = f
+            if f != 0.0:
+                for j in range(k + 1, n):
+                    lu[i, j] -= f * lu[k, j]
+    return sign
+
+
+@jit
+def lu_inverse(lu: Floats, perm: Ints, out: Floats) -> None:
+    """``out`` ``(n, n)`` = A⁻¹ from the factors of :func:`lu_factor` (L U x = P eₖ, column by column)."""
+    n = lu.shape[0]
+    for col in range(n):
+        for i in range(n):
+            x = 1.0 if perm[i] == col else 0.0
+            for j in range(i):
+                x -= lu[i, j] * out[j, col]
+            out[i, col] = x
+        for i in range(n - 1, -1, -1):
+            x = out[i, col]
+            for j in range(i + 1, n):
+                x -= lu[i, j] * out[j, col]
+            out[i, col] = x / lu[i, i]
+
+
+@jit
+def invert(a: Floats, lu: Floats, perm: Ints, out: Floats) -> bool:
+    """``out`` = a⁻¹ of the square ``a`` ``(n, n)`` (not modified) by LU; False for a zero pivot.
+
+    ``lu`` ``(n, n)`` and ``perm`` ``(n,)`` are work arrays (:func:`lu_factor`).
+    """
+    n = a.shape[0]
+    for i in range(n):
+        for j in range(n):
+            lu[i, j] = a[i, j]
+    if lu_factor(lu, perm) == 0.0:
+        return False
+    lu_inverse(lu, perm, out)
+    return True
+
+
+@jit
+def determinant(a: Floats, perm: Ints) -> float:
+    """Determinant of the square ``a`` ``(k, k)``: the signed product of its LU pivots; ``a`` is overwritten.
+
+    ``perm`` ``(k,)`` is a work array. Returns 0 when a pivot column is all zeros.
+    """
+    det = lu_factor(a, perm)
+    if det == 0.0:
+        return 0.0
+    for c in range(a.shape[0]):
+        det *= a[c, c]
+    return det
+
+
+@jit
+def triangular_volume(a: Floats) -> float:
+    """|det R| of the Householder QR factorisation of ``a`` ``(r, c)``, r ≥ c; ``a`` is overwritten.
+
+    That is the product of the singular values of ``a``, √det(aᵀa), without forming aᵀa.
+    """
+    rows, cols = a.shape
+    volume = 1.0
+    for k in range(cols):
+        norm2 = 0.0
+        for i in range(k, rows):
+            norm2 += a[i, k] * a[i, k]
+        norm = math.sqrt(norm2)
+        if norm == 0.0:
+            return 0.0
+        volume *= norm  # |R[k, k]|
+        # Householder vector v = x − r e₁ with r = R[k, k] = −sign(x₀)‖x‖ (no cancellation in
+        # v₀ = x₀ − r), so that ‖v‖² = 2(‖x‖² − r x₀) ≥ 2‖x‖² > 0.
+        x0 = a[k, k]
+        r_kk = -norm if x0 >= 0.0 else norm
+        a[k, k] = x0 - r_kk
+        vv = 2.0 * (norm2 - r_kk * x0)
+        for j in range(k + 1, cols):
+            dot = 0.0
+            for i in range(k, rows):
+                dot += a[i, k] * a[i, j]
+            f = 2.0 * dot / vv
+            for i in range(k, rows):
+                a[i, j] -= f * a[i, k]
+    return volume
+
+
+@jit
 def orthogonalise(b: Floats, w: Floats) -> None:
     """Rotate the columns of ``b`` in place until they are mutually orthogonal (Hestenes).
 
@@ -157,6 +299,26 @@ def orthogonalise(b: Floats, w: Floats) -> None:
                     w[i, q] = s * wp + c * wq
         if not rotated:
             break
+
+
+@jit
+def jacobi_svd(a: Floats, w: Floats, v: Floats, s: Floats) -> None:
+    """One-sided Jacobi SVD of ``a`` ``(r, c)`` (not modified): a V = W, W's columns orthogonal.
+
+    ``w`` ``(r, c)`` receives W (its columns are σₖ uₖ), ``v`` ``(c, c)`` the orthogonal V
+    (:func:`orthogonalise`) and ``s`` ``(c,)`` the singular values σₖ = ‖wₖ‖, unsorted (a ``c``
+    beyond ``r`` gives zeros).
+    """
+    r, c = a.shape
+    for i in range(r):
+        for j in range(c):
+            w[i, j] = a[i, j]
+    orthogonalise(w, v)
+    for j in range(c):
+        total = 0.0
+        for i in range(r):
+            total += w[i, j] * w[i, j]
+        s[j] = math.sqrt(total)
 
 
 @jit

@@ -18,66 +18,16 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from .._lie import _SMALL_ANGLE_CUBIC
 from ._jit import jit
 from ._linalg import PINV_RCOND, pseudo_inverse
 from ._lm import _pose_jacobian
 from ._poe import space_to_body
-from ._so3 import log_rotation
+from ._so3 import error_twist
 
 Floats = NDArray[np.float64]
 Bools = NDArray[np.bool_]
 
 __all__ = ["newton_raphson"]
-
-
-@jit
-def _error_twist(T: Floats, target: Floats, body: bool, out: Floats) -> None:
-    """Vb = log(T⁻¹ T_d) into ``out`` (6,), or Vs = Ad_T Vb when not ``body``; rows (ω, v)."""
-    # E = T⁻¹ T_d = [Rᵀ R_d, Rᵀ (p_d − p)].
-    e = np.empty((3, 3))
-    d = np.empty(3)
-    for r in range(3):
-        for c in range(3):
-            e[r, c] = T[0, r] * target[0, c] + T[1, r] * target[1, c] + T[2, r] * target[2, c]
-        d[r] = (
-            T[0, r] * (target[0, 3] - T[0, 3])
-            + T[1, r] * (target[1, 3] - T[1, 3])
-            + T[2, r] * (target[2, 3] - T[2, 3])
-        )
-    wx, wy, wz = log_rotation(e)
-    theta = math.sqrt(wx * wx + wy * wy + wz * wz)
-    # G⁻¹ = I − ½[φ] + D[φ]², D = (1 − (θ/2)cot(θ/2))/θ² → 1/12 + θ²/720 + θ⁴/30240 near 0.
-    if theta < _SMALL_ANGLE_CUBIC:
-        t2 = theta * theta
-        k = 1.0 / 12.0 + t2 / 720.0 + t2 * t2 / 30240.0
-    else:
-        half = 0.5 * theta
-        k = (1.0 - half * math.cos(half) / math.sin(half)) / (theta * theta)
-    # [φ] d = φ × d and [φ]² d = φ × (φ × d).
-    cx = wy * d[2] - wz * d[1]
-    cy = wz * d[0] - wx * d[2]
-    cz = wx * d[1] - wy * d[0]
-    ccx = wy * cz - wz * cy
-    ccy = wz * cx - wx * cz
-    ccz = wx * cy - wy * cx
-    vx = d[0] - 0.5 * cx + k * ccx
-    vy = d[1] - 0.5 * cy + k * ccy
-    vz = d[2] - 0.5 * cz + k * ccz
-    if body:
-        out[0], out[1], out[2], out[3], out[4], out[5] = wx, wy, wz, vx, vy, vz
-        return
-    # Ad_T (ω, v) = (R ω, p × (R ω) + R v).
-    px, py, pz = T[0, 3], T[1, 3], T[2, 3]
-    rw = np.empty(3)
-    rv = np.empty(3)
-    for r in range(3):
-        rw[r] = T[r, 0] * wx + T[r, 1] * wy + T[r, 2] * wz
-        rv[r] = T[r, 0] * vx + T[r, 1] * vy + T[r, 2] * vz
-    out[0], out[1], out[2] = rw[0], rw[1], rw[2]
-    out[3] = py * rw[2] - pz * rw[1] + rv[0]
-    out[4] = pz * rw[0] - px * rw[2] + rv[1]
-    out[5] = px * rw[1] - py * rw[0] + rv[2]
 
 
 @jit
@@ -137,7 +87,7 @@ def newton_raphson(
         T = poses[row]
         _pose_jacobian(frames, revolute, pitch, mimic, params, q, qi, raw, T, js_raw, jac)
         twist = twists[row]
-        _error_twist(T, target, body, twist)
+        error_twist(T, target, body, twist)
         for c in range(n):
             qs[row, c] = q[c]
         w_norm = math.sqrt(twist[0] * twist[0] + twist[1] * twist[1] + twist[2] * twist[2])

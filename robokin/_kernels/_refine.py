@@ -41,9 +41,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ._jit import jit
-from ._linalg import orthogonalise
-from ._newton import _error_twist
+from ._linalg import invert, jacobi_svd
 from ._poe import space_to_body, tip_and_space_jacobian, tip_pose
+from ._so3 import error_twist
 
 Floats = NDArray[np.float64]
 Bools = NDArray[np.bool_]
@@ -112,26 +112,6 @@ _HUGE = 1e100
 
 
 @jit
-def _svd(a: Floats, w: Floats, v: Floats, s: Floats) -> None:
-    """One-sided Jacobi SVD of ``a`` ``(r, c)``: a V = W, W's columns orthogonal with norms ``s``.
-
-    ``w`` ``(r, c)`` receives W (its columns are σₖ uₖ), ``v`` ``(c, c)`` the orthogonal V
-    (:func:`._linalg.orthogonalise`, Hestenes' rotations) and ``s`` ``(c,)`` the singular values
-    σₖ = ‖wₖ‖, unsorted (a ``c`` beyond ``r`` gives zeros).
-    """
-    r, c = a.shape
-    for i in range(r):
-        for j in range(c):
-            w[i, j] = a[i, j]
-    orthogonalise(w, v)
-    for j in range(c):
-        total = 0.0
-        for i in range(r):
-            total += w[i, j] * w[i, j]
-        s[j] = math.sqrt(total)
-
-
-@jit
 def _extremes(s: Floats, rows: int) -> tuple[float, float]:
     """(σ_max, the min(rows, c)-th largest σ) of unsorted singular values ``s`` ``(c,)``."""
     c = s.shape[0]
@@ -155,11 +135,11 @@ def _extremes(s: Floats, rows: int) -> tuple[float, float]:
 def _truncated_pinv(a: Floats, rcond: float, w: Floats, v: Floats, s: Floats, out: Floats) -> float:
     """``out`` ``(c, r)``: the pseudoinverse of ``a`` ``(r, c)`` without σ ≤ rcond σ_max; returns σ ratio.
 
-    ``w`` ``(r, c)``, ``v`` ``(c, c)`` and ``s`` ``(c,)`` are work arrays (:func:`_svd`). The
+    ``w`` ``(r, c)``, ``v`` ``(c, c)`` and ``s`` ``(c,)`` are work arrays (:func:`._linalg.jacobi_svd`). The
     ratio is the min(r, c)-th largest σ over the largest (0 for a zero matrix).
     """
     r, c = a.shape
-    _svd(a, w, v, s)
+    jacobi_svd(a, w, v, s)
     top, low = _extremes(s, r)
     for j in range(c):
         for i in range(r):
@@ -175,50 +155,6 @@ def _truncated_pinv(a: Floats, rcond: float, w: Floats, v: Floats, s: Floats, ou
 
 
 @jit
-def _inverse(a: Floats, lu: Floats, perm: Ints, out: Floats) -> bool:
-    """``out`` = a⁻¹ of a square ``a`` by LU with partial pivoting; False for a zero pivot."""
-    n = a.shape[0]
-    for i in range(n):
-        perm[i] = i
-        for j in range(n):
-            lu[i, j] = a[i, j]
-    for k in range(n):
-        pivot = k
-        best = abs(lu[k, k])
-        for i in range(k + 1, n):
-            if abs(lu[i, k]) > best:
-                best = abs(lu[i, k])
-                pivot = i
-        if best == 0.0:
-            return False
-        if pivot != k:
-            for j in range(n):
-                x = lu[k, j]
-                lu[k, j] = lu[pivot, j]
-                lu[pivot, j] = x
-            m = perm[k]
-            perm[k] = perm[pivot]
-            perm[pivot] = m
-        for i in range(k + 1, n):
-            f = lu[i, k] / lu[k, k]
-            lu[i, k] = f
-            for j in range(k + 1, n):
-                lu[i, j] -= f * lu[k, j]
-    for col in range(n):  # L U x = P e_col, column by column
-        for i in range(n):
-            x = 1.0 if perm[i] == col else 0.0
-            for j in range(i):
-                x -= lu[i, j] * out[j, col]
-            out[i, col] = x
-        for i in range(n - 1, -1, -1):
-            x = out[i, col]
-            for j in range(i + 1, n):
-                x -= lu[i, j] * out[j, col]
-            out[i, col] = x / lu[i, i]
-    return True
-
-
-@jit
 def _pseudoinverse(a: Floats, rcond: float, work: Work, out: Floats) -> float:
     """``out`` ``(c, r)``: a⁻¹ where ``a`` is square and well conditioned, else the truncated pinv.
 
@@ -228,7 +164,7 @@ def _pseudoinverse(a: Floats, rcond: float, work: Work, out: Floats) -> float:
     """
     r, c = a.shape
     w, v, s, lu, perm = work
-    if r == c and _inverse(a, lu, perm, out):
+    if r == c and invert(a, lu, perm, out):
         norm = 0.0
         inverse = 0.0
         finite = True
@@ -270,7 +206,7 @@ def _singular(task: Floats, params: Floats, work: Work, inverse: Floats) -> bool
     threshold = params[P_SQRT_SINGULAR]
     w, v, s, lu, perm = work
     if r == n:
-        if not _inverse(task, lu, perm, inverse):
+        if not invert(task, lu, perm, inverse):
             return True
         norm = 0.0
         norm_inverse = 0.0
@@ -284,7 +220,7 @@ def _singular(task: Floats, params: Floats, work: Work, inverse: Floats) -> bool
                 return False
             if threshold * condition >= n:
                 return True
-    _svd(task, w, v, s)
+    jacobi_svd(task, w, v, s)
     top, low = _extremes(s, r)
     return low <= threshold * top
 
@@ -429,7 +365,7 @@ def _twist_step(
             return True
         _truncated_pinv(task, params[P_RCOND], w, v, s, inverse)
         return _step(inverse, twist[:3], q, trial)
-    _error_twist(tip, target, True, twist)
+    error_twist(tip, target, True, twist)
     if book > 0.0:
         omega = math.sqrt(twist[0] ** 2 + twist[1] ** 2 + twist[2] ** 2)
         speed = math.sqrt(twist[3] ** 2 + twist[4] ** 2 + twist[5] ** 2)
@@ -703,7 +639,7 @@ def _trace(
                     x[m] += sign * h * direction[m]
             _task(first, steps, revolute, pitch, x, tip, space, task)
             _residual(tip, target, params, residual)
-            _svd(task, w, v, s)
+            jacobi_svd(task, w, v, s)
             weak = _weakest(s, rows)
             top = 0.0
             for k in range(n):

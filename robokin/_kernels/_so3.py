@@ -8,6 +8,8 @@ and a target T_d = (R_d, p_d):
 * :func:`pose_gap` — the parts of the pose error: cos θ and 2 sin θ · ω of R_d Rᵀ (its trace and
   the axial vector of its antisymmetric part), and p_d − p;
 * :func:`rotation_error` — log(R_d Rᵀ) in base axes from those parts (the solvers' task rows);
+* :func:`error_twist` — the error twist log(T⁻¹ T_d) (MR §6.2), in the body frame or in the
+  space frame (Ad_T);
 * :func:`pose_error` — position error [m] and rotation angle [rad], and
   :func:`pose_errors_batch` — the same over stacks (:func:`robokin.ik.pose_errors`).
 
@@ -23,12 +25,12 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from .._lie import _NEAR_PI_BAND, _SMALL_ANGLE
+from .._lie import _NEAR_PI_BAND, _SMALL_ANGLE, _SMALL_ANGLE_CUBIC
 from ._jit import jit
 
 Floats = NDArray[np.float64]
 
-__all__ = ["log_rotation", "pose_error", "pose_errors_batch", "pose_gap", "rotation_error"]
+__all__ = ["error_twist", "log_rotation", "pose_error", "pose_errors_batch", "pose_gap", "rotation_error"]
 
 
 @jit
@@ -139,3 +141,52 @@ def pose_errors_batch(T: Floats, targets: Floats, position: Floats, angle: Float
     """:func:`pose_error` of each ``(N, 4, 4)`` pose against its target into ``(N,)`` outputs."""
     for i in range(T.shape[0]):
         position[i], angle[i] = pose_error(T[i], targets[i])
+
+
+@jit
+def error_twist(T: Floats, target: Floats, body: bool, out: Floats) -> None:
+    """Vb = log(T⁻¹ T_d) into ``out`` (6,), or Vs = Ad_T Vb when not ``body``; rows (ω, v)."""
+    # E = T⁻¹ T_d = [Rᵀ R_d, Rᵀ (p_d − p)].
+    e = np.empty((3, 3))
+    d = np.empty(3)
+    for r in range(3):
+        for c in range(3):
+            e[r, c] = T[0, r] * target[0, c] + T[1, r] * target[1, c] + T[2, r] * target[2, c]
+        d[r] = (
+            T[0, r] * (target[0, 3] - T[0, 3])
+            + T[1, r] * (target[1, 3] - T[1, 3])
+            + T[2, r] * (target[2, 3] - T[2, 3])
+        )
+    wx, wy, wz = log_rotation(e)
+    theta = math.sqrt(wx * wx + wy * wy + wz * wz)
+    # G⁻¹ = I − ½[φ] + D[φ]², D = (1 − (θ/2)cot(θ/2))/θ² → 1/12 + θ²/720 + θ⁴/30240 near 0.
+    if theta < _SMALL_ANGLE_CUBIC:
+        t2 = theta * theta
+        k = 1.0 / 12.0 + t2 / 720.0 + t2 * t2 / 30240.0
+    else:
+        half = 0.5 * theta
+        k = (1.0 - half * math.cos(half) / math.sin(half)) / (theta * theta)
+    # [φ] d = φ × d and [φ]² d = φ × (φ × d).
+    cx = wy * d[2] - wz * d[1]
+    cy = wz * d[0] - wx * d[2]
+    cz = wx * d[1] - wy * d[0]
+    ccx = wy * cz - wz * cy
+    ccy = wz * cx - wx * cz
+    ccz = wx * cy - wy * cx
+    vx = d[0] - 0.5 * cx + k * ccx
+    vy = d[1] - 0.5 * cy + k * ccy
+    vz = d[2] - 0.5 * cz + k * ccz
+    if body:
+        out[0], out[1], out[2], out[3], out[4], out[5] = wx, wy, wz, vx, vy, vz
+        return
+    # Ad_T (ω, v) = (R ω, p × (R ω) + R v).
+    px, py, pz = T[0, 3], T[1, 3], T[2, 3]
+    rw = np.empty(3)
+    rv = np.empty(3)
+    for r in range(3):
+        rw[r] = T[r, 0] * wx + T[r, 1] * wy + T[r, 2] * wz
+        rv[r] = T[r, 0] * vx + T[r, 1] * vy + T[r, 2] * vz
+    out[0], out[1], out[2] = rw[0], rw[1], rw[2]
+    out[3] = py * rw[2] - pz * rw[1] + rv[0]
+    out[4] = pz * rw[0] - px * rw[2] + rv[1]
+    out[5] = px * rw[1] - py * rw[0] + rv[2]

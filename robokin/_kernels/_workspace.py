@@ -10,7 +10,8 @@ the 6 × n tip Jacobian J in world axes (rows ω, v; Yoshikawa 1985, MR §5.4):
 
 computed here per solution from the Jacobian kernels of :mod:`robokin._kernels._poe`: for n = 6
 by an LU factorisation with partial pivoting (the determinant is the signed product of the
-pivots), otherwise as |det R| of a Householder QR factorisation of the tall matrix (Jᵀ for n > 6,
+pivots, :func:`._linalg.determinant`), otherwise as |det R| of a Householder QR factorisation
+(:func:`._linalg.triangular_volume`) of the tall matrix (Jᵀ for n > 6,
 J for n < 6; A = QR gives det(AᵀA) = det(R)²), which never squares the Jacobian: near a
 singularity the Gram determinant's rounding (~1e-16 of its scale) would become ~1e-8 under
 the square root.
@@ -25,84 +26,18 @@ Batched kernels are loops over the single-solution kernel; all run uncompiled
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numpy.typing import NDArray
 
 from ._jit import jit
+from ._linalg import determinant, triangular_volume
 from ._poe import WORLD, packed_frame_jacobian
 
 Floats = NDArray[np.float64]
 Bools = NDArray[np.bool_]
+Ints = NDArray[np.int64]
 
-__all__ = ["best_branches", "determinant", "manipulability", "manipulability_batch", "triangular_volume"]
-
-
-@jit
-def determinant(a: Floats) -> float:
-    """Determinant of the square matrix ``a`` ``(k, k)`` by LU with partial pivoting; ``a`` is overwritten.
-
-    Returns:
-        det a (0 when a pivot column is all zeros).
-    """
-    k = a.shape[0]
-    det = 1.0
-    for c in range(k):
-        p = c
-        big = abs(a[c, c])
-        for r in range(c + 1, k):
-            if abs(a[r, c]) > big:
-                big = abs(a[r, c])
-                p = r
-        if big == 0.0:
-            return 0.0
-        if p != c:
-            for j in range(c, k):
-                swap = a[c, j]
-                a[c, j] = a[p, j]
-                a[p, j] = swap
-            det = -det
-        pivot = a[c, c]
-        det *= pivot
-        for r in range(c + 1, k):
-            f = a[r, c] / pivot
-            if f != 0.0:
-                for j in range(c + 1, k):
-                    a[r, j] -= f * a[c, j]
-    return det
-
-
-@jit
-def triangular_volume(a: Floats) -> float:
-    """|det R| of the Householder QR factorisation of ``a`` ``(r, c)``, r ≥ c; ``a`` is overwritten.
-
-    That is the product of the singular values of ``a``, √det(aᵀa), without forming aᵀa.
-    """
-    rows, cols = a.shape
-    volume = 1.0
-    for k in range(cols):
-        norm2 = 0.0
-        for i in range(k, rows):
-            norm2 += a[i, k] * a[i, k]
-        norm = math.sqrt(norm2)
-        if norm == 0.0:
-            return 0.0
-        volume *= norm  # |R[k, k]|
-        # Householder vector v = x − r e₁ with r = R[k, k] = −sign(x₀)‖x‖ (no cancellation in
-        # v₀ = x₀ − r), so that ‖v‖² = 2(‖x‖² − r x₀) ≥ 2‖x‖² > 0.
-        x0 = a[k, k]
-        r_kk = -norm if x0 >= 0.0 else norm
-        a[k, k] = x0 - r_kk
-        vv = 2.0 * (norm2 - r_kk * x0)
-        for j in range(k + 1, cols):
-            dot = 0.0
-            for i in range(k, rows):
-                dot += a[i, k] * a[i, j]
-            f = 2.0 * dot / vv
-            for i in range(k, rows):
-                a[i, j] -= f * a[i, k]
-    return volume
+__all__ = ["best_branches", "manipulability", "manipulability_batch"]
 
 
 @jit
@@ -119,6 +54,7 @@ def manipulability(
     jac_moving: Floats,
     jac: Floats,
     work: Floats,
+    pivots: Ints,
 ) -> float:
     """Yoshikawa's manipulability of one configuration (see the module docstring).
 
@@ -135,6 +71,7 @@ def manipulability(
         jac_moving: ``(6, m)`` scratch (the Jacobian in the moving joints).
         jac: ``(6, n)`` scratch (the Jacobian in the variables; ``jac_moving`` itself when not mapped).
         work: ``(max(6, n), min(6, n))`` scratch.
+        pivots: ``(6,)`` scratch (the LU row order for n = 6).
 
     Returns:
         w ≥ 0.
@@ -164,7 +101,7 @@ def manipulability(
     for r in range(6):
         for j in range(n):
             work[r, j] = jac[r, j]
-    return abs(determinant(work)) if n == 6 else triangular_volume(work)
+    return abs(determinant(work, pivots)) if n == 6 else triangular_volume(work)
 
 
 @jit
@@ -186,9 +123,10 @@ def manipulability_batch(
     jac_moving = np.empty((6, m))
     jac = np.empty((6, n)) if mapped else jac_moving
     work = np.empty((max(6, n), min(6, n)))
+    pivots = np.empty(6, dtype=np.int64)
     for t in range(q.shape[0]):
         out[t] = manipulability(
-            packed, upto, local, mimic, offset, mapped, q[t], moving, pose, jac_moving, jac, work
+            packed, upto, local, mimic, offset, mapped, q[t], moving, pose, jac_moving, jac, work, pivots
         )
 
 
@@ -237,6 +175,7 @@ def best_branches(
     jac_moving = np.empty((6, m))
     jac = np.empty((6, n)) if mapped else jac_moving
     work = np.empty((max(6, n), min(6, n)))
+    pivots = np.empty(6, dtype=np.int64)
     for t in range(q.shape[0]):
         pick = -1
         top = 0.0
@@ -246,7 +185,19 @@ def best_branches(
             w = 0.0
             if score:
                 w = manipulability(
-                    packed, upto, local, mimic, offset, mapped, q[t, s], moving, pose, jac_moving, jac, work
+                    packed,
+                    upto,
+                    local,
+                    mimic,
+                    offset,
+                    mapped,
+                    q[t, s],
+                    moving,
+                    pose,
+                    jac_moving,
+                    jac,
+                    work,
+                    pivots,
                 )
             if pick < 0 or w > top * (1.0 + tie):
                 pick = s
