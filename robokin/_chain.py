@@ -1215,7 +1215,7 @@ class Chain:
         targets = transform_batch(T_base_target, "T_base_target")
         if targets.ndim != 3:
             raise ShapeError("T_base_target", targets.shape, "(4, 4) or (N, 4, 4): one target or a stack")
-        prepared = resolve_solver(self, solver, options)
+        prepared = resolve_solver(self, solver, options, every=True)
         solve_all_batch = getattr(prepared, "solve_all_batch", None)
         if solve_all_batch is None:
             from .ik._base import NotApplicable
@@ -1365,10 +1365,15 @@ class Chain:
         return None if chosen is None else chosen.name
 
     def solver_report(self) -> tuple[SolverMatch, ...]:
-        """For every registered analytic solver: whether it matches this chain, and why (not)."""
-        from .ik._dispatch import analytic_matches
+        """For every registered analytic solver: whether it matches this chain, and why (not).
 
-        return analytic_matches(self)[0]
+        A match's reason says how it matched (exactly or approximately) and, for the complete
+        closed forms that ``solver="auto"`` takes only for every solution (``ik_all``), which
+        solver ``ik`` and ``ik_all`` use.
+        """
+        from .ik._dispatch import solver_report
+
+        return solver_report(self)
 
 
 def _frame(frame: JacobianFrameLike) -> JacobianFrame:

@@ -158,6 +158,11 @@ def test_bundled_robots_are_recognised_from_geometry(name, expected):
     assert set(report) >= {"planar-2r", "planar-3r", "ur-type", "stanford-type", "puma-type"}
     for m in report.values():
         assert m.reason, m
+        if m.matched and m.name != expected:  # a complete family auto keeps for ik_all only
+            assert get_solver(m.name).auto_all, m
+            assert expected is not None
+            assert f"takes {expected!r} first" in m.reason, m
+            continue
         assert m.matched == (m.name == expected)
     if expected is not None:
         assert report[expected].reason.startswith("exact geometry")
@@ -223,8 +228,14 @@ def test_mimic_chains_are_refused():
     tried = [m for m in chain.solver_report() if get_solver(m.name).auto]
     assert tried
     assert all("mimic" in m.reason for m in tried)
-    # Solvers that auto does not try say so, and how to opt in.
-    assert all("opt in" in m.reason for m in chain.solver_report() if not get_solver(m.name).auto)
+    # Solvers that auto does not try say so, and how to opt in; those it takes for ik_all only
+    # (auto_all) are tried by the report and refuse a 2-DOF chain with a reason.
+    for m in chain.solver_report():
+        if not get_solver(m.name).auto:
+            assert not m.matched
+            assert ("opt in" in m.reason) != get_solver(m.name).auto_all, m
+            if get_solver(m.name).auto_all:
+                assert "mimic" in m.reason, m
 
 
 def test_a_2r_arm_with_tilted_axes_is_refused_beyond_tolerance():

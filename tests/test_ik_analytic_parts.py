@@ -303,7 +303,7 @@ def _solve_three_circles(problem):
     from robokin._kernels._subproblems import three_circles_checked
 
     out, ok, singular = np.zeros((4, 3)), np.zeros(4, bool), np.zeros(4, bool)
-    count = three_circles_checked(*problem, 1.0, 1e-9, out, ok, singular, np.zeros((11, 5)))
+    count = three_circles_checked(*problem, 1.0, 1e-9, 0.0, out, ok, singular, np.zeros((11, 5)))
     return out, ok, count
 
 

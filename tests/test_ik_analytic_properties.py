@@ -482,8 +482,11 @@ def check_solver_on(chain: rk.Chain, screws: np.ndarray, home: np.ndarray, types
     matched = 0
     for name in solver_names(analytic=True):
         if not get_solver(name).auto:  # opt-in solvers (tests/test_ik_families.py and others)
-            assert not report[name].matched
-            assert "opt in" in report[name].reason
+            if get_solver(name).auto_all and report[name].matched:  # auto's ik_all solver
+                assert "solver='auto'" in report[name].reason
+            else:
+                assert not report[name].matched
+                assert "opt in" in report[name].reason or get_solver(name).auto_all
             continue
         solver = prepared(name, chain)
         if isinstance(solver, NotApplicable):

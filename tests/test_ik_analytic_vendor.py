@@ -199,6 +199,52 @@ def test_example_robot_data_ur_arms(name: str) -> None:
     assert (gaps.min(axis=1) <= TOL).all()
 
 
+# Humanoid legs of example-robot-data: a spherical hip, then hip pitch, knee and ankle pitch
+# parallel and the ankle roll; the iCub's pitch axes are parallel only to 3.7e-6 rad.
+LEGS = {
+    "talos": ("talos_data/robots/talos_reduced.urdf", "base_link", "left_sole_link", False),
+    "romeo": ("romeo_description/urdf/romeo.urdf", None, "l_sole", False),
+    "simple_humanoid": ("simple_humanoid_description/urdf/simple_humanoid.urdf", None, "l_ankle", False),
+    "icub": ("icub_description/robots/icub_reduced.urdf", None, "l_sole", True),
+}
+
+
+@pytest.mark.parametrize("name", sorted(LEGS))
+def test_humanoid_legs_get_every_solution_through_auto(name: str) -> None:
+    relative, base, tip, approximate = LEGS[name]
+    path = erd_path(relative)
+    chain = _load(path, tip, base)
+    assert chain.analytic_solver is None  # ik: the numerical default, faster for one solution
+    report = {m.name: m for m in chain.solver_report()}
+    assert report["spherical-shoulder"].matched
+    assert "every solution" in report["spherical-shoulder"].reason
+    assert ("approximate" in report["spherical-shoulder"].reason) == approximate
+    q = _random_q(chain, np.random.default_rng(3), 400)
+    T = _yourdfpy_fk(path, chain, q[:8])
+    np.testing.assert_allclose(chain.fk(q[:8]), T, atol=1e-10)
+    found = chain.ik_all(chain.fk(q))
+    assert found.solver == "spherical-shoulder"
+    gaps = np.where(found.valid, _gaps(chain, np.nan_to_num(found.q, nan=1e9), q[:, None]), np.inf)
+    missed = np.flatnonzero(gaps.min(axis=1) > TOL)
+    if approximate:  # ~1 in 1000 draws lands within ~1e-5 of a singularity (a stretched knee,
+        # the hip's axes 1 and 3 aligned), where the refined roots may merge: only there
+        sigma = np.linalg.svd(chain.jacobian(q[missed], frame="space"), compute_uv=False)
+        assert np.all(sigma[:, -1] < 1e-4 * sigma[:, 0]), q[missed]
+        assert len(missed) <= 2
+    else:
+        assert len(missed) == 0, q[missed]
+    assert np.all(found.position_error[found.valid] <= TOL)
+    assert np.all(found.orientation_error[found.valid] <= TOL)
+    one = chain.ik_all(T[0])
+    assert one.solver == "spherical-shoulder"
+    assert len(one) == found.valid[0].sum()
+    # Every solution reaches the target by yourdfpy's own transforms.
+    dp, dw = _pose_gaps(_yourdfpy_fk(path, chain, one.q), np.broadcast_to(T[0], (len(one), 4, 4)))
+    assert dp.max() <= 1e-9
+    assert dw.max() <= 1e-9
+    assert chain.ik(T[0]).solver == "robust"
+
+
 # ----------------------------------------------------------------------------- one success contract
 
 

@@ -19,12 +19,21 @@ def _unit(v):
     return v / np.linalg.norm(v)
 
 
-def decoupled_chain(rng, meeting_first: bool, *, gap: float = 0.0):
-    """A random 6R arm: three axes through one point (the middle one ``gap`` m off it), three free."""
+def decoupled_chain(rng, meeting_first: bool, *, gap: float = 0.0, parallel=None, tilt: float = 0.0):
+    """A random 6R arm: three axes through one point (the middle one ``gap`` m off it), three free.
+
+    ``parallel``: two 0-based joints whose axes are made parallel (the second turned ``tilt``
+    rad off the first's direction).
+    """
     centre = rng.normal(size=3) * 0.3
     rows = []
+    directions = [_unit(rng.normal(size=3)) for _ in range(6)]
+    if parallel is not None:
+        first, second = parallel
+        off = _unit(np.cross(directions[first], rng.normal(size=3)))
+        directions[second] = Rotation.from_rotvec(tilt * off).apply(directions[first])
     for j in range(6):
-        w = _unit(rng.normal(size=3))
+        w = directions[j]
         meeting = (j < 3) if meeting_first else (j >= 3)
         point = centre if meeting else rng.normal(size=3) * 0.5
         if meeting and j in (1, 4):
@@ -78,6 +87,65 @@ def test_near_matching_geometry_is_refined(cls, first):
     T = chain.fk(q)
     hits = sum(_found(solver.solve_all(T[i]).q, q[i], 1e-8) for i in range(30))
     assert hits >= 29
+
+
+# Two parallel positioning axes (a humanoid leg: hip pitch, knee and ankle pitch parallel after a
+# spherical hip) make one block of subproblem 5 rank one; the decoupled solve must keep all roots.
+PAIRS = [
+    (SphericalWrist, False, (0, 1)),
+    (SphericalWrist, False, (1, 2)),
+    (SphericalShoulder, True, (3, 4)),
+    (SphericalShoulder, True, (4, 5)),
+]
+
+
+@pytest.mark.parametrize(("cls", "first", "pair"), PAIRS)
+@settings(max_examples=6, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_a_parallel_positioning_pair_is_solved_completely(cls, first, pair, seed):
+    rng = np.random.default_rng(seed)
+    screws, home = decoupled_chain(rng, first, parallel=pair)
+    chain = robokin.Chain.from_screws(screws, home)
+    solver = cls.for_chain(chain)
+    assert not solver.approximate
+    q = rng.uniform(-np.pi, np.pi, (12, 6))
+    T = np.array([poe_fk(screws, home, row) for row in q])
+    batch = solver.solve_all_batch(T)
+    for i in range(12):
+        one = solver.solve_all(T[i])
+        assert _found(one.q, q[i]), (i, one.q, q[i])
+        assert _found(batch.q[i][batch.valid[i]], q[i])
+        for row in one.q:
+            np.testing.assert_allclose(poe_fk(screws, home, row), T[i], atol=1e-9)
+
+
+@pytest.mark.parametrize(("cls", "first", "pair"), PAIRS)
+def test_a_nearly_parallel_pair_is_solved_as_parallel_and_refined(cls, first, pair):
+    rng = np.random.default_rng(21)
+    screws, home = decoupled_chain(rng, first, parallel=pair, tilt=4e-6)
+    chain = robokin.Chain.from_screws(screws, home)
+    solver = cls.for_chain(chain)
+    assert solver.approximate
+    assert "parallel" in solver.match_note
+    q = rng.uniform(-np.pi, np.pi, (200, 6))
+    T = chain.fk(q)
+    batch = solver.solve_all_batch(T)
+    missed = [i for i in range(200) if not _found(batch.q[i][batch.valid[i]], q[i], 1e-8)]
+    # Misses only near a singularity of the true chain, where refined roots may merge.
+    sigma = np.linalg.svd(chain.jacobian(q[missed], frame="space"), compute_uv=False).reshape(-1, 6)
+    assert np.all(sigma[:, -1] < 1e-3 * sigma[:, 0]), q[missed]
+    assert len(missed) <= 4
+    assert np.all(batch.position_error[batch.valid] <= 1e-9)
+
+
+def test_three_parallel_positioning_axes_are_refused():
+    rng = np.random.default_rng(4)
+    screws, home = decoupled_chain(rng, True, parallel=(3, 4))
+    w = screws[3, :3]
+    point = rng.normal(size=3)
+    screws[5] = np.r_[w, -np.cross(w, point)]
+    with pytest.raises(NotApplicable, match="all parallel"):
+        SphericalShoulder.for_chain(robokin.Chain.from_screws(screws, home))
 
 
 def test_every_branch_is_labelled_and_reaches_the_target():

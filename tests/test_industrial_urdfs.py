@@ -452,7 +452,7 @@ def test_closed_form_detection(loaded: Loaded) -> None:
         assert not any(m.matched for m in report.values())
         for m in report.values():
             if not get_solver(m.name).auto:  # opt-in solvers are not tried by auto
-                assert "opt in" in m.reason, m
+                assert "opt in" in m.reason or get_solver(m.name).auto_all, m
                 continue
             assert "7 DOF" in m.reason, m
         return

@@ -54,7 +54,7 @@ Bools = NDArray[np.bool_]
 #: Leaves of the tree: four position roots × two wrist branches.
 SLOTS = 8
 #: Floats of the arm's geometry read by :func:`tree`.
-GEOMETRY = 58
+GEOMETRY = 59
 
 
 @jit
@@ -75,7 +75,9 @@ def tree(
             each axis c ``(6, 3)`` [m], the home pose M ``(4, 4)``, the point C where the meeting
             axes meet (3) [m], 1 if they are joints 1–3 (else 4–6), the length scale of the arm
             [m] (balances subproblem 5's equations), the largest residual [m] of subproblem 5's
-            equations for a root to count.
+            equations for a root to count, and how far [m] a decoupled equation may be out of
+            reach and still give a clamped seed (0 on exact geometry; see
+            :func:`._subproblems.three_circles_checked`).
         T: The target pose.
         ref: ``(6,)`` values [rad] free joints take.
         q: Receives the angles of each leaf.
@@ -91,6 +93,7 @@ def tree(
     shoulder = geometry[55] != 0.0
     row = geometry[56]
     tol = geometry[57]
+    miss = geometry[58]
     m0, m1, m2 = (0, 1, 2) if shoulder else (3, 4, 5)  # meeting
     a0, a1, a2 = (3, 4, 5) if shoulder else (0, 1, 2)  # positioning
     # Rd = R_T R_Mᵀ.
@@ -127,7 +130,7 @@ def tree(
     pos = scratch[10:14, :3]
     pos_ok, pos_sing = bits[0], bits[1]
     three_circles_checked(
-        k[a0], k[a1], k[a2], d1, v1, d3, v3, row, tol, pos, pos_ok, pos_sing, scratch[14:25]
+        k[a0], k[a1], k[a2], d1, v1, d3, v3, row, tol, miss, pos, pos_ok, pos_sing, scratch[14:25]
     )
     Ror = scratch[25:28, :3]
     ori = scratch[28:30, :3]

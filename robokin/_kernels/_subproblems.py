@@ -651,11 +651,13 @@ def three_circles_cs(
 
 
 @jit
-def _rank_one_pair(L: Floats, Rr: Floats, out: Floats) -> int:
-    """:func:`_eliminate` when both blocks have rank ≤ 1: up to 2 × 2 roots (θ1, θ3) into ``out``.
+def _rank_one_pair(L: Floats, Rr: Floats, out: Floats, miss: float) -> int:
+    """The roots when the θ3 block has rank ≤ 1: up to 2 × 2 roots (θ1, θ3) into ``out``.
 
     With w a left null vector of the θ3 block, wᵀ(θ1 block)(cos θ1, sin θ1) = wᵀg is one
     equation a cos θ1 + b sin θ1 = c (two roots); each leaves the θ3 block's larger row.
+    An equation out of reach by at most ``miss`` (≥ 0, the units of the equations) gives its
+    clamped (double) root as a seed, for refinement on a true chain the idealised one stands for.
     """
     big = 0 if Rr[0, 1] ** 2 + Rr[0, 2] ** 2 >= Rr[1, 1] ** 2 + Rr[1, 2] ** 2 else 1
     r0, r1 = Rr[big, 1], Rr[big, 2]
@@ -671,7 +673,7 @@ def _rank_one_pair(L: Floats, Rr: Floats, out: Floats) -> int:
     c = w0 * (Rr[0, 0] - L[0, 0]) + w1 * (Rr[1, 0] - L[1, 0])
     n = 0
     r = math.hypot(a, b)
-    if r == 0.0 or abs(c) > r * (1.0 + 1e-12):
+    if r == 0.0 or abs(c) > r * (1.0 + 1e-12) + miss:
         return 0
     phi, half = math.atan2(b, a), math.acos(max(-1.0, min(1.0, c / r)))
     rr = math.hypot(r0, r1)
@@ -681,7 +683,7 @@ def _rank_one_pair(L: Floats, Rr: Floats, out: Floats) -> int:
             break
         # L₀ + L u₁ = Rr₀ + Rr u₃ along the larger row: r·u₃ = h.
         h = L[big, 0] + L[big, 1] * math.cos(t1) + L[big, 2] * math.sin(t1) - Rr[big, 0]
-        if abs(h) > rr * (1.0 + 1e-12):
+        if abs(h) > rr * (1.0 + 1e-12) + miss:
             continue
         psi, half3 = math.atan2(r1, r0), math.acos(max(-1.0, min(1.0, h / rr)))
         for s3 in range(2):
@@ -722,6 +724,7 @@ def three_circles_checked(
     v3: Floats,
     row: float,
     tol: float,
+    miss: float,
     out: Floats,
     ok: NDArray[np.bool_],
     singular: NDArray[np.bool_],
@@ -731,8 +734,9 @@ def three_circles_checked(
 
     Each root is polished by Newton steps on both equations at once and kept when both residuals
     are within ``tol``; roots that agree to
-    1e-9 rad are one (double) root. Where both 2 × 2 blocks have rank ≤ 1 (e.g. axes 1 and 2
-    meeting and axes 2 and 3 parallel, a PUMA), the equations decouple (:func:`_rank_one_pair`).
+    1e-9 rad are one (double) root. Where either 2 × 2 block has rank ≤ 1 (axes 2 and 3
+    parallel, or axes 1 and 2: a humanoid leg's hip, knee and ankle pitch; both at once in a
+    PUMA), the equations decouple (:func:`_rank_one_pair`).
     A root is flagged singular at a tangency (the two equations' Jacobian nearly singular, or a
     merged double root) or where θ2 is free (θ2 = 0 taken). The kept roots come first, in order
     of θ1.
@@ -748,6 +752,11 @@ def three_circles_checked(
         row: Length scale [m] of the second equation.
         tol: Largest residual [m] of the two equations (the squared length divided by ``row``)
             for a root to count.
+        miss: How far [m] (≥ 0) a rank-one decoupled equation may be out of reach and still
+            give its clamped root, then kept with a residual up to ``tol + miss`` and flagged
+            singular: 0 on exact geometry; on idealised axes the seeds the refinement on the
+            true chain needs near a singularity (where the true roots may exist and the
+            idealised ones just not).
         out: ``(4, 3)`` receives (θ1, θ2, θ3) per root.
         ok: ``(4,)`` receives whether each slot holds a root.
         singular: ``(4,)`` receives the singular flags.
@@ -766,10 +775,18 @@ def three_circles_checked(
         for j in range(1, 3):
             size = max(size, abs(L[i, j]), abs(Rr[i, j]))
     roots = work[7:11]  # (θ1, unused, θ3, singular flag as 0/1) per root
-    if max(abs(detA), abs(detB)) > _RANK * size * size:
-        count = _eliminate(L, Rr, CLOSED_SLACK, work[5], roots, work[6], work[4])
+    if abs(detB) <= _RANK * size * size:
+        count = _rank_one_pair(L, Rr, roots, miss)
+    elif abs(detA) <= _RANK * size * size:
+        # The θ1 block has rank one (axes 1 and 2 parallel): the same decoupling with the sides
+        # exchanged (θ3 from the null direction of the θ1 block, then θ1), columns swapped back.
+        count = _rank_one_pair(Rr, L, roots, miss)
+        for i in range(count):
+            roots[i, 0], roots[i, 2] = roots[i, 2], roots[i, 0]
     else:
-        count = _rank_one_pair(L, Rr, roots)
+        # Eliminating a rank-deficient block would leave the other angle's roots double and
+        # lose half of them: the rank-one decoupling above takes those cases.
+        count = _eliminate(L, Rr, CLOSED_SLACK, work[5], roots, work[6], work[4])
     n = 0
     for i in range(count):
         t1, t3 = roots[i, 0], roots[i, 2]
@@ -781,10 +798,10 @@ def three_circles_checked(
             t1 -= max(-0.1, min(0.1, (j11 * e0 - j01 * e1) / det))
             t3 -= max(-0.1, min(0.1, (j00 * e1 - j10 * e0) / det))
         e0, e1, j00, j01, j10, j11 = _pair_residual(L, Rr, t1, t3)
-        if not (abs(e0) <= tol and abs(e1) <= tol):
+        if not (abs(e0) <= tol + miss and abs(e1) <= tol + miss):
             continue
         t1, t3 = wrap_angle(t1), wrap_angle(t3)
-        tangent = abs(j00 * j11 - j01 * j10) <= _TANGENT * size * size
+        tangent = abs(j00 * j11 - j01 * j10) <= _TANGENT * size * size or max(abs(e0), abs(e1)) > tol
         same = -1
         for j in range(n):
             if (

@@ -449,6 +449,10 @@ class IKSolver(ABC):
     #: Whether ``solver="auto"`` tries this solver; False for solvers one opts in to by name
     #: (slower or not yet complete enough to be chosen silently).
     auto: ClassVar[bool] = True
+    #: Whether ``solver="auto"`` uses this (non-``auto``) solver for *every* solution of a target
+    #: (``Chain.ik_all``, reachability maps) on a chain that no ``auto`` solver matches: a
+    #: complete closed form that the numerical default beats on time for one solution only.
+    auto_all: ClassVar[bool] = False
 
     def __init__(self, chain: Chain) -> None:
         self.chain = chain

@@ -28,7 +28,14 @@ from ._base import (
     solver_names,
 )
 
-__all__ = ["DEFAULT_NUMERICAL_SOLVER", "SolverMatch", "analytic_matches", "resolve_solver"]
+__all__ = [
+    "DEFAULT_NUMERICAL_SOLVER",
+    "SolverMatch",
+    "analytic_matches",
+    "complete_solver",
+    "resolve_solver",
+    "solver_report",
+]
 
 #: The numerical solver ``solver="auto"`` uses when no analytic solver matches the chain.
 DEFAULT_NUMERICAL_SOLVER = "robust"
@@ -61,9 +68,9 @@ def analytic_matches(chain: Chain) -> tuple[tuple[SolverMatch, ...], IKSolver | 
         chosen: IKSolver | None = None
         for name in solver_names(analytic=True):
             if not get_solver(name).auto:
-                report.append(
-                    SolverMatch(name, False, f"not tried by solver='auto' (opt in with solver={name!r})")
-                )
+                scope = " for ik (for ik_all: see solver_report)" if get_solver(name).auto_all else ""
+                reason = f"not tried by solver='auto'{scope} (opt in with solver={name!r})"
+                report.append(SolverMatch(name, False, reason))
                 continue
             try:
                 solver = get_solver(name).for_chain(chain)
@@ -81,6 +88,63 @@ def analytic_matches(chain: Chain) -> tuple[tuple[SolverMatch, ...], IKSolver | 
     return result
 
 
+def complete_solver(chain: Chain) -> IKSolver | None:
+    """The analytic solver ``solver="auto"`` uses for every solution of a target (``Chain.ik_all``).
+
+    The solver :func:`analytic_matches` chose, else the first registered ``auto_all`` solver
+    that matches (a complete closed form slower than the numerical default for one solution);
+    memoised per registry version, and tried only when every solution is asked for.
+    """
+    _, chosen = analytic_matches(chain)
+    if chosen is not None:
+        return chosen
+
+    def compute() -> IKSolver | None:
+        for name in solver_names(analytic=True):
+            cls = get_solver(name)
+            if cls.auto or not cls.auto_all:
+                continue
+            try:
+                return cls.for_chain(chain)
+            except NotApplicable:
+                continue
+        return None
+
+    result: IKSolver | None = chain._cached(("complete", registry_version()), compute)
+    return result
+
+
+def solver_report(chain: Chain) -> tuple[SolverMatch, ...]:
+    """:func:`analytic_matches`' report, with the ``auto_all`` solvers tried on the chain too."""
+    report, chosen = analytic_matches(chain)
+    complete = complete_solver(chain)
+    entries = []
+    for entry in report:
+        cls = get_solver(entry.name)
+        if cls.auto or not cls.auto_all:
+            entries.append(entry)
+            continue
+        try:
+            solver = (
+                complete if complete is not None and complete.name == entry.name else cls.for_chain(chain)
+            )
+        except NotApplicable as exc:
+            entries.append(SolverMatch(entry.name, False, exc.reason))
+            continue
+        note = getattr(solver, "match_note", "matched")
+        if chosen is not None:
+            use = f"solver='auto' takes {chosen.name!r} first"
+        elif solver is complete:
+            use = (
+                "solver='auto' uses it for every solution (ik_all, ik_all on a stack, reachability "
+                f"maps); ik takes {DEFAULT_NUMERICAL_SOLVER!r}, faster for one solution"
+            )
+        else:
+            use = f"solver='auto' uses {complete.name if complete else DEFAULT_NUMERICAL_SOLVER!r} for ik_all"
+        entries.append(SolverMatch(entry.name, True, f"{note}; {use}"))
+    return tuple(entries)
+
+
 def accepted_options(cls: type[IKSolver]) -> frozenset[str] | None:
     """The options a solver class accepts (None when it does not say)."""
     accepted = cls.accepted_options()
@@ -93,8 +157,13 @@ def accepted_options(cls: type[IKSolver]) -> frozenset[str] | None:
     return accepted
 
 
-def resolve_solver(chain: Chain, solver: str | IKSolver, options: dict[str, Any]) -> IKSolver:
+def resolve_solver(
+    chain: Chain, solver: str | IKSolver, options: dict[str, Any], *, every: bool = False
+) -> IKSolver:
     """The prepared solver for ``solver`` ("auto", a registry name, or a prepared instance).
+
+    With ``every`` (every solution of a target is asked for), ``"auto"`` also considers the
+    ``auto_all`` solvers (:func:`complete_solver`).
 
     Prepared solvers are memoised on the chain, keyed by the solver, the options' values and the
     registry version, so that repeated calls with the same options reuse one preparation and a
@@ -109,7 +178,7 @@ def resolve_solver(chain: Chain, solver: str | IKSolver, options: dict[str, Any]
     if type(solver) is str and not options:  # the common call: no isinstance test of the ABC
         version = registry_version()
         if solver == "auto":
-            return chain._cached(("auto", version), lambda: _auto(chain, {}))
+            return chain._cached(("auto", every, version), lambda: _auto(chain, {}, every))
         cls = get_solver(solver)
         return chain._cached(("solver", solver, version), lambda: cls.for_chain(chain))
     if isinstance(solver, IKSolver):
@@ -123,12 +192,12 @@ def resolve_solver(chain: Chain, solver: str | IKSolver, options: dict[str, Any]
     version = registry_version()
     if not options:
         if solver == "auto":
-            return chain._cached(("auto", version), lambda: _auto(chain, {}))
+            return chain._cached(("auto", every, version), lambda: _auto(chain, {}, every))
         cls = get_solver(solver)
         return chain._cached(("solver", solver, version), lambda: cls.for_chain(chain))
     key = _options_key(options)
     if solver == "auto":
-        factory = functools.partial(_auto, chain, options)
+        factory = functools.partial(_auto, chain, options, every)
     else:
         cls = get_solver(solver)
         accepted = accepted_options(cls)
@@ -137,21 +206,22 @@ def resolve_solver(chain: Chain, solver: str | IKSolver, options: dict[str, Any]
         factory = functools.partial(cls.for_chain, chain, **options)
     if key is None:
         return factory()
-    return _prepared(chain, (solver, key, version), factory)
+    return _prepared(chain, (solver, every and solver == "auto", key, version), factory)
 
 
-def _auto(chain: Chain, options: dict[str, Any]) -> IKSolver:
-    """The solver ``"auto"`` uses for ``options``.
+def _auto(chain: Chain, options: dict[str, Any], every: bool = False) -> IKSolver:
+    """The solver ``"auto"`` uses for ``options`` (and for every solution of a target: ``every``).
 
-    The matching analytic solver when it can honour them (given the options it accepts), else the
-    numerical default (given the options it accepts).
+    The matching analytic solver (:func:`analytic_matches`, or :func:`complete_solver` with
+    ``every``) when it can honour the options (given those it accepts), else the numerical
+    default (given the options it accepts).
 
     Options that only the numerical solver has (iteration caps, restarts, seeds) do not stop the
     analytic solver from being used; options that change the problem it solves do (``mask``,
     ``secondary``, ``q_rest``, ``enforce_limits=False``, a ``task`` its closed form has not), and
     then a :class:`~robokin.SolverWarning` says that the much slower numerical path is taken.
     """
-    _, chosen = analytic_matches(chain)
+    chosen = complete_solver(chain) if every else analytic_matches(chain)[1]
     numerical = get_solver(DEFAULT_NUMERICAL_SOLVER)
     numerical_names = accepted_options(numerical) or frozenset()
     analytic_names = frozenset() if chosen is None else accepted_options(type(chosen)) or frozenset()
@@ -364,5 +434,5 @@ def solve_all(
 ) -> IKSolutions:
     """Validate the target (pose or position) and return every solution the chosen solver finds."""
     target, options = _single_target(T_base_target, options)
-    prepared = resolve_solver(chain, solver, options)
+    prepared = resolve_solver(chain, solver, options, every=True)
     return prepared.solve_all(cast(FloatArray, _own(prepared, target)))

@@ -17,7 +17,7 @@ import numpy as np
 from .._chain import Chain
 from ..errors import InputError, OptionError, SolverError
 from ..ik._base import get_solver
-from ..ik._dispatch import DEFAULT_NUMERICAL_SOLVER, analytic_matches
+from ..ik._dispatch import DEFAULT_NUMERICAL_SOLVER, complete_solver
 from ..typing import ArrayLike
 from ._compute import TILE, ChunkResult, CollisionTest, MapJob, solve_bundle, solve_chunk
 from ._errors import MissingDependencyError
@@ -58,7 +58,7 @@ def _solver_job(
         raise InputError(f"solver must be 'auto' or a registered solver name; got {solver!r}")
     opts = dict(options or {})
     if solver == "auto":
-        _, chosen = analytic_matches(chain)
+        chosen = complete_solver(chain)  # a map keeps every branch: the complete closed forms too
         name = DEFAULT_NUMERICAL_SOLVER if chosen is None else chosen.name
     else:
         name = solver

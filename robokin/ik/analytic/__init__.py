@@ -6,9 +6,11 @@ the directions and points of the joint axes alone (see :mod:`._geometry`), retur
 at once (``Chain.ik_all``), and refines its answers by Newton–Raphson when the geometry matches
 only within tolerance.
 
-It also registers solvers that ``solver="auto"`` does not try (opt in by name; see
-``docs/families.md``): ``spherical-wrist`` and ``spherical-shoulder`` (any 6R arm with three
-intersecting axes at one end), the 1-D searches ``search-wrist-pair`` and ``search-shoulder-pair``
+It also registers ``spherical-wrist`` and ``spherical-shoulder`` (any 6R arm with three
+intersecting axes at one end), which ``solver="auto"`` takes for every solution (``Chain.ik_all``)
+of a chain none of the above matches but not for one solution (``Chain.ik``: the numerical
+default is faster there), and solvers that ``solver="auto"`` does not try (opt in by name; see
+``docs/families.md``): the 1-D searches ``search-wrist-pair`` and ``search-shoulder-pair``
 (two intersecting axes at one end), and ``free-joint`` (7R arms with one joint as the free
 parameter: ``Chain.ik_all(T, free=…)``, ``Chain.self_motion``) and ``sew-angle`` (7R arms with a
 spherical shoulder and wrist, the shoulder–elbow–wrist angle as the free parameter:

@@ -110,6 +110,9 @@ class _Decoupled(ClosedFormSolver):
         super().__init__(chain, ideal, settings)
         scale = float(ideal.scale)
         row = scale if scale > 0.0 else 1.0
+        # On idealised axes a decoupled equation out of reach by up to the pipeline's widening
+        # (the relative deviation amplified, as the other families accept) still gives a seed.
+        miss = self._reach * settings.singularity_tolerance * row if self.approximate else 0.0
         # The arm as robokin._kernels._decoupled.tree reads it. The residual [m] of subproblem
         # 5's equations under which a root counts (the final check against the true chain
         # decides) is well above rounding, far below any real miss.
@@ -120,7 +123,7 @@ class _Decoupled(ClosedFormSolver):
                     np.ravel(ideal.points),
                     np.ravel(ideal.home),
                     np.ravel(centre),
-                    (1.0 if self._meeting[0] == 0 else 0.0, row, 1e-8 * row),
+                    (1.0 if self._meeting[0] == 0 else 0.0, row, 1e-8 * row, miss),
                 )
             ).astype(np.float64)
         )
@@ -132,8 +135,15 @@ class _Decoupled(ClosedFormSolver):
     def _build(cls, chain: Chain, matcher: AxisMatcher, settings: AnalyticSettings) -> Any:
         matcher.structure("RRRRRR")
         centre = matcher.intersecting(list(cls._meeting), cls._what)
-        a, b, _ = cls._moving
-        matcher.not_parallel(a, b, "the positioning axes must not all be parallel")
+        # Two parallel positioning axes are fine (subproblem 5 then has one rank-deficient block:
+        # a humanoid leg's hip, knee and ankle pitch); three cannot place a point in space.
+        matcher.not_all_parallel(cls._moving, "they cannot place the meeting point in space")
+        a, b, c = cls._moving
+        for pair in ((a, b), (b, c)):
+            if matcher.axes.angle(*pair) <= matcher.tol.angle:
+                # Nearly parallel: solved as parallel (a nearly singular block of subproblem 5
+                # loses roots), then refined on the true chain like any approximate geometry.
+                matcher.parallel(pair)
         solver = cls(chain, matcher.finish(), settings, centre)
         self_test(solver)
         return solver
@@ -148,7 +158,8 @@ class SphericalWrist(_Decoupled):
     """
 
     name: ClassVar[str] = "spherical-wrist"
-    auto: ClassVar[bool] = False  # opt in by name: slower than the families auto picks
+    auto: ClassVar[bool] = False  # for one solution the numerical default is faster (ik)
+    auto_all: ClassVar[bool] = True  # for every solution (ik_all) auto takes this closed form
     _meeting = (3, 4, 5)
     _moving = (0, 1, 2)
     _what = "the wrist centre"
@@ -168,7 +179,8 @@ class SphericalShoulder(_Decoupled):
     """
 
     name: ClassVar[str] = "spherical-shoulder"
-    auto: ClassVar[bool] = False  # opt in by name: slower than the families auto picks
+    auto: ClassVar[bool] = False  # for one solution the numerical default is faster (ik)
+    auto_all: ClassVar[bool] = True  # for every solution (ik_all) auto takes this closed form
     _meeting = (0, 1, 2)
     _moving = (3, 4, 5)
     _what = "the shoulder point"

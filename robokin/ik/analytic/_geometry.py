@@ -235,6 +235,15 @@ class AxisMatcher:
         if angle <= self.tol.angle:
             raise self.fail(f"axes {_joints([i, j])} are parallel (angle {angle:.3g} rad); {why}")
 
+    def not_all_parallel(self, joints: Sequence[int], why: str) -> None:
+        """Require the axes of ``joints`` not all to be parallel (``why`` completes the message)."""
+        first = joints[0]
+        angles = [self.axes.angle(first, j) for j in joints[1:]]
+        if max(angles) <= self.tol.angle:
+            raise self.fail(
+                f"axes {_joints(list(joints))} are all parallel (angles ≤ {max(angles):.3g} rad); {why}"
+            )
+
     def distinct(self, i: int, j: int) -> None:
         """Require the (parallel) lines of axes i and j not to coincide."""
         d = line_distance(self.points[i], self.directions[i], self.points[j], self.directions[j])
