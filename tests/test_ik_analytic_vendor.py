@@ -245,6 +245,34 @@ def test_humanoid_legs_get_every_solution_through_auto(name: str) -> None:
     assert chain.ik(T[0]).solver == "robust"
 
 
+def test_a_search_is_used_for_every_solution_only_where_it_proves_complete() -> None:
+    # Alex's shoulder chain (axes 1 and 2 meeting, nothing else): the 1-D search, complete.
+    path = erd_path("alex_description/urdf/alex_nub_hands.urdf")
+    chain = _load(path, "LeftShoulderYawIMULink")
+    report = {m.name: m for m in chain.solver_report()}
+    assert report["search-shoulder-pair"].matched
+    assert "every solution" in report["search-shoulder-pair"].reason
+    q = _random_q(chain, np.random.default_rng(4), 200)
+    found = chain.ik_all(chain.fk(q))
+    assert found.solver == "search-shoulder-pair"
+    gaps = np.where(found.valid, _gaps(chain, np.nan_to_num(found.q, nan=1e9), q[:, None]), np.inf)
+    assert (gaps.min(axis=1) <= TOL).all()
+    one = chain.ik_all(chain.fk(q[0]))
+    assert one.solver == "search-shoulder-pair"
+    dp, dw = _pose_gaps(_yourdfpy_fk(path, chain, one.q), np.broadcast_to(chain.fk(q[0]), (len(one), 4, 4)))
+    assert dp.max() <= 1e-9
+    assert dw.max() <= 1e-9
+    assert chain.ik(chain.fk(q[0])).solver == "robust"
+    # The iCub's torso-to-head chain matches the other search, which misses roots there: auto
+    # keeps the numerical solver and the report says why.
+    icub = _load(erd_path("icub_description/robots/icub.urdf"), "imu_frame", "root_link")
+    report = {m.name: m for m in icub.solver_report()}
+    assert not report["search-wrist-pair"].matched
+    assert "not used by solver='auto'" in report["search-wrist-pair"].reason
+    assert "random poses not recovered" in report["search-wrist-pair"].reason
+    assert icub.ik_all(icub.fk(np.zeros(6))).solver == "robust"
+
+
 # ----------------------------------------------------------------------------- one success contract
 
 

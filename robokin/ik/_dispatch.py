@@ -105,13 +105,33 @@ def complete_solver(chain: Chain) -> IKSolver | None:
             if cls.auto or not cls.auto_all:
                 continue
             try:
-                return cls.for_chain(chain)
+                return _complete_candidate(cls, chain)
             except NotApplicable:
                 continue
         return None
 
     result: IKSolver | None = chain._cached(("complete", registry_version()), compute)
     return result
+
+
+def _complete_candidate(cls: type[IKSolver], chain: Chain) -> IKSolver:
+    """``cls`` prepared for ``chain`` and, where it asks for it, shown complete on random poses.
+
+    Raises:
+        NotApplicable: It does not apply, or missed more than one of ``cls.auto_all_check``
+            random poses (the reason says so and how to opt in regardless).
+    """
+    solver = cls.for_chain(chain)
+    if cls.auto_all_check:
+        from .analytic._families import self_test
+
+        try:
+            self_test(solver, samples=cls.auto_all_check)  # type: ignore[arg-type]
+        except NotApplicable as exc:
+            raise NotApplicable(
+                cls.name, f"not used by solver='auto' ({exc.reason}; opt in with solver={cls.name!r})"
+            ) from None
+    return solver
 
 
 def solver_report(chain: Chain) -> tuple[SolverMatch, ...]:
@@ -126,7 +146,9 @@ def solver_report(chain: Chain) -> tuple[SolverMatch, ...]:
             continue
         try:
             solver = (
-                complete if complete is not None and complete.name == entry.name else cls.for_chain(chain)
+                complete
+                if complete is not None and complete.name == entry.name
+                else _complete_candidate(cls, chain)
             )
         except NotApplicable as exc:
             entries.append(SolverMatch(entry.name, False, exc.reason))

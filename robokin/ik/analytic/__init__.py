@@ -9,9 +9,10 @@ only within tolerance.
 It also registers ``spherical-wrist`` and ``spherical-shoulder`` (any 6R arm with three
 intersecting axes at one end), which ``solver="auto"`` takes for every solution (``Chain.ik_all``)
 of a chain none of the above matches but not for one solution (``Chain.ik``: the numerical
-default is faster there), and solvers that ``solver="auto"`` does not try (opt in by name; see
-``docs/families.md``): the 1-D searches ``search-wrist-pair`` and ``search-shoulder-pair``
-(two intersecting axes at one end), and ``free-joint`` (7R arms with one joint as the free
+default is faster there), the 1-D searches ``search-wrist-pair`` and ``search-shoulder-pair``
+(two intersecting axes at one end), which it takes for ``ik_all`` likewise where they recover 64
+random poses of the chain, and solvers that ``solver="auto"`` does not try (opt in by name; see
+``docs/families.md``): ``free-joint`` (7R arms with one joint as the free
 parameter: ``Chain.ik_all(T, free=…)``, ``Chain.self_motion``) and ``sew-angle`` (7R arms with a
 spherical shoulder and wrist, the shoulder–elbow–wrist angle as the free parameter:
 ``free_joint="sew"``).

@@ -206,7 +206,9 @@ class WristPairSearch(_SearchFamily):
     """6R arms whose last two axes meet (and no closed form applies): 1-D search over θ4."""
 
     name: ClassVar[str] = "search-wrist-pair"
-    auto: ClassVar[bool] = False  # opt in by name: slower than the families auto picks
+    auto: ClassVar[bool] = False  # for one solution the numerical default is faster (ik)
+    auto_all: ClassVar[bool] = True  # for every solution (ik_all), where it proves complete:
+    auto_all_check: ClassVar[int] = 64  # a search can miss roots on some axes (iCub's neck)
     _pair = (4, 5)
     _what = "the wrist point"
     _reversed = False
@@ -217,7 +219,9 @@ class ShoulderPairSearch(_SearchFamily):
     """6R arms whose first two axes meet (and no closed form applies): 1-D search over θ3."""
 
     name: ClassVar[str] = "search-shoulder-pair"
-    auto: ClassVar[bool] = False  # opt in by name: slower than the families auto picks
+    auto: ClassVar[bool] = False  # for one solution the numerical default is faster (ik)
+    auto_all: ClassVar[bool] = True  # for every solution (ik_all), where it proves complete:
+    auto_all_check: ClassVar[int] = 64  # a search can miss roots on some axes (iCub's neck)
     _pair = (0, 1)
     _what = "the shoulder point"
     _reversed = True
