@@ -1358,7 +1358,11 @@ class Chain:
 
     @property
     def analytic_solver(self) -> str | None:
-        """Name of the analytic solver that matches this chain's geometry, or None."""
+        """Name of the analytic solver ``solver="auto"`` uses for :meth:`ik` on this chain, or None.
+
+        None also where a complete closed form or search that ``auto`` keeps for :meth:`ik_all`
+        only matches (:meth:`solver_report` names it).
+        """
         from .ik._dispatch import analytic_matches
 
         _, chosen = analytic_matches(self)
