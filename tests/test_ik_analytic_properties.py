@@ -483,7 +483,8 @@ def check_solver_on(chain: rk.Chain, screws: np.ndarray, home: np.ndarray, types
     for name in solver_names(analytic=True):
         if not get_solver(name).auto:  # opt-in solvers (tests/test_ik_families.py and others)
             if get_solver(name).auto_all and report[name].matched:  # auto's ik_all solver
-                assert "solver='auto'" in report[name].reason
+                # (or its ik solver too, where it matched exactly and nothing before it did)
+                assert "solver='auto'" in report[name].reason or chain.analytic_solver == name
             else:
                 assert not report[name].matched
                 assert "opt in" in report[name].reason or get_solver(name).auto_all

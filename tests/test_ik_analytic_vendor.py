@@ -214,10 +214,12 @@ def test_humanoid_legs_get_every_solution_through_auto(name: str) -> None:
     relative, base, tip, approximate = LEGS[name]
     path = erd_path(relative)
     chain = _load(path, tip, base)
-    assert chain.analytic_solver is None  # ik: the numerical default, faster for one solution
+    # ik: the closed form on exact geometry; on approximate geometry the numerical default,
+    # faster than the refinement for one solution.
+    assert chain.analytic_solver == (None if approximate else "spherical-shoulder")
     report = {m.name: m for m in chain.solver_report()}
     assert report["spherical-shoulder"].matched
-    assert "every solution" in report["spherical-shoulder"].reason
+    assert ("every solution" in report["spherical-shoulder"].reason) == approximate
     assert ("approximate" in report["spherical-shoulder"].reason) == approximate
     q = _random_q(chain, np.random.default_rng(3), 400)
     T = _yourdfpy_fk(path, chain, q[:8])
@@ -242,7 +244,11 @@ def test_humanoid_legs_get_every_solution_through_auto(name: str) -> None:
     dp, dw = _pose_gaps(_yourdfpy_fk(path, chain, one.q), np.broadcast_to(T[0], (len(one), 4, 4)))
     assert dp.max() <= 1e-9
     assert dw.max() <= 1e-9
-    assert chain.ik(T[0]).solver == "robust"
+    answer = chain.ik(T[0], q0=q[0] + 0.01)
+    assert answer.solver == ("robust" if approximate else "spherical-shoulder")
+    assert answer.success
+    if not approximate:  # the nearest branch: the drawn configuration itself
+        assert _gaps(chain, answer.q, q[0]) <= TOL
 
 
 def test_a_search_is_used_for_every_solution_only_where_it_proves_complete() -> None:

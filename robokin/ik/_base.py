@@ -453,6 +453,10 @@ class IKSolver(ABC):
     #: (``Chain.ik_all``, reachability maps) on a chain that no ``auto`` solver matches: a
     #: complete closed form that the numerical default beats on time for one solution only.
     auto_all: ClassVar[bool] = False
+    #: Whether ``solver="auto"`` also tries this (non-``auto``) solver for one solution where
+    #: it matches the chain exactly (on approximate geometry its refinement is slower than the
+    #: numerical default, which ``auto`` then keeps for ``Chain.ik``).
+    auto_exact: ClassVar[bool] = False
     #: For an ``auto_all`` solver: how many random poses of the chain it must solve completely
     #: (the drawn configuration among its answers, one miss allowed) before ``solver="auto"``
     #: uses it (0: the checks of its preparation suffice).

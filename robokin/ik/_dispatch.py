@@ -67,15 +67,23 @@ def analytic_matches(chain: Chain) -> tuple[tuple[SolverMatch, ...], IKSolver | 
         report = []
         chosen: IKSolver | None = None
         for name in solver_names(analytic=True):
-            if not get_solver(name).auto:
-                scope = " for ik (for ik_all: see solver_report)" if get_solver(name).auto_all else ""
+            cls = get_solver(name)
+            if not (cls.auto or cls.auto_exact):
+                scope = " for ik (for ik_all: see solver_report)" if cls.auto_all else ""
                 reason = f"not tried by solver='auto'{scope} (opt in with solver={name!r})"
                 report.append(SolverMatch(name, False, reason))
                 continue
             try:
-                solver = get_solver(name).for_chain(chain)
+                solver = cls.for_chain(chain)
             except NotApplicable as exc:
                 report.append(SolverMatch(name, False, exc.reason))
+                continue
+            if not cls.auto and getattr(solver, "approximate", False):
+                reason = (
+                    f"{getattr(solver, 'match_note', 'approximate geometry')}; solver='auto' keeps "
+                    f"{DEFAULT_NUMERICAL_SOLVER!r} for ik (faster than the refinement)"
+                )
+                report.append(SolverMatch(name, False, reason))
                 continue
             report.append(SolverMatch(name, True, getattr(solver, "match_note", "matched")))
             if chosen is None:
@@ -141,7 +149,7 @@ def solver_report(chain: Chain) -> tuple[SolverMatch, ...]:
     entries = []
     for entry in report:
         cls = get_solver(entry.name)
-        if cls.auto or not cls.auto_all:
+        if cls.auto or not cls.auto_all or (chosen is not None and chosen.name == entry.name):
             entries.append(entry)
             continue
         try:

@@ -158,7 +158,8 @@ class SphericalWrist(_Decoupled):
     """
 
     name: ClassVar[str] = "spherical-wrist"
-    auto: ClassVar[bool] = False  # for one solution the numerical default is faster (ik)
+    auto: ClassVar[bool] = False  # auto takes it for ik on exact geometry only (auto_exact):
+    auto_exact: ClassVar[bool] = True  # approximate, the refinement is ~6x the numerical solver
     auto_all: ClassVar[bool] = True  # for every solution (ik_all) auto takes this closed form
     _meeting = (3, 4, 5)
     _moving = (0, 1, 2)
@@ -179,7 +180,8 @@ class SphericalShoulder(_Decoupled):
     """
 
     name: ClassVar[str] = "spherical-shoulder"
-    auto: ClassVar[bool] = False  # for one solution the numerical default is faster (ik)
+    auto: ClassVar[bool] = False  # auto takes it for ik on exact geometry only (auto_exact):
+    auto_exact: ClassVar[bool] = True  # approximate, the refinement is ~6x the numerical solver
     auto_all: ClassVar[bool] = True  # for every solution (ik_all) auto takes this closed form
     _meeting = (0, 1, 2)
     _moving = (3, 4, 5)
