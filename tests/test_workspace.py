@@ -431,7 +431,8 @@ def test_default_chunks_share_a_small_map_among_workers() -> None:
 
     full = TARGETS_PER_CHUNK // 64  # voxels of a default chunk with 64 orientations
     assert _chunk_voxels(None, 64, 1600, 0) == TILE * -(-full // TILE)  # in-process: no cap
-    assert _chunk_voxels(None, 64, 10**6, 2) == TILE * -(-full // TILE)  # large map: the default
+    # A large map on a cluster: chunks four times the in-process default (fewer round trips).
+    assert _chunk_voxels(None, 64, 10**6, 2) == TILE * -(-4 * full // TILE)
     small = _chunk_voxels(None, 64, 1600, 2)
     assert small % TILE == 0
     assert small < full

@@ -41,6 +41,10 @@ LOCAL_CLUSTER_MIN_SOLVES = 200_000
 MAP_MAX_RESTARTS = 3
 #: Default chunk size, in targets (voxels × orientations) per task.
 TARGETS_PER_CHUNK = 16384
+# On a cluster default chunks are this many times larger: each task's scheduling and result
+# round trip (~20 ms on a local cluster) then costs ~2 % of its solving. UR5, 819 200 targets,
+# two local workers: 2.18–2.25 s against 2.37–2.55 s with in-process-sized chunks (same run).
+_CLUSTER_CHUNK_FACTOR = 4
 #: On a cluster, default chunks are made smaller when needed to give each worker this many.
 MIN_CHUNKS_PER_WORKER = 8
 # Chunks in flight per worker: enough to keep workers busy, few enough to keep memory flat.
@@ -79,14 +83,15 @@ def _solver_job(
 def _chunk_voxels(chunk: int | None, orientations: int, voxels: int, workers: int) -> int:
     """Voxels per chunk: ``chunk`` rounded up to whole tiles, or the default for this many workers.
 
-    The default is about :data:`TARGETS_PER_CHUNK` targets, and on a cluster (``workers`` > 0)
-    at most what gives each worker :data:`MIN_CHUNKS_PER_WORKER` chunks: a small map is then
-    still shared evenly (the last chunks, when one worker idles, are short).
+    The default is about :data:`TARGETS_PER_CHUNK` targets in-process; on a cluster
+    (``workers`` > 0) four times that (fewer scheduling round trips), but at most what gives each
+    worker :data:`MIN_CHUNKS_PER_WORKER` chunks: a small map is then still shared evenly (the
+    last chunks, when one worker idles, are short).
     """
     if chunk is None:
         wanted = max(1, TARGETS_PER_CHUNK // orientations)
         if workers > 0:
-            wanted = min(wanted, max(1, voxels // (MIN_CHUNKS_PER_WORKER * workers)))
+            wanted = min(_CLUSTER_CHUNK_FACTOR * wanted, max(1, voxels // (MIN_CHUNKS_PER_WORKER * workers)))
     elif isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
         raise InputError(f"chunk must be a positive number of voxels; got {chunk!r}")
     else:

@@ -9,12 +9,12 @@ only within tolerance.
 It also registers ``spherical-wrist`` and ``spherical-shoulder`` (any 6R arm with three
 intersecting axes at one end), which ``solver="auto"`` takes where none of the above matches (on
 approximate geometry for every solution, ``Chain.ik_all``, only: for one solution the numerical
-default is faster than the refinement there), the 1-D searches ``search-wrist-pair`` and ``search-shoulder-pair``
-(two intersecting axes at one end), which it takes for ``ik_all`` likewise where they recover 64
-random poses of the chain, and solvers that ``solver="auto"`` does not try (opt in by name; see
-``docs/families.md``): ``free-joint`` (7R arms with one joint as the free
-parameter: ``Chain.ik_all(T, free=…)``, ``Chain.self_motion``) and ``sew-angle`` (7R arms with a
-spherical shoulder and wrist, the shoulder–elbow–wrist angle as the free parameter:
+default is faster than the refinement there); the 1-D searches ``search-wrist-pair`` and
+``search-shoulder-pair`` (two intersecting axes at one end), which it takes for ``ik_all``
+likewise where they recover 64 random poses of the chain; and solvers that ``solver="auto"``
+does not try (opt in by name; see ``docs/families.md``): ``free-joint`` (7R arms with one joint
+as the free parameter: ``Chain.ik_all(T, free=…)``, ``Chain.self_motion``) and ``sew-angle`` (7R
+arms with a spherical shoulder and wrist, the shoulder–elbow–wrist angle as the free parameter:
 ``free_joint="sew"``).
 """
 
