@@ -42,8 +42,8 @@ MAP_MAX_RESTARTS = 3
 #: Default chunk size, in targets (voxels × orientations) per task.
 TARGETS_PER_CHUNK = 16384
 # On a cluster default chunks are this many times larger: each task's scheduling and result
-# round trip (~20 ms on a local cluster) then costs ~2 % of its solving. UR5, 819 200 targets,
-# two local workers: 2.18–2.25 s against 2.37–2.55 s with in-process-sized chunks (same run).
+# round trip (~20 ms on a local cluster) then costs ~6 % of its solving instead of ~25 %. UR5,
+# 819 200 targets, two local workers: 2.18–2.25 s against 2.37–2.55 s per map (same run).
 _CLUSTER_CHUNK_FACTOR = 4
 #: On a cluster, default chunks are made smaller when needed to give each worker this many.
 MIN_CHUNKS_PER_WORKER = 8
