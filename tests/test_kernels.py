@@ -372,6 +372,19 @@ def test_pseudo_inverse_equals_numpys(kind: str) -> None:
         # Both are backward stable: they agree to ~ε · condition number of the kept part.
         bound = max(1e-10, 100 * EPS * float(max(kept) / min(kept)))
         assert np.abs(out - ref).max() <= bound * scale, (kind, m.shape)
+    # The work-array form gives the same M⁺ and the conditioning σ_min / σ_max of its k σ.
+    from robokin._kernels._linalg import truncated_pinv
+
+    for _ in range(100):
+        m = _matrices(rng, kind)
+        k = min(m.shape)
+        out, ref = np.empty(m.T.shape), np.empty(m.T.shape)
+        ratio = truncated_pinv(m, PINV_RCOND, np.empty((max(m.shape), k)), np.empty((k, k)), np.empty(k), out)
+        pseudo_inverse(m, PINV_RCOND, ref)
+        np.testing.assert_array_equal(out, ref)
+        sigma = np.linalg.svd(m, compute_uv=False)
+        expected = sigma.min() / sigma.max() if sigma.max() > 0 else 0.0
+        assert ratio == pytest.approx(expected, rel=1e-6, abs=1e-14), (kind, m.shape)
     # Numpy's rank rule: a singular value at or below rcond · σ_max counts as zero.
     u, _, vt = np.linalg.svd(rng.normal(size=(6, 6)))
     m = (u * [1.0, 0.5, 0.2, 1e-3, 1e-12, 0.0]) @ vt

@@ -18,11 +18,13 @@ own ``np.linalg.lstsq`` / ``pinv`` (several seconds each on an empty cache).
   values, accurate to relative precision even when tiny (Demmel & Veselić, 1992);
 * :func:`jacobi_svd` — the singular values σₖ of a matrix and its rotated columns σₖ uₖ from
   those rotations (unsorted);
-* :func:`pseudo_inverse` — the Moore–Penrose pseudo-inverse M⁺ = V Σ⁺ Uᵀ from those rotations,
+* :func:`truncated_pinv` — the Moore–Penrose pseudo-inverse M⁺ = V Σ⁺ Uᵀ from those rotations,
   with numpy's rank rule: singular values ≤ ``rcond`` · σ_max count as zero
-  (``np.linalg.pinv(M, rcond)``; ``np.linalg.lstsq``'s ``rcond=-1`` is ``rcond`` = machine ε).
+  (``np.linalg.pinv(M, rcond)``; ``np.linalg.lstsq``'s ``rcond=-1`` is ``rcond`` = machine ε),
+  and its σ_min / σ_max; :func:`pseudo_inverse` is the same with its work arrays allocated.
 
-All of them work in preallocated arrays and run uncompiled (``NUMBA_DISABLE_JIT=1``) alike.
+All of them work in preallocated arrays (except :func:`pseudo_inverse`) and run uncompiled
+(``NUMBA_DISABLE_JIT=1``) alike.
 """
 
 from __future__ import annotations
@@ -50,6 +52,7 @@ __all__ = [
     "pseudo_inverse",
     "solve_spd",
     "triangular_volume",
+    "truncated_pinv",
 ]
 
 #: Machine ε of float64: LAPACK's cut-off for ``rcond < 0`` (``np.linalg.lstsq(a, b, -1)``).
@@ -322,8 +325,8 @@ def jacobi_svd(a: Floats, w: Floats, v: Floats, s: Floats) -> None:
 
 
 @jit
-def pseudo_inverse(m: Floats, rcond: float, out: Floats) -> None:
-    """Moore–Penrose pseudo-inverse ``out`` = M⁺ ``(c, r)`` of ``m`` ``(r, c)``.
+def truncated_pinv(m: Floats, rcond: float, b: Floats, w: Floats, s: Floats, out: Floats) -> float:
+    """Moore–Penrose pseudo-inverse ``out`` = M⁺ ``(c, r)`` of ``m`` ``(r, c)`` in work arrays.
 
     With M = U Σ Vᵀ: the columns of M are rotated (``r ≥ c``: M V = U Σ) or those of Mᵀ
     (``r < c``: Mᵀ U = V Σ) until orthogonal, so that M⁺ = V Σ⁺ Uᵀ is read off the rotated
@@ -333,36 +336,58 @@ def pseudo_inverse(m: Floats, rcond: float, out: Floats) -> None:
     Args:
         m: ``(r, c)`` matrix (not modified).
         rcond: Relative cut-off of the singular values.
+        b: ``(max(r, c), min(r, c))`` work array (the rotated columns).
+        w: ``(k, k)`` work array, k = min(r, c) (the rotations).
+        s: ``(k,)`` work array (receives 1/σⱼ², 0 for a dropped σⱼ).
         out: ``(c, r)`` receives M⁺.
+
+    Returns:
+        σ_min / σ_max over the k singular values (0 for a zero matrix): the conditioning the
+        refinement's rank test reads.
     """
     rows, cols = m.shape
     tall = rows >= cols
     k = cols if tall else rows
-    b = np.empty((rows, cols) if tall else (cols, rows))
     for i in range(rows):
         for j in range(cols):
             if tall:
                 b[i, j] = m[i, j]
             else:
                 b[j, i] = m[i, j]
-    w = np.empty((k, k))
     orthogonalise(b, w)
-    inv_sq = np.empty(k)  # 1/σⱼ² (0 for a dropped σⱼ)
     largest = 0.0
     for j in range(k):
         acc = 0.0
         for i in range(b.shape[0]):
             acc += b[i, j] * b[i, j]
-        inv_sq[j] = math.sqrt(acc)
-        largest = max(largest, inv_sq[j])
+        s[j] = math.sqrt(acc)
+        largest = max(largest, s[j])
+    smallest = largest
+    for j in range(k):
+        smallest = min(smallest, s[j])
     cut = rcond * largest
     for j in range(k):
-        sigma = inv_sq[j]
-        inv_sq[j] = 1.0 / (sigma * sigma) if sigma > cut else 0.0
+        sigma = s[j]
+        s[j] = 1.0 / (sigma * sigma) if sigma > cut else 0.0
     for i in range(cols):
         for r in range(rows):
             acc = 0.0
             for j in range(k):
                 # tall: M⁺ = W Σ⁻² (M W)ᵀ; wide: M⁺ = (Mᵀ W) Σ⁻² Wᵀ.
-                acc += (w[i, j] * b[r, j] if tall else b[i, j] * w[r, j]) * inv_sq[j]
+                acc += (w[i, j] * b[r, j] if tall else b[i, j] * w[r, j]) * s[j]
             out[i, r] = acc
+    return smallest / largest if largest > 0.0 else 0.0
+
+
+@jit
+def pseudo_inverse(m: Floats, rcond: float, out: Floats) -> None:
+    """Moore–Penrose pseudo-inverse ``out`` = M⁺ ``(c, r)`` of ``m`` ``(r, c)`` (:func:`truncated_pinv`).
+
+    Args:
+        m: ``(r, c)`` matrix (not modified).
+        rcond: Relative cut-off of the singular values (σⱼ ≤ ``rcond`` · σ_max count as zero).
+        out: ``(c, r)`` receives M⁺.
+    """
+    rows, cols = m.shape
+    k = min(rows, cols)
+    truncated_pinv(m, rcond, np.empty((max(rows, cols), k)), np.empty((k, k)), np.empty(k), out)

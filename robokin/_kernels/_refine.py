@@ -41,7 +41,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ._jit import jit
-from ._linalg import invert, jacobi_svd
+from ._linalg import invert, jacobi_svd, truncated_pinv
 from ._poe import space_to_body, tip_and_space_jacobian, tip_pose
 from ._so3 import error_twist
 
@@ -51,7 +51,7 @@ Ints = NDArray[np.int64]
 #: The true chain as :mod:`._poe` reads it: G₁ ``(4, 4)``, Kₖ ``(n, 4, 4)``, revolute flags, pitches.
 Chain = tuple[Floats, Floats, Bools, Floats]
 #: Linear-algebra work arrays (:func:`_work`).
-Work = tuple[Floats, Floats, Floats, Floats, Ints]
+Work = tuple[Floats, Floats, Floats, Floats, Ints, Floats, Floats, Floats]
 #: One leaf's work arrays (:func:`_frames`): tip pose ``(4, 4)``, space Jacobian ``(6, n)``, task
 #: Jacobian ``(r, n)``, its inverse ``(n, r)``, residuals ``(12,)``, two joint vectors ``(n,)``.
 Frames = tuple[Floats, Floats, Floats, Floats, Floats, Floats, Floats]
@@ -132,29 +132,6 @@ def _extremes(s: Floats, rows: int) -> tuple[float, float]:
 
 
 @jit
-def _truncated_pinv(a: Floats, rcond: float, w: Floats, v: Floats, s: Floats, out: Floats) -> float:
-    """``out`` ``(c, r)``: the pseudoinverse of ``a`` ``(r, c)`` without σ ≤ rcond σ_max; returns σ ratio.
-
-    ``w`` ``(r, c)``, ``v`` ``(c, c)`` and ``s`` ``(c,)`` are work arrays (:func:`._linalg.jacobi_svd`). The
-    ratio is the min(r, c)-th largest σ over the largest (0 for a zero matrix).
-    """
-    r, c = a.shape
-    jacobi_svd(a, w, v, s)
-    top, low = _extremes(s, r)
-    for j in range(c):
-        for i in range(r):
-            out[j, i] = 0.0
-    for k in range(c):
-        if s[k] > rcond * top:
-            inverse = 1.0 / (s[k] * s[k])  # vₖ uₖᵀ / σₖ with uₖ = wₖ / σₖ
-            for j in range(c):
-                f = v[j, k] * inverse
-                for i in range(r):
-                    out[j, i] += f * w[i, k]
-    return low / top if top > 0.0 else 0.0
-
-
-@jit
 def _pseudoinverse(a: Floats, rcond: float, work: Work, out: Floats) -> float:
     """``out`` ``(c, r)``: a⁻¹ where ``a`` is square and well conditioned, else the truncated pinv.
 
@@ -163,7 +140,7 @@ def _pseudoinverse(a: Floats, rcond: float, work: Work, out: Floats) -> float:
     keep every singular value anyway), the exact ratio where the SVD was taken.
     """
     r, c = a.shape
-    w, v, s, lu, perm = work
+    _, _, _, lu, perm, pb, pw, ps = work
     if r == c and invert(a, lu, perm, out):
         norm = 0.0
         inverse = 0.0
@@ -179,18 +156,27 @@ def _pseudoinverse(a: Floats, rcond: float, work: Work, out: Floats) -> float:
         condition = math.sqrt(norm) * math.sqrt(inverse)
         if finite and condition < 1.0 / rcond:
             return 1.0 / condition
-    return _truncated_pinv(a, rcond, w, v, s, out)
+    return truncated_pinv(a, rcond, pb, pw, ps, out)
 
 
 @jit
 def _work(rows: int, n: int) -> Work:
-    """The linear-algebra work arrays: W ``(rows, n)``, V ``(n, n)``, σ ``(n,)``, LU ``(n, n)``, pivots."""
+    """The linear-algebra work arrays.
+
+    The SVD's W ``(rows, n)``, V ``(n, n)`` and σ ``(n,)``; LU ``(n, n)`` and its pivots; and the
+    pseudo-inverse's (:func:`._linalg.truncated_pinv`, k = min(rows, n)): ``(max(rows, n), k)``,
+    ``(k, k)``, ``(k,)``.
+    """
+    k = min(rows, n)
     return (
         np.empty((rows, n)),
         np.empty((n, n)),
         np.empty(n),
         np.empty((n, n)),
         np.empty(n, dtype=np.int64),
+        np.empty((max(rows, n), k)),
+        np.empty((k, k)),
+        np.empty(k),
     )
 
 
@@ -204,7 +190,7 @@ def _singular(task: Floats, params: Floats, work: Work, inverse: Floats) -> bool
     """
     r, n = task.shape
     threshold = params[P_SQRT_SINGULAR]
-    w, v, s, lu, perm = work
+    w, v, s, lu, perm, _, _, _ = work
     if r == n:
         if not invert(task, lu, perm, inverse):
             return True
@@ -356,14 +342,14 @@ def _twist_step(
     Returns:
         False where the step is not finite.
     """
-    w, v, s, _, _ = work
+    _, _, _, _, _, pb, pw, ps = work
     if task.shape[0] == 3:
         for i in range(3):
             twist[i] = target[i, 3] - tip[i, 3]
         if book > 0.0 and math.sqrt(twist[0] ** 2 + twist[1] ** 2 + twist[2] ** 2) <= params[P_BOOK_V]:
             twist[0] = math.nan
             return True
-        _truncated_pinv(task, params[P_RCOND], w, v, s, inverse)
+        truncated_pinv(task, params[P_RCOND], pb, pw, ps, inverse)
         return _step(inverse, twist[:3], q, trial)
     error_twist(tip, target, True, twist)
     if book > 0.0:
@@ -373,7 +359,7 @@ def _twist_step(
             twist[0] = math.nan
             return True
     space_to_body(tip, space)
-    _truncated_pinv(space, params[P_RCOND], w, v, s, inverse)
+    truncated_pinv(space, params[P_RCOND], pb, pw, ps, inverse)
     return _step(inverse, twist[:6], q, trial)
 
 
@@ -621,7 +607,7 @@ def _trace(
     """
     first, steps, revolute, pitch = chain
     tip, space, task, _, e, _, _ = frames
-    w, v, s, _, _ = work
+    w, v, s, _, _, _, _, _ = work
     rows = task.shape[0]
     n = q0.shape[0]
     residual = e[:rows]
