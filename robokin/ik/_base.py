@@ -200,6 +200,9 @@ class IKResult:
     ) -> IKResult:
         """Wrap an answer that is already final, without the copy of the checked constructor.
 
+        Kept for the closed-form single-pose answer: the checked constructor costs 3.9 µs against
+        0.84 µs, 18 % of a UR5 ``Chain.ik`` near a seed (16.8 µs; timeit minimum, quiet machine).
+
         For solvers' hot paths only (the closed-form single-pose answer): ``q`` must be a
         read-only ``(n,)`` float64 array the solver made for this answer, the other fields plain
         Python values of their annotated types (``restarts`` 0, no trace).
