@@ -26,12 +26,16 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from . import _decoupled  # its module, not its names: _decoupled imports this module too
+from . import (
+    _decoupled,  # its module, not its names: _decoupled imports this module too
+    _refine,
+)
 from ._closed_form_codes import (
     DECOUPLED,
     HEADER,
     MAP,
     P_ANGLE,
+    P_BOUNDS,
     P_FAMILY,
     P_FIRST,
     P_LEAVES,
@@ -40,6 +44,7 @@ from ._closed_form_codes import (
     P_N,
     P_PITCH,
     P_REACH,
+    P_REFINE,
     P_REVOLUTE,
     P_SHARP,
     P_STEPS,
@@ -67,6 +72,9 @@ __all__ = [
 
 Floats = NDArray[np.float64]
 Bools = NDArray[np.bool_]
+
+# ‖R − R_target‖_F = 2√2 sin(θ/2): the factor from the Frobenius norm to sin(θ/2).
+_HALF_CHORD = 0.25 * math.sqrt(2.0)
 
 # ---------------------------------------------------------------------------------- rigid maps
 
@@ -789,7 +797,8 @@ def _target_leaves(
         singular: ``(B,)`` receives whether it is singular.
         within: ``(B,)`` receives whether it is within the limits.
         norms: ``(B, 2)`` receives ‖p − p_target‖ [m] and ‖R − R_target‖_F of each leaf with a
-            root at its wrapped values (0 for the others).
+            root at its wrapped values (0 for the others; NaN for all on idealised axes, which
+            are not checked).
         slots: ``(B,)`` receives the slots of the kept leaves (``compact``).
         last: ``(2, n)`` scratch: the previous leaf's raw and wrapped values.
         fits: ``(n,)`` scratch: whether each of them was within its limits.
@@ -805,6 +814,7 @@ def _target_leaves(
     """
     family, n, b_count, reach, _, steps, revolute, pitch, limits, mode, sharp_p, sharp_r, _ = fields
     _tree(family, pack, T, cs, reach, values, oks, singular)
+    idealised = pack[pack.shape[0] - HEADER + P_REFINE] != 0.0
     k = 0
     clean = True
     previous = -1  # the last leaf whose angles are in ``last``
@@ -838,6 +848,11 @@ def _target_leaves(
             norms[row, 1] = 0.0
             continue
         k += 1
+        if idealised:  # refined before any check (see P_REFINE): not final
+            norms[row, 0] = math.nan
+            norms[row, 1] = math.nan
+            clean = False
+            continue
         start = 0
         if posed >= 0:
             while start < n and _same_joint(values, b, posed, start):
@@ -933,13 +948,102 @@ def solve(
 
 
 @jit
+def _refined(
+    pack: Floats,
+    fields: tuple[int, int, int, float, Floats, Floats, Floats, Floats, Floats, int, float, float, float],
+    T: Floats,
+    k: int,
+    raw: Floats,
+    wrapped: Floats,
+    singular: Bools,
+    within: Bools,
+    refined: Bools,
+    iterations: NDArray[np.int64],
+    norms: Floats,
+    slots: NDArray[np.int64],
+    prefix: Floats,
+) -> tuple[int, bool]:
+    """The k leaves of one target from an approximate match, repaired as the pipeline's stages do.
+
+    Each leaf is refined on the true chain (:func:`._refine.refine_target`), wrapped into the
+    limits (revolute values in any range), checked (kept within ``bounds``: position [m],
+    ‖ΔR‖_F) and listed once (:func:`._refine.dedupe_target`); the survivors move to the front.
+    The refinement's ``params`` and the bounds are read from the pack (``P_REFINE``, ``P_BOUNDS``).
+
+    Returns:
+        ``(k, clean)``: the solutions left, and False where a singular leaf lies outside the
+        limits (the pipeline then slides it along its free joint: this result is not final).
+    """
+    _, n, b_count, _, first, steps, revolute, pitch, limits, mode, _, _, _ = fields
+    h = pack.shape[0] - HEADER
+    start = int(pack[h + P_REFINE])
+    params = pack[start : start + _refine.P_SIZE]
+    bounds = pack[h + P_BOUNDS : h + P_BOUNDS + 2]
+    rows = 3 if params[_refine.P_POSITION_ROWS] != 0.0 else 6
+    flags = np.empty(n, dtype=np.bool_)
+    turns = np.empty(n)
+    for j in range(n):
+        flags[j] = revolute[j] != 0.0
+        turns[j] = 2.0 * math.pi if flags[j] else 0.0
+    ok = np.ones(k, dtype=np.bool_)
+    lost = _refine.refine_target(
+        (first, steps, flags, pitch),
+        T,
+        raw[:k],
+        ok,
+        params,
+        refined[:k],
+        iterations[:k],
+        singular[:k],
+        _refine.scratch(rows, b_count, n),
+    )
+    values = np.empty(2 * n)
+    for r in range(k):
+        if lost and not refined[r]:
+            ok[r] = False
+        within[r] = wrap(raw[r], limits, mode, False, wrapped[r])
+        if not ok[r]:
+            continue
+        if singular[r] and not within[r]:
+            return k, False
+        _pose_check(prefix, steps, revolute, pitch, values, wrapped[r], T, norms[r])
+        # not (≤): a NaN error is not kept either.
+        if not (norms[r, 0] <= bounds[0] and norms[r, 1] <= bounds[1]):
+            ok[r] = False
+    _refine.dedupe_target(wrapped[:k], ok, turns, params[_refine.P_SAME], np.empty(k, dtype=np.bool_))
+    kept = 0
+    for r in range(k):
+        if not ok[r]:
+            continue
+        if kept != r:
+            raw[kept] = raw[r]
+            wrapped[kept] = wrapped[r]
+            singular[kept] = singular[r]
+            within[kept] = within[r]
+            refined[kept] = refined[r]
+            iterations[kept] = iterations[r]
+            norms[kept] = norms[r]
+            slots[kept] = slots[r]
+        kept += 1
+    return kept, True
+
+
+@jit
 def solve_one(
-    pack: Floats, T: Floats, ref: Floats, seed: Floats, q: Floats, errors: Floats, flags: Bools
+    pack: Floats,
+    T: Floats,
+    ref: Floats,
+    seed: Floats,
+    q: Floats,
+    errors: Floats,
+    flags: Bools,
 ) -> tuple[int, int, bool, int, float]:
     """The leaves with a root of one target, ready to report, and the one nearest a seed.
 
     The single-pose path of :func:`solve` (the same per-target code), with its answers laid out as
-    the public result holds them.
+    the public result holds them. On an approximate match (the pack holds the refinement's
+    parameters) the leaves are repaired on the true chain as the pipeline's stages do
+    (:func:`_refined`).
 
     Args:
         pack: The packed solver (see :func:`solve`).
@@ -949,15 +1053,18 @@ def solve_one(
         q: ``(B + 1, n)`` receives the k solutions, wrapped into the limits, in rows 0 … k − 1
             (in slot order) and, with a seed, the chosen one as :func:`pick_nearest` gives it in
             row B.
-        errors: ``(3, B)`` receives per solution ‖p − p_target‖ [m], ‖R − R_target‖_F and, when
-            the packed angle factor f is positive, the orientation error f · ‖R − R_target‖_F
-            [rad] (the small-angle form of 2 asin(‖ΔR‖_F / 2√2), f = 1/√2).
-        flags: ``(2, B)`` receives per solution whether it is singular and whether it is within
-            the limits.
+        errors: ``(4, B)`` receives per solution ‖p − p_target‖ [m], ‖R − R_target‖_F, when
+            the packed angle factor f is positive the orientation error f · ‖R − R_target‖_F
+            [rad] (the small-angle form of 2 asin(‖ΔR‖_F / 2√2), f = 1/√2; on an approximate
+            match the exact angle 2 asin(min(1, ‖ΔR‖_F / 2√2))), and the refinement's steps
+            (0: none).
+        flags: ``(3, B)`` receives per solution whether it is singular, whether it is within
+            the limits and whether it was refined.
 
     Returns:
         ``(k, mask, clean, best, distance)``: the number of solutions, the bit mask of their
-        slots, whether they need no repair (as for :func:`solve`), and with a seed the index of
+        slots, whether they are final (exact match: none needs repair, as for :func:`solve`;
+        approximate: no singular leaf lies outside the limits), and with a seed the index of
         the chosen one and its squared distance (as :func:`pick_nearest`; 0 and 0.0 without).
     """
     n = ref.shape[0]
@@ -993,19 +1100,53 @@ def solve_one(
         fits,
         prefix,
     )
+    approximate = pack[pack.shape[0] - HEADER + P_REFINE] != 0.0
+    iterations = np.zeros(b_count, dtype=np.int64)
+    for r in range(k):
+        flags[2, r] = False
+    if approximate and k:
+        k, clean = _refined(
+            pack, fields, T, k, raw, wrapped, flags[0], flags[1], flags[2], iterations, norms, slots, prefix
+        )
     scale = pack[pack.shape[0] - HEADER + P_ANGLE]
     mask = 0
     for r in range(k):
         mask |= 1 << slots[r]
         errors[0, r] = norms[r, 0]
         errors[1, r] = norms[r, 1]
-        errors[2, r] = scale * norms[r, 1]
+        if approximate:
+            errors[2, r] = 2.0 * math.asin(min(norms[r, 1] * _HALF_CHORD, 1.0))
+        else:
+            errors[2, r] = scale * norms[r, 1]
+        errors[3, r] = iterations[r]
     best, distance = 0, 0.0
     if seed.shape[0] == n and k > 0:
         near = np.empty((k, n))
         best, distance = pick_nearest(wrapped[:k], flags[1, :k], seed, fields[8], near)
         q[b_count] = near[best]
     return k, mask, clean, best, distance
+
+
+@jit
+def _pose_check(
+    prefix: Floats,
+    steps: Floats,
+    revolute: Floats,
+    pitch: Floats,
+    values: Floats,
+    q: Floats,
+    T: Floats,
+    out: Floats,
+) -> None:
+    """``out`` = (‖p − p_target‖ [m], ‖R − R_target‖_F) of the true chain at ``q`` ``(n,)``.
+
+    ``prefix`` holds G₁ in ``prefix[0]`` (:func:`_advance`); ``values`` ``(2n,)`` is scratch.
+    """
+    for j in range(q.shape[0]):
+        values[2 * j] = math.cos(q[j])
+        values[2 * j + 1] = math.sin(q[j])
+    _advance(prefix, 0, steps, revolute, pitch, values, q)
+    pose_residual(prefix[q.shape[0]], T, out)
 
 
 @jit
@@ -1020,11 +1161,7 @@ def check(pack: Floats, T: Floats, q: Floats, norms: Floats) -> None:
     prefix[0] = first
     values = np.empty(2 * n)
     for i in range(q.shape[0]):
-        for j in range(n):
-            values[2 * j] = math.cos(q[i, j])
-            values[2 * j + 1] = math.sin(q[i, j])
-        _advance(prefix, 0, steps, revolute, pitch, values, q[i])
-        pose_residual(prefix[n], T[i], norms[i])
+        _pose_check(prefix, steps, revolute, pitch, values, q[i], T[i], norms[i])
 
 
 @jit

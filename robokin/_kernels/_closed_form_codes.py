@@ -17,6 +17,7 @@ __all__ = [
     "PUMA_ELBOW",
     "PUMA_SHOULDER",
     "P_ANGLE",
+    "P_BOUNDS",
     "P_FAMILY",
     "P_FIRST",
     "P_LEAVES",
@@ -25,6 +26,7 @@ __all__ = [
     "P_N",
     "P_PITCH",
     "P_REACH",
+    "P_REFINE",
     "P_REVOLUTE",
     "P_SHARP",
     "P_STEPS",
@@ -48,8 +50,12 @@ DECOUPLED = 6
 #: counted from the start of the header: the family code (−1: none, the chain only), the number
 #: of joints n, of leaves B, the reach factor, the offsets of G₁ (16 entries), of the Kₖ (16n), of
 #: the revolute flags (n, 1.0 or 0.0), of the pitches (n) and of the limits table (6n), the
-#: limits mode bits, the two sharp bounds (position [m], ‖ΔR‖_F) and the factor turning
-#: ‖ΔR‖_F into the reported orientation error (0: computed outside the kernel).
+#: limits mode bits, the two sharp bounds (position [m], ‖ΔR‖_F), the factor turning
+#: ‖ΔR‖_F into the reported orientation error (0: computed outside the kernel), the offset of the
+#: refinement's ``params`` (``robokin._kernels._refine``, ``P_SIZE`` entries; 0 on exact geometry)
+#: where the tree solves idealised axes (an approximate match: its leaves are refined before any
+#: check, so the trees skip theirs), and the two bounds a solution must meet (position [m],
+#: ‖ΔR‖_F).
 P_FAMILY = 0
 P_N = 1
 P_LEAVES = 2
@@ -62,7 +68,9 @@ P_LIMITS = 8
 P_MODE = 9
 P_SHARP = 10
 P_ANGLE = 12
-HEADER = 13
+P_REFINE = 13
+P_BOUNDS = 14
+HEADER = 16
 #: Entries of one rigid map x ↦ R x + p in the constants: r00 … r22, then p0, p1, p2.
 MAP = 12
 #: Constants of subproblem 2 (:func:`._subproblems.two_axes`): k, 1 − k², 1/√(1 − k²), u₀, u₁, w₀, w₁.

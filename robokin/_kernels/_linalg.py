@@ -179,19 +179,27 @@ def lu_factor(lu: Floats, perm: Ints) -> float:
 
 @jit
 def lu_inverse(lu: Floats, perm: Ints, out: Floats) -> None:
-    """``out`` ``(n, n)`` = A⁻¹ from the factors of :func:`lu_factor` (L U x = P eₖ, column by column)."""
+    """``out`` ``(n, n)`` = A⁻¹ from the factors of :func:`lu_factor` (L U X = P, by substitution).
+
+    Row by row, every column at once: entry (i, c) takes the same operations in the same order
+    as a column-by-column solve, with the innermost loop over contiguous memory.
+    """
     n = lu.shape[0]
-    for col in range(n):
-        for i in range(n):
-            x = 1.0 if perm[i] == col else 0.0
-            for j in range(i):
-                x -= lu[i, j] * out[j, col]
-            out[i, col] = x
-        for i in range(n - 1, -1, -1):
-            x = out[i, col]
-            for j in range(i + 1, n):
-                x -= lu[i, j] * out[j, col]
-            out[i, col] = x / lu[i, i]
+    for i in range(n):
+        for col in range(n):
+            out[i, col] = 1.0 if perm[i] == col else 0.0
+        for j in range(i):
+            f = lu[i, j]
+            for col in range(n):
+                out[i, col] -= f * out[j, col]
+    for i in range(n - 1, -1, -1):
+        for j in range(i + 1, n):
+            f = lu[i, j]
+            for col in range(n):
+                out[i, col] -= f * out[j, col]
+        d = lu[i, i]
+        for col in range(n):
+            out[i, col] /= d
 
 
 @jit

@@ -72,10 +72,15 @@ __all__ = [
     "P_SQRT_SINGULAR",
     "P_TRACE_LENGTH",
     "P_TRACE_STEP",
+    "Scratch",
     "dedupe",
+    "dedupe_target",
     "local_newton",
     "norms",
     "refine",
+    "refine_target",
+    "relative_error",
+    "scratch",
     "singular_at",
 ]
 
@@ -109,26 +114,6 @@ _HUGE = 1e100
 
 
 # ---------------------------------------------------------------------------------- small linear algebra
-
-
-@jit
-def _extremes(s: Floats, rows: int) -> tuple[float, float]:
-    """(σ_max, the min(rows, c)-th largest σ) of unsorted singular values ``s`` ``(c,)``."""
-    c = s.shape[0]
-    keep = min(rows, c)
-    top = 0.0
-    for k in range(c):
-        top = max(top, s[k])
-    # The keep-th largest: the smallest of the values once the c − keep smallest are set aside.
-    low = math.inf
-    for k in range(c):
-        larger = 0
-        for j in range(c):
-            if s[j] > s[k] or (s[j] == s[k] and j < k):
-                larger += 1
-        if larger == keep - 1:
-            low = s[k]
-    return top, low
 
 
 @jit
@@ -207,8 +192,10 @@ def _singular(task: Floats, params: Floats, work: Work, inverse: Floats) -> bool
             if threshold * condition >= n:
                 return True
     jacobi_svd(task, w, v, s)
-    top, low = _extremes(s, r)
-    return low <= threshold * top
+    top = 0.0
+    for k in range(n):
+        top = max(top, s[k])
+    return s[_weakest(s, r)] <= threshold * top
 
 
 # ---------------------------------------------------------------------------------- the task
@@ -685,6 +672,92 @@ def _frames(rows: int, n: int) -> Frames:
     )
 
 
+#: Work arrays of :func:`refine_target` (:func:`scratch`): one leaf's frames, the linear-algebra
+#: work, two joint vectors, the leaves as given and the roots ``(B, n)``, the free slots ``(B,)``.
+Scratch = tuple[Frames, Work, Floats, Floats, Floats, Floats, Ints]
+
+
+@jit
+def scratch(rows: int, b_count: int, n: int) -> Scratch:
+    """The work arrays of :func:`refine_target` for ``b_count`` leaves of ``n`` joints."""
+    return (
+        _frames(rows, n),
+        _work(rows, n),
+        np.empty(n),
+        np.empty(n),
+        np.empty((b_count, n)),
+        np.empty((b_count, n)),
+        np.empty(b_count, dtype=np.int64),
+    )
+
+
+@jit
+def refine_target(
+    chain: Chain,
+    target: Floats,
+    q: Floats,
+    ok: Bools,
+    params: Floats,
+    converged: Bools,
+    iterations: Ints,
+    singular: Bools,
+    work_arrays: Scratch,
+) -> int:
+    """Refine the leaves ``q`` ``(B, n)`` with ``ok`` of one ``(4, 4)`` target, in place.
+
+    Steps 1–3 of the module docstring on each leaf, then step 4 for the slots whose leaf was
+    lost or met a root found already. The arguments are one target's rows of :func:`refine`'s;
+    ``work_arrays`` is :func:`scratch` for B leaves.
+
+    Returns:
+        The number of ``ok`` leaves that did not converge and whose slot step 4 did not fill.
+    """
+    first, steps, revolute, pitch = chain
+    frames, work, out, x, leaves, roots, free = work_arrays
+    b_count = q.shape[0]
+    leaves[:b_count] = q
+    count = 0
+    spare = 0  # slots whose leaf was lost or met a root found already
+    for b in range(b_count):
+        converged[b] = False
+        if not ok[b]:
+            continue
+        done, kept, flag = _refine_leaf(chain, target, q[b], params, out, frames, work)
+        if done:
+            converged[b] = True
+            q[b] = out
+            iterations[b] = kept
+            singular[b] = flag
+            if _distinct(out, roots, count, revolute, params[P_SAME]):
+                roots[count] = out
+                count += 1
+                continue
+        free[spare] = b
+        spare += 1
+    lost = 0
+    if spare:  # step 4: roots the leaves missed, into the spare slots
+        held = count
+        filled = 0
+        for j in range(spare):
+            if filled == spare:
+                break
+            count = _trace(
+                chain, target, leaves[free[j]], params, roots, count, held + spare, frames, work, x, out
+            )
+            while filled < spare and held + filled < count:
+                b = free[filled]
+                q[b] = roots[held + filled]
+                converged[b] = True
+                iterations[b] = 0
+                _task(first, steps, revolute, pitch, q[b], frames[0], frames[1], frames[2])
+                singular[b] = _singular(frames[2], params, work, frames[3])
+                filled += 1
+        for j in range(filled, spare):
+            if not converged[free[j]]:
+                lost += 1
+    return lost
+
+
 @jit
 def refine(
     first: Floats,
@@ -699,7 +772,7 @@ def refine(
     iterations: Ints,
     singular: Bools,
 ) -> int:
-    """Refine every leaf of N targets with ``ok`` on the true chain, in place.
+    """Refine every leaf of N targets with ``ok`` on the true chain, in place (:func:`refine_target` each).
 
     Args:
         first: ``(4, 4)`` G₁ of the true chain (:mod:`._poe`).
@@ -718,58 +791,14 @@ def refine(
         The number of ``ok`` leaves that did not converge (their ``q`` is left as given) and
         whose slot the near-null search (step 4) did not fill.
     """
-    n = q.shape[2]
     rows = 3 if params[P_POSITION_ROWS] != 0.0 else 6
     chain = (first, steps, revolute, pitch)
-    frames = _frames(rows, n)
-    work = _work(rows, n)
-    out = np.empty(n)
-    x = np.empty(n)
-    b_count = q.shape[1]
-    leaves = np.empty((b_count, n))
-    roots = np.empty((b_count, n))
-    free = np.empty(b_count, dtype=np.int64)
+    work_arrays = scratch(rows, q.shape[1], q.shape[2])
     lost = 0
     for i in range(q.shape[0]):
-        leaves[:] = q[i]
-        count = 0
-        spare = 0  # slots whose leaf was lost or met a root found already
-        for b in range(b_count):
-            converged[i, b] = False
-            if not ok[i, b]:
-                continue
-            done, kept, flag = _refine_leaf(chain, T[i], q[i, b], params, out, frames, work)
-            if done:
-                converged[i, b] = True
-                q[i, b] = out
-                iterations[i, b] = kept
-                singular[i, b] = flag
-                if _distinct(out, roots, count, revolute, params[P_SAME]):
-                    roots[count] = out
-                    count += 1
-                    continue
-            free[spare] = b
-            spare += 1
-        if spare:  # step 4: roots the leaves missed, into the spare slots
-            held = count
-            filled = 0
-            for j in range(spare):
-                if filled == spare:
-                    break
-                count = _trace(
-                    chain, T[i], leaves[free[j]], params, roots, count, held + spare, frames, work, x, out
-                )
-                while filled < spare and held + filled < count:
-                    b = free[filled]
-                    q[i, b] = roots[held + filled]
-                    converged[i, b] = True
-                    iterations[i, b] = 0
-                    _task(first, steps, revolute, pitch, q[i, b], frames[0], frames[1], frames[2])
-                    singular[i, b] = _singular(frames[2], params, work, frames[3])
-                    filled += 1
-            for j in range(filled, spare):
-                if not converged[i, free[j]]:
-                    lost += 1
+        lost += refine_target(
+            chain, T[i], q[i], ok[i], params, converged[i], iterations[i], singular[i], work_arrays
+        )
     return lost
 
 
@@ -805,6 +834,27 @@ def local_newton(
 
 
 @jit
+def relative_error(
+    first: Floats,
+    steps: Floats,
+    revolute: Bools,
+    pitch: Floats,
+    target: Floats,
+    q: Floats,
+    params: Floats,
+    position_only: bool,
+) -> float:
+    """The larger of ‖Δp‖ and the rotation angle of ``q`` ``(n,)`` at ``target``, each over its tolerance.
+
+    The tolerances are ``params[P_POSITION]`` [m] and ``params[P_ORIENTATION]`` [rad]; the
+    angle is exact at any size and left out with ``position_only``.
+    """
+    tip = np.empty((4, 4))
+    tip_pose(first, steps, revolute, pitch, q, tip)
+    return _relative_error(tip, target, params, position_only)
+
+
+@jit
 def singular_at(
     first: Floats, steps: Floats, revolute: Bools, pitch: Floats, q: Floats, params: Floats
 ) -> bool:
@@ -817,6 +867,36 @@ def singular_at(
     tip, space, task, inverse, _, _, _ = _frames(rows, n)
     _task(first, steps, revolute, pitch, q, tip, space, task)
     return _singular(task, params, _work(rows, n), inverse)
+
+
+@jit
+def dedupe_target(q: Floats, ok: Bools, turns: Floats, same: float, drop: Bools) -> int:
+    """:func:`dedupe` of one target's leaves ``q`` ``(B, n)`` (``drop`` ``(B,)``: a work array)."""
+    b_count, n = q.shape
+    for k in range(b_count):
+        drop[k] = False
+    for k in range(1, b_count):
+        if not ok[k]:
+            continue
+        for j in range(k):
+            if not ok[j]:
+                continue
+            equal = True
+            for m in range(n):
+                d = q[k, m] - q[j, m]
+                d -= turns[m] * np.rint(d * (0.5 / math.pi))
+                if not abs(d) <= same:  # False for NaN
+                    equal = False
+                    break
+            if equal:
+                drop[k] = True
+                break
+    dropped = 0
+    for k in range(b_count):
+        if drop[k]:
+            ok[k] = False
+            dropped += 1
+    return dropped
 
 
 @jit
@@ -833,33 +913,10 @@ def dedupe(q: Floats, ok: Bools, turns: Floats, same: float) -> int:
         The number of leaves dropped. Every pair is compared on the ``ok`` flags as given (a
         leaf equal to a dropped one is dropped too).
     """
-    b_count = q.shape[1]
-    n = q.shape[2]
-    drop = np.zeros(b_count, dtype=np.bool_)
+    drop = np.empty(q.shape[1], dtype=np.bool_)
     dropped = 0
     for i in range(q.shape[0]):
-        for k in range(b_count):
-            drop[k] = False
-        for k in range(1, b_count):
-            if not ok[i, k]:
-                continue
-            for j in range(k):
-                if not ok[i, j]:
-                    continue
-                equal = True
-                for m in range(n):
-                    d = q[i, k, m] - q[i, j, m]
-                    d -= turns[m] * np.rint(d * (0.5 / math.pi))
-                    if not abs(d) <= same:  # False for NaN
-                        equal = False
-                        break
-                if equal:
-                    drop[k] = True
-                    break
-        for k in range(b_count):
-            if drop[k]:
-                ok[i, k] = False
-                dropped += 1
+        dropped += dedupe_target(q[i], ok[i], turns, same, drop)
     return dropped
 
 

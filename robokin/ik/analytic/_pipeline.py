@@ -101,9 +101,10 @@ class Fast(NamedTuple):
         kept: k, the number of solutions.
         mask: The bit mask of their slots (:meth:`Pipeline._labels_of` gives their labels).
         q: ``(B + 1, n)``: rows 0 … k − 1 the solutions, row B the one nearest the seed.
-        errors: ``(3, B)``: position errors [m], ‖R − R_target‖_F, and the orientation errors
-            [rad] when the kernel's small-angle form applies.
-        flags: ``(2, B)``: singular, within the limits.
+        errors: ``(4, B)``: position errors [m], ‖R − R_target‖_F, the orientation errors
+            [rad] when the kernel's small-angle form applies (always on approximate geometry,
+            where the kernel writes the exact angle), and the refinement's steps (0: none).
+        flags: ``(3, B)``: singular, within the limits, refined on the true chain.
         best: Index of the solution nearest the seed (0 without a seed).
         distance: Its squared distance to the seed (see ``pick_nearest``).
     """
@@ -240,7 +241,6 @@ class Pipeline(AnalyticSolver):
         self._bounds = frozen(np.array([settings.position_tolerance, rotation_bound]))
         self._sharp = frozen(self._bounds * SHARP)
         self._small_angles = not self.position_only and settings.orientation_tolerance <= 1e-5
-        self._compiled = None
         self._repair = Repair(
             chain,
             model,
@@ -250,6 +250,9 @@ class Pipeline(AnalyticSolver):
             position_task=self.position_only,
             scale=ideal.scale,
         )
+        #: The single-pose kernel writes the reported orientation errors (:class:`Fast`).
+        self._kernel_angles = self._small_angles or self.approximate
+        self._compiled = None
         # Read-only arrays shared by the answers of one target: all-False flags, 0 iterations.
         self._no_flags = [frozen(np.zeros(k, bool)) for k in range(len(self.branches) + 1)]
         self._no_iterations = [frozen(np.zeros(k, np.int64)) for k in range(len(self.branches) + 1)]
@@ -292,6 +295,8 @@ class Pipeline(AnalyticSolver):
             np.asarray(pitch, dtype=np.float64).ravel(),
             self._limits.table.ravel(),
         ]
+        if self.approximate:  # the single-pose kernel refines the leaves with these parameters
+            parts.append(np.asarray(self._repair.params, dtype=np.float64))
         offsets = np.cumsum([0] + [part.size for part in parts])
         header = np.zeros(codes.HEADER)
         header[codes.P_FAMILY] = family
@@ -307,10 +312,12 @@ class Pipeline(AnalyticSolver):
         header[codes.P_MODE] = self._limits.mode
         header[codes.P_SHARP : codes.P_SHARP + 2] = self._sharp
         header[codes.P_ANGLE] = INV_SQRT2 if self._small_angles else 0.0
+        header[codes.P_REFINE] = offsets[6] if self.approximate else 0.0
+        header[codes.P_BOUNDS : codes.P_BOUNDS + 2] = self._bounds
         #: The packed solver the kernels read (:func:`robokin._kernels._closed_form.solve`).
         self._pack = np.concatenate([*parts, header])
-        #: The single-pose path of :meth:`_one_fast` applies: a compiled tree on exact geometry.
-        self._fast = value is not None and not self.approximate
+        #: The single-pose path of :meth:`_one_fast` applies: a compiled tree.
+        self._fast = value is not None
 
     def _labels_of(self, mask: int) -> tuple[tuple[str, ...], ...]:
         """The branch labels of the slots in the bit mask ``mask``, in slot order (memoised)."""
@@ -538,16 +545,18 @@ class Pipeline(AnalyticSolver):
     def _one_fast(self, T: FloatArray, ref: FloatArray, seed: FloatArray) -> Fast | None:
         """Every solution of one ``(4, 4)`` target in one kernel call, or None when it needs the stages.
 
-        For a compiled tree on exact geometry (:attr:`_fast`): the kernel
+        For a compiled tree (:attr:`_fast`): the kernel
         (:func:`robokin._kernels._closed_form.solve_one`) runs the tree, wraps and checks the
-        leaves and, with a ``seed`` ``(n,)`` (``(0,)``: none), picks the solution nearest it. When
-        a leaf is not within the sharp bounds or is singular outside the limits (near a
-        singularity), None: :meth:`_one` then runs the stages.
+        leaves and, with a ``seed`` ``(n,)`` (``(0,)``: none), picks the solution nearest it; on
+        approximate geometry it first runs stages 2–7 on them (refine, wrap, check, list once),
+        as :meth:`_stages` does. None where the stages have more to do: on exact geometry a leaf
+        not within the sharp bounds or singular outside the limits (near a singularity), on
+        approximate geometry a singular leaf outside the limits; :meth:`_one` then runs them.
         """
         b = len(self._labels)
         q = np.empty((b + 1, self._n))
-        errors = np.empty((3, b))
-        flags = np.empty((2, b), dtype=bool)
+        errors = np.empty((4, b))
+        flags = np.empty((3, b), dtype=bool)
         count, mask, clean, best, distance = _solve_one()(self._pack, T, ref, seed, q, errors, flags)
         if not clean:
             return None

@@ -110,6 +110,8 @@ class Repair:
         )
         self._turns = np.where(limits.revolute, 2.0 * math.pi, 0.0)  # 2π per revolute joint
         self._params = self._parameters(position_rows)
+        #: The refinement kernels' ``params`` (:mod:`robokin._kernels._refine`), read-only.
+        self.params = self._params
         self._position_params = self._parameters(True)
 
     def _parameters(self, position_rows: bool) -> FloatArray:
@@ -212,15 +214,19 @@ class Repair:
     def relative_error(self, T: FloatArray, q: FloatArray, *, position_only: bool | None = None) -> float:
         """The larger of ``q``'s position and orientation errors at ``T``, each over its tolerance.
 
-        The orientation is left out for position rows (default) or when ``position_only``.
+        The orientation (the exact rotation angle) is left out for position rows (default) or
+        when ``position_only``. One compiled call (:func:`robokin._kernels._refine.relative_error`).
         """
-        norms = self._norms(q[None], T)[0]
-        s = self.settings
-        error = float(norms[0]) / s.position_tolerance
         alone = self.position_rows if position_only is None else position_only
-        if alone:
-            return error
-        return max(error, float(rotation_angle(norms[1])) / s.orientation_tolerance)
+        return float(
+            _kernels().relative_error(
+                *self._fk,
+                np.ascontiguousarray(T, dtype=np.float64),
+                np.ascontiguousarray(q, dtype=np.float64),
+                self._params,
+                alone,
+            )
+        )
 
     def local_newton(self, T: FloatArray, q: FloatArray, max_steps: int) -> tuple[FloatArray, int, float]:
         """Newton–Raphson (MR §6.2) from ``q`` ``(n,)`` towards ``T`` ``(4, 4)`` that stays near ``q``.

@@ -160,8 +160,8 @@ class ClosedFormSolver(Pipeline):
             flags[0, :count],
             flags[1, :count],
             errors[0, :count],
-            errors[2, :count] if self._small_angles else frozen(self._angle_of(errors[1, :count])),
-            self._no_flags[count],
+            errors[2, :count] if self._kernel_angles else frozen(self._angle_of(errors[1, :count])),
+            flags[2, :count] if self.approximate else self._no_flags[count],
         )
 
     def _equivalents(
@@ -280,11 +280,11 @@ class ClosedFormSolver(Pipeline):
                     fast.q[-1],
                     bool(flags[1, best]),
                     float(errors[0, best]),
-                    float(errors[2, best] if self._small_angles else self._angle_of(errors[1, best])),
+                    float(errors[2, best] if self._kernel_angles else self._angle_of(errors[1, best])),
                     self._labels_of(fast.mask)[best],
                     bool(flags[0, best]),
-                    False,
-                    0,
+                    bool(flags[2, best]),
+                    int(errors[3, best]),
                     fast.distance,
                 )
         found = self._one(T, ref)
