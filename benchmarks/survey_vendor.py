@@ -60,10 +60,34 @@ def _chains(urdf: yourdfpy.URDF) -> list[tuple[str, str, int]]:
         floating = [i for i, j in enumerate(path) if j.type in ("floating", "planar")]
         if floating:  # the chain starts after the last floating joint
             base, path = path[floating[-1]].child, path[: floating[-1]]
-        moving = sum(j.type in MOVING and j.mimic is None for j in path)
+        moving = len({_master(urdf, j.name)[0] for j in path if j.type in MOVING})
         if 5 <= moving <= 8:
             found.append((base, leaf, moving))
     return found
+
+
+def _master(urdf: yourdfpy.URDF, name: str) -> tuple[str, float, float]:
+    """(the joint ``name`` follows at the end of its mimic chain, multiplier, offset).
+
+    A chain that names a missing joint ends at the last joint that exists (robokin refuses it).
+    """
+    joint, multiplier, offset = urdf.joint_map[name], 1.0, 0.0
+    seen = {name}
+    while joint.mimic is not None and joint.mimic.joint in urdf.joint_map and joint.mimic.joint not in seen:
+        seen.add(joint.mimic.joint)
+        offset += multiplier * (joint.mimic.offset or 0.0)
+        multiplier *= 1.0 if joint.mimic.multiplier is None else joint.mimic.multiplier
+        joint = urdf.joint_map[joint.mimic.joint]
+    return joint.name, multiplier, offset
+
+
+def _cfg(urdf: yourdfpy.URDF, names: tuple[str, ...], row: np.ndarray) -> dict[str, float]:
+    """yourdfpy's configuration of chain values (a variable standing in for an off-path master sets it)."""
+    cfg = {}
+    for name, value in zip(names, row.tolist(), strict=True):
+        master, multiplier, offset = _master(urdf, name)
+        cfg[master] = (value - offset) / multiplier
+    return cfg
 
 
 def _found(solutions: np.ndarray, q: np.ndarray) -> bool:
@@ -101,8 +125,8 @@ def survey(samples: int, match: list[str]) -> None:
             T = chain.fk(q)
             fk_gap = 0.0
             for row in q[:3]:
-                urdf.update_cfg(dict(zip(chain.joint_names, (row + 0.5).tolist(), strict=True)))
-                urdf.update_cfg(dict(zip(chain.joint_names, row.tolist(), strict=True)))
+                urdf.update_cfg(_cfg(urdf, chain.joint_names, row + 0.5))
+                urdf.update_cfg(_cfg(urdf, chain.joint_names, row))
                 fk_gap = max(fk_gap, float(np.abs(chain.fk(row) - urdf.get_transform(tip, base)).max()))
             chain.ik(T[0])  # preparation and first-call compilation are not timed
             times, ok, false = [], 0, 0

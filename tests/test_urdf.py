@@ -250,10 +250,91 @@ def test_gripper_arm_without_tip_lists_the_leaves():
     assert "gripper_arm.urdf" in str(info.value)
 
 
-def test_mimic_whose_master_is_off_the_path_is_explained():
-    with pytest.raises(URDFError, match="mimics 'left_finger_joint', which does not") as info:
-        Chain.from_urdf(GRIPPER, tip="right_finger")
-    assert info.value.element == "right_finger_joint"
+def _off_path_reference(model: yourdfpy.URDF, values: dict[str, float], stand_ins: dict[str, tuple]) -> None:
+    """yourdfpy's configuration for a chain whose stand-in variables follow off-path masters."""
+    cfg = dict(values)
+    for name, (master, multiplier, offset) in stand_ins.items():
+        cfg[master] = (cfg.pop(name) - offset) / multiplier
+    model.update_cfg(cfg)
+
+
+def test_mimic_whose_master_is_off_the_path_is_a_variable():
+    with pytest.warns(robokin.URDFWarning, match="'left_finger_joint', which is not on the path"):
+        right = Chain.from_urdf(GRIPPER, tip="right_finger")
+    assert right.joint_names == ("joint1", "joint2", "joint3", "right_finger_joint")
+    model = reference(GRIPPER)
+    master = model.joint_map["left_finger_joint"].limit
+    assert (right.lower[3], right.upper[3]) == (master.lower, master.upper)  # multiplier 1, offset 0
+    rng = np.random.default_rng(4)
+    for _ in range(10):
+        q = sample(right, rng)
+        _off_path_reference(
+            model,
+            dict(zip(right.joint_names, q, strict=True)),
+            {"right_finger_joint": ("left_finger_joint", 1, 0)},
+        )
+        for link in right.link_names:
+            expected = np.asarray(model.get_transform(frame_to=link, frame_from=right.base_link))
+            np.testing.assert_allclose(right.fk(q, link=link), expected, atol=TOL, err_msg=link)
+        check_jacobians(right, q)
+
+
+# Two followers on the path of a master on a side branch: the first stands in, the second follows it.
+OFF_PATH = urdf(
+    links("l0", "l1", "l2", "side", "l3", "tip")
+    + joint("j1", "revolute", "l0", "l1", xyz="0 0 0.2")
+    + joint("j2", "revolute", "l1", "l2", xyz="0 0 0.3", axis="0 1 0")
+    + joint("master", "revolute", "l2", "side", xyz="0 0.1 0", axis="1 0 0")
+    + joint(
+        "f1",
+        "revolute",
+        "l2",
+        "l3",
+        xyz="0.3 0 0",
+        axis="0 1 0",
+        extra='<mimic joint="master" multiplier="-0.5" offset="0.2"/>',
+    )
+    + joint(
+        "f2",
+        "prismatic",
+        "l3",
+        "tip",
+        xyz="0.2 0 0",
+        axis="1 0 0",
+        extra='<mimic joint="master" multiplier="0.1" offset="-0.05"/>',
+    )
+)
+
+
+def test_followers_of_an_off_path_master_share_one_variable():
+    with pytest.warns(robokin.URDFWarning, match="'f1' mimics 'master', which is not on the path"):
+        chain = Chain.from_urdf(OFF_PATH, tip="tip")
+    assert chain.joint_names == ("j1", "j2", "f1")
+    assert chain.moving_joint_names == ("j1", "j2", "f1", "f2")
+    # master's range [-2, 2] through q = -0.5 q_master + 0.2, and its velocity limit 1 times 0.5
+    np.testing.assert_allclose([chain.lower[2], chain.upper[2]], [-0.8, 1.2], atol=1e-15)
+    assert chain.velocity_limits[2] == 0.5
+    model = reference(OFF_PATH)
+    rng = np.random.default_rng(5)
+    for _ in range(10):
+        q = sample(chain, rng)
+        _off_path_reference(
+            model, dict(zip(chain.joint_names, q, strict=True)), {"f1": ("master", -0.5, 0.2)}
+        )
+        for link in chain.link_names:
+            expected = np.asarray(model.get_transform(frame_to=link, frame_from=chain.base_link))
+            np.testing.assert_allclose(chain.fk(q, link=link), expected, atol=TOL, err_msg=link)
+        check_jacobians(chain, q)
+    T = chain.fk(q)
+    result = chain.ik(T[:3, 3], q0=q + 0.05)  # 3 variables: the tip position
+    assert result.success
+
+
+def test_off_path_master_with_multiplier_zero_is_refused():
+    text = OFF_PATH.replace('multiplier="-0.5" offset="0.2"', 'multiplier="0" offset="0.2"')
+    with pytest.raises(URDFError, match="multiplier 0") as info:
+        Chain.from_urdf(text, tip="tip")
+    assert info.value.element == "f1"
 
 
 def test_folded_fixed_joints_leave_no_zero_columns():

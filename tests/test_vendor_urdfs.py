@@ -197,6 +197,31 @@ def test_link_off_the_chain_is_named_with_the_chain_ends():
         chain.fk(np.zeros(7), link="panda_rightfinger")
 
 
+def test_second_finger_whose_master_is_the_first_is_a_variable():
+    # The Panda's right finger mimics the left one, which is on another branch: the right finger
+    # joint becomes the chain's eighth variable, with the left finger's range.
+    path = erd_path("panda_description/urdf/panda.urdf")
+    with pytest.warns(robokin.URDFWarning, match="'panda_finger_joint1', which is not on the path"):
+        chain = Chain.from_urdf(path, "panda_link0", "panda_rightfinger", package_dirs=erd_package_dirs())
+    assert chain.dof == 8
+    assert chain.joint_names[-1] == "panda_finger_joint2"
+    model = yourdfpy_model(path)
+    master = model.joint_map["panda_finger_joint1"]
+    assert (chain.lower[-1], chain.upper[-1]) == (master.limit.lower, master.limit.upper)
+    rng = np.random.default_rng(11)
+    for _ in range(4):
+        q = in_limits(chain, rng)
+        values = dict(zip(chain.joint_names[:-1], q[:-1], strict=True))
+        values["panda_finger_joint1"] = q[-1]  # multiplier 1, offset 0 in the file
+        model.update_cfg(values)
+        for link in chain.link_names:
+            expected = np.asarray(model.get_transform(frame_to=link, frame_from=chain.base_link))
+            np.testing.assert_allclose(chain.fk(q, link=link), expected, atol=TOL, err_msg=link)
+    check_jacobians(chain, seed=12)
+    result = chain.ik(chain.fk(q), q0=in_limits(chain, rng))
+    assert result.success
+
+
 def test_unknown_tip_lists_close_matches():
     with pytest.raises(robokin.UnknownNameError, match="Did you mean 'panda_link8'"):
         Chain.from_urdf(erd_path(ARMS["panda"][0]), "panda_link0", "panda_lnk8")

@@ -18,7 +18,11 @@ Choices where URDFs in the wild differ from the specification:
   unlimited and a warning is recorded, instead of the specification's default range [0, 0];
 * ``velocity="0"`` (a common placeholder of exporters) is read as unknown (inf), with a warning;
 * an axis that is not a unit vector is normalised (yourdfpy does not normalise prismatic axes);
-* a mimic of a mimic follows the first master, composing multipliers and offsets.
+* a mimic of a mimic follows the first master, composing multipliers and offsets;
+* a mimic whose master is off the path (a gripper's second finger, driven by the first) becomes a
+  variable of the chain: the first such joint on the path takes its own value as the variable,
+  with the master's range mapped through the mimic relation (q = multiplier · q_master + offset),
+  and the path's other followers of that master follow it; a warning says so.
 """
 
 from __future__ import annotations
@@ -138,6 +142,8 @@ class _Builder:
     def __init__(self, tree: Tree, findings: Findings) -> None:
         self.tree = tree
         self.findings = findings
+        #: Off-path mimic masters → (moving joint standing in, multiplier, offset, master joint).
+        self.stand_ins: dict[str, tuple[int, float, float, Any]] = {}
         self.source = tree.source
         self.screws: list[FloatArray] = []
         self.moving: list[Any] = []
@@ -268,19 +274,34 @@ class _Builder:
                     "master must be revolute, continuous or prismatic",
                     joint,
                 )
-            if current.name not in index:
-                raise self.fail(
-                    f"joint {joint.name!r} lies on the chain but mimics {current.name!r}, which does "
-                    "not: the chain cannot follow a joint outside it; choose base and tip so that "
-                    f"the path includes {current.name!r}, or remove the <mimic>",
-                    joint,
-                )
             if not (math.isfinite(multiplier) and math.isfinite(offset)):
                 raise self.fail(
                     f"the mimic chain {' → '.join(repr(n) for n in chain)} composes to a non-finite "
                     f"multiplier or offset ({multiplier:g}, {offset:g})",
                     joint,
                 )
+            if current.name not in index:  # the master is off the path
+                stand_in = self.stand_ins.get(current.name)
+                if stand_in is None:  # this joint is the variable: its own value, the master's range
+                    if multiplier == 0.0:
+                        raise self.fail(
+                            f"joint {joint.name!r} lies on the chain and mimics {current.name!r}, "
+                            "which does not, with multiplier 0 (it never moves); choose base and tip "
+                            f"so that the path includes {current.name!r}, or remove the <mimic>",
+                            joint,
+                        )
+                    self.stand_ins[current.name] = (k, multiplier, offset, current)
+                    self.findings.add(
+                        f"joint {joint.name!r} mimics {current.name!r}, which is not on the path: it is "
+                        f"a variable of this chain (its own value, {multiplier:g} · {current.name} + "
+                        f"{offset:g}), with {current.name!r}'s range mapped through that relation"
+                    )
+                    continue
+                # Another follower of that master follows the stand-in: q = m q_M + o, q_s = m_s q_M + o_s.
+                first, m_s, o_s, _ = stand_in
+                ratio = multiplier / m_s
+                followers[k] = (self.moving[first].name, ratio, offset - ratio * o_s)
+                continue
             followers[k] = (current.name, multiplier, offset)
         variables = {k: v for v, k in enumerate(k for k in range(len(self.moving)) if k not in followers)}
         result = [
@@ -288,6 +309,19 @@ class _Builder:
             for k, (name, mult, off) in followers.items()
         ]
         return result, variables
+
+    def variable_limits(self, k: int) -> tuple[float, float, float]:
+        """:meth:`limits` of the chain variable of moving joint ``k``.
+
+        A stand-in for an off-path master (see :meth:`mimics`) takes the master's range and
+        velocity limit mapped through q = m · q_master + o (the bounds swap where m < 0).
+        """
+        for first, multiplier, offset, master in self.stand_ins.values():
+            if first == k:
+                lower, upper, velocity = self.limits(master)
+                bounds = sorted(multiplier * b + offset for b in (lower, upper))
+                return bounds[0], bounds[1], abs(multiplier) * velocity
+        return self.limits(self.moving[k])
 
     def limits(self, joint: Any) -> tuple[float, float, float]:
         """Lower, upper [rad or m] and velocity limit [rad/s or m/s] of a chain variable."""
@@ -342,7 +376,7 @@ class _Builder:
         index = {joint.name: k for k, joint in enumerate(self.moving)}
         mimics, variables = self.mimics(index)
         names = [self.moving[k].name for k in variables]
-        bounds = np.array([self.limits(self.moving[k]) for k in variables]).reshape(-1, 3)
+        bounds = np.array([self.variable_limits(k) for k in variables]).reshape(-1, 3)
         return Chain(
             np.array(self.screws),
             self.home,
