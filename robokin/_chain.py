@@ -1358,10 +1358,14 @@ class Chain:
 
     @property
     def analytic_solver(self) -> str | None:
-        """Name of the analytic solver ``solver="auto"`` uses for :meth:`ik` on this chain, or None.
+        """Name of the analytic solver ``solver="auto"`` matched to this chain, or None.
 
-        None also where a complete closed form or search that ``auto`` keeps for :meth:`ik_all`
-        only matches (:meth:`solver_report` names it).
+        ``auto`` uses it for :meth:`ik` and :meth:`ik_batch` where it matches exactly, and for
+        :meth:`ik_all` always; on approximate geometry (a match within tolerance, which refines
+        every leaf on the true chain) one solution per target is the numerical default's, which
+        is faster there (:meth:`solver_report` says so). None also where a complete closed form
+        or search that ``auto`` keeps for :meth:`ik_all` only matches (:meth:`solver_report`
+        names it).
         """
         from .ik._dispatch import analytic_matches
 

@@ -601,10 +601,15 @@ def test_nearly_matching_geometry_is_detected_and_refined(name, joint):
         assert found.refined.all()
         assert_all_reproduce(chain, found, T)
         assert joint_distance(chain, found.q, q).min() < TOL
-    result = chain.ik(T, q0=q)
+    result = chain.ik(T, q0=q, solver=ROBOTS[name])
     assert result.refined
     assert result.success
     assert "refined" in result.message
+    # For one solution auto takes the numerical default on approximate geometry (faster there).
+    automatic = chain.ik(T, q0=q)
+    assert automatic.success
+    assert automatic.solver == "robust"
+    assert "robust" in report[ROBOTS[name]].reason
 
 
 def test_nearly_planar_2r_is_refined_in_position():

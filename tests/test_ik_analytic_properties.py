@@ -385,11 +385,16 @@ def solve_family(
     if hit and inside and not near_singular:
         # The answer nearest a seed close to q is q itself, as q's own 2π-equivalent.
         seed = q + np.random.default_rng(0).normal(scale=1e-4, size=q.shape)
-        result = chain.ik(T, q0=seed)
+        result = chain.ik(T, q0=seed, solver=expected)
         assert result.success, result.message
         assert result.solver == expected
         assert np.abs(np.asarray(result.q) - q).max() <= TOL
         assert result.refined == approximate
+        # auto: the closed form where it matches exactly, the numerical default on approximate
+        # geometry (faster there for one solution); both reach the target.
+        automatic = chain.ik(T, q0=seed)
+        assert automatic.success, automatic.message
+        assert automatic.solver == ("robust" if approximate else expected)
     return bool(hit), near_singular
 
 

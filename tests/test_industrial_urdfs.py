@@ -503,11 +503,15 @@ def test_ik_near_a_seed_returns_the_configuration_within_limits(loaded: Loaded) 
     targets = loaded.reference_fk(qs)
     answers = []
     for q, seed, target in zip(qs, seeds, targets, strict=True):
-        result = chain.ik(target, q0=seed)
+        result = chain.ik(target, q0=seed, solver=robot.solver)
         assert result.success, (q.tolist(), result.message)
         assert result.solver == robot.solver
         assert result.refined == robot.approximate
         answers.append(result.q)
+        # auto: the closed form on exact geometry, the numerical default on approximate geometry
+        automatic = chain.ik(target, q0=seed)
+        assert automatic.success, (q.tolist(), automatic.message)
+        assert automatic.solver == ("robust" if robot.approximate else robot.solver)
     answers = np.array(answers)
     assert _in_limits(chain, answers).all()
     # q itself is an in-limit solution, so the one nearest the seed is no farther than q. Within
@@ -576,7 +580,9 @@ def test_ik_batch_answers_like_single_calls(loaded: Loaded) -> None:
     qs = loaded.random_q(rng, 100)
     seeds = qs + rng.normal(scale=1e-3, size=qs.shape)
     targets = loaded.reference_fk(qs)
-    batch = chain.ik_batch(targets.reshape(10, 10, 4, 4), q0=seeds.reshape(10, 10, -1))
+    batch = chain.ik_batch(
+        targets.reshape(10, 10, 4, 4), q0=seeds.reshape(10, 10, -1), solver=loaded.robot.solver
+    )
     assert batch.q.shape == (10, 10, chain.dof)
     assert batch.success.all()
     answers = batch.q.reshape(-1, chain.dof)
@@ -584,6 +590,9 @@ def test_ik_batch_answers_like_single_calls(loaded: Loaded) -> None:
     to_answer = np.linalg.norm(answers - seeds, axis=1)
     assert (to_answer <= np.linalg.norm(qs - seeds, axis=1) + Q_TOL).all()
     _assert_reaches(loaded.reference_fk(answers), targets, POSE_TOL)
+    automatic = chain.ik_batch(targets, q0=seeds)  # the numerical default on approximate geometry
+    assert automatic.success.all()
+    assert automatic.solver == ("robust" if loaded.robot.approximate else loaded.robot.solver)
 
 
 # ----------------------------------------------------------------------------- the redundant arm

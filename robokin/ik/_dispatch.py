@@ -29,6 +29,7 @@ from ._base import (
 )
 
 __all__ = [
+    "APPROXIMATE_IK",
     "DEFAULT_NUMERICAL_SOLVER",
     "SolverMatch",
     "analytic_matches",
@@ -39,6 +40,14 @@ __all__ = [
 
 #: The numerical solver ``solver="auto"`` uses when no analytic solver matches the chain.
 DEFAULT_NUMERICAL_SOLVER = "robust"
+#: Why ``solver="auto"`` takes the numerical default for one solution on approximate geometry:
+#: the measurement behind that choice (rounded ABB, Kinova, KUKA, PUMA 560 and UR5 files of
+#: ``tests/fixtures/industrial``, in-limit targets, same run).
+APPROXIMATE_IK = (
+    "for one solution 'robust' is faster there than the closed form, which refines every leaf on "
+    "the true chain (ik: 25 against 43-50 us from a near seed, 32-50 against 43-49 us from a random "
+    "one; ik_batch: 6-7 against 24-110 us per pose from near seeds)"
+)
 
 
 @dataclass(frozen=True)
@@ -81,11 +90,17 @@ def analytic_matches(chain: Chain) -> tuple[tuple[SolverMatch, ...], IKSolver | 
             if not cls.auto and getattr(solver, "approximate", False):
                 reason = (
                     f"{getattr(solver, 'match_note', 'approximate geometry')}; solver='auto' keeps "
-                    f"{DEFAULT_NUMERICAL_SOLVER!r} for ik (faster than the refinement)"
+                    f"{DEFAULT_NUMERICAL_SOLVER!r} for ik: {APPROXIMATE_IK}"
                 )
                 report.append(SolverMatch(name, False, reason))
                 continue
-            report.append(SolverMatch(name, True, getattr(solver, "match_note", "matched")))
+            note = getattr(solver, "match_note", "matched")
+            if getattr(solver, "approximate", False):
+                note = (
+                    f"{note}; solver='auto' uses it for every solution (ik_all) and keeps "
+                    f"{DEFAULT_NUMERICAL_SOLVER!r} for ik and ik_batch: {APPROXIMATE_IK}"
+                )
+            report.append(SolverMatch(name, True, note))
             if chosen is None:
                 chosen = solver
         return tuple(report), chosen
@@ -246,6 +261,11 @@ def _auto(chain: Chain, options: dict[str, Any], every: bool = False) -> IKSolve
     ``every``) when it can honour the options (given those it accepts), else the numerical
     default (given the options it accepts).
 
+    On approximate geometry (a closed form matched within tolerance) one solution per target
+    (``ik``, ``ik_batch``, paths) is the numerical default's, unless an option only the closed
+    form has is given: it beats the closed form there, whose every leaf is refined on the true
+    chain (:data:`APPROXIMATE_IK`); every solution (``every``) stays the closed form's.
+
     Options that only the numerical solver has (iteration caps, restarts, seeds) do not stop the
     analytic solver from being used; options that change the problem it solves do (``mask``,
     ``secondary``, ``q_rest``, ``enforce_limits=False``, a ``task`` its closed form has not), and
@@ -256,6 +276,15 @@ def _auto(chain: Chain, options: dict[str, Any], every: bool = False) -> IKSolve
     numerical_names = accepted_options(numerical) or frozenset()
     analytic_names = frozenset() if chosen is None else accepted_options(type(chosen)) or frozenset()
     check_option_names("auto", options, numerical_names | analytic_names)
+    if (
+        not every
+        and chosen is not None
+        and getattr(chosen, "approximate", False)
+        and not any(name in analytic_names and name not in numerical_names for name in options)
+    ):
+        # Approximate geometry: for one solution per target the numerical default is faster than
+        # the closed form with its refinement of every leaf (see APPROXIMATE_IK).
+        chosen = None
     if chosen is not None:
         reasons = _numerical_only(type(chosen), options)
         if not reasons:
