@@ -180,6 +180,8 @@ def approximate_rows(n: int, repeat: int, rng: np.random.Generator) -> list[list
                 share = 100.0 * float(np.mean(joint_gaps(rounded, found, q) <= 1e-9))
                 dp, dw = worst_errors(rounded, found, T, False)
         robust = _per_target(lambda t, c=rounded: c.ik(t, solver="robust"), T[:20], 1)
+        closed = _per_target(lambda t, c=rounded, n=solvers[0].name: c.ik(t, solver=n), T[:20], 1)
+        automatic = _per_target(lambda t, c=rounded: c.ik(t), T[:20], 1)  # robust here (faster)
         rows.append(
             [
                 f"{name} ({solvers[0].name}, {'approximate' if solvers[0].approximate else 'exact'})",
@@ -190,6 +192,8 @@ def approximate_rows(n: int, repeat: int, rng: np.random.Generator) -> list[list
                 f"{batched[1] * 1e6:.1f}",
                 f"{batched[0] / batched[1]:.2f}",
                 f"{robust * 1e6:.0f}",
+                f"{closed * 1e6:.0f}",
+                f"{automatic * 1e6:.0f}",
                 f"{share:.2f}",
                 f"{max(dp, dw):.1e}",
             ]
@@ -286,6 +290,8 @@ def main(argv: list[str] | None = None) -> None:
                 "exact [µs/pose]",
                 "ratio (≤ 2)",
                 "robust ik [µs]",
+                "closed-form ik [µs]",
+                "auto ik [µs]",
                 "q found [%] (≥ 99.9)",
                 "max error",
             ],
