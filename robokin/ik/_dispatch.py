@@ -45,7 +45,7 @@ DEFAULT_NUMERICAL_SOLVER = "robust"
 #: ``tests/fixtures/industrial``, in-limit targets, same run).
 APPROXIMATE_IK = (
     "for one solution 'robust' is faster there than the closed form, which refines every leaf on "
-    "the true chain (ik: 25 against 43-50 us from a near seed, 32-50 against 43-49 us from a random "
+    "the true chain (ik: 25 against 43-57 us from a near seed, 31-48 against 43-54 us from a random "
     "one; ik_batch: 6-7 against 24-110 us per pose from near seeds)"
 )
 
