@@ -73,9 +73,6 @@ __all__ = [
 Floats = NDArray[np.float64]
 Bools = NDArray[np.bool_]
 
-# ‖R − R_target‖_F = 2√2 sin(θ/2): the factor from the Frobenius norm to sin(θ/2).
-_HALF_CHORD = 0.25 * math.sqrt(2.0)
-
 # ---------------------------------------------------------------------------------- rigid maps
 
 
@@ -1115,7 +1112,7 @@ def solve_one(
         errors[0, r] = norms[r, 0]
         errors[1, r] = norms[r, 1]
         if approximate:
-            errors[2, r] = 2.0 * math.asin(min(norms[r, 1] * _HALF_CHORD, 1.0))
+            errors[2, r] = _refine.rotation_angle(norms[r, 1])
         else:
             errors[2, r] = scale * norms[r, 1]
         errors[3, r] = iterations[r]

@@ -80,6 +80,7 @@ __all__ = [
     "refine",
     "refine_target",
     "relative_error",
+    "rotation_angle",
     "scratch",
     "singular_at",
 ]
@@ -285,8 +286,13 @@ def _relative_error(tip: Floats, target: Floats, params: Floats, position_only: 
     error = math.sqrt(position) / params[P_POSITION]
     if position_only:
         return error
-    angle = 2.0 * math.asin(min(math.sqrt(frobenius) * _HALF_CHORD, 1.0))
-    return max(error, angle / params[P_ORIENTATION])
+    return max(error, rotation_angle(math.sqrt(frobenius)) / params[P_ORIENTATION])
+
+
+@jit
+def rotation_angle(frobenius: float) -> float:
+    """The angle θ [rad] of Rᵀ R_target from ‖R − R_target‖_F = 2√2 sin(θ/2), exact on [0, π]."""
+    return 2.0 * math.asin(min(frobenius * _HALF_CHORD, 1.0))
 
 
 @jit
