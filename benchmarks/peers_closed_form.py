@@ -11,7 +11,11 @@ Run in the peers' venv (EAIK is a peer, never a dependency; robokin is installed
 * ``solve_all`` is the solver's own call on one validated pose; ``ik_all`` adds ``Chain.ik_all``'s
   validation; ``ik`` is ``Chain.ik(T, q0)`` (all solutions, then the one nearest q0). EAIK's
   ``IK`` is its one-pose call (every solution), ``IK_batched`` its batched one.
-* ``batched`` is the time per pose of one ``solve_all_batch`` call on N poses.
+* ``batched`` is the wall-clock time per pose of one ``solve_all_batch`` call on N poses, with
+  robokin's default threads (every core: ``robokin.get_num_threads()``) against EAIK's
+  ``IK_batched`` with its default ``num_worker_threads=4``; ``1 thread`` the same calls with one
+  thread each (``robokin.limit_threads(1)``, ``num_worker_threads=1``). Both libraries split a
+  batch over threads, so the CPU time of a batched call says nothing about how long it takes.
 * Timings are medians of repeated runs on a shared machine: read the ratios. robokin's ``ik_all``
   and batched call are timed in blocks alternating with EAIK's (the ratio columns are medians of
   the per-block ratios, so both sides see the same machine load). The targets of issue 19: one
@@ -25,8 +29,9 @@ Run in the peers' venv (EAIK is a peer, never a dependency; robokin is installed
   and the Panda (no analytic solver: ``auto`` is the numerical one). ``auto/best`` is the median
   of per-block ratios against the fastest of the others in the same run; ``success`` the share
   of verified successes of each.
-* Times are process CPU time (``time.process_time``): on a machine shared with other work the
-  wall clock counts the time other processes run; every call timed here is single-threaded.
+* Single-pose times are process CPU time (``time.process_time``): on a machine shared with
+  other work the wall clock counts the time other processes run, and those calls are
+  single-threaded. Batched calls use threads and are timed by the wall clock.
 """
 
 from __future__ import annotations
@@ -67,6 +72,9 @@ HEADER = (
     "batched [µs/pose]",
     "EAIK batched [µs/pose]",
     "EAIK/batched",
+    "1 thread [µs/pose]",
+    "EAIK 1 thread [µs/pose]",
+    "EAIK/1 thread",
     "sols",
 )
 
@@ -126,7 +134,11 @@ def median_seconds(fn: Callable[[], object], *, number: int, repeat: int) -> flo
 
 
 def _paired(
-    ours: Callable[[], object], peer: Callable[[], object], number: int, repeat: int
+    ours: Callable[[], object],
+    peer: Callable[[], object],
+    number: int,
+    repeat: int,
+    clock: Callable[[], float] = _clock,
 ) -> tuple[float, ...]:
     """Medians [s] of ``ours`` and ``peer`` and of their ratio, timed alternately (same machine load).
 
@@ -137,17 +149,23 @@ def _paired(
     peer()
     a, b, ratio = [], [], []
     for _ in range(repeat):
-        start = _clock()
+        start = clock()
         for _ in range(number):
             ours()
-        middle = _clock()
+        middle = clock()
         for _ in range(number):
             peer()
-        end = _clock()
+        end = clock()
         a.append((middle - start) / number)
         b.append((end - middle) / number)
         ratio.append((middle - start) / (end - middle))
     return statistics.median(a), statistics.median(b), statistics.median(ratio)
+
+
+def _one_thread(call: Callable[[], object]) -> object:
+    """``call()`` with robokin's batched kernels on one thread."""
+    with robokin.limit_threads(1):
+        return call()
 
 
 def _eaik_count(model, target: np.ndarray) -> int:
@@ -171,10 +189,12 @@ def rows(quick: bool = False, n_batch: int = 1000) -> list[list[str]]:
         ik = median_seconds(_Cycle(chain.ik, poses, q[0] + 0.1), number=number, repeat=repeat)
         many = partial(solver.solve_all_batch, T)
         counts = "-"
+        one = partial(_one_thread, many)
         if eaik_model is None:
             ik_all = median_seconds(_Cycle(chain.ik_all, poses), number=number, repeat=repeat)
             batched = median_seconds(many, number=1, repeat=repeat) / n_batch
-            peer = peer_batched = ratio = batch_ratio = math.nan
+            single = median_seconds(one, number=1, repeat=repeat) / n_batch
+            peer = peer_batched = ratio = batch_ratio = peer_single = single_ratio = math.nan
         else:
             model = eaik_model(chain)
             targets = eaik_target(chain, T)
@@ -182,10 +202,15 @@ def rows(quick: bool = False, n_batch: int = 1000) -> list[list[str]]:
             ik_all, peer, ratio = _paired(
                 _Cycle(chain.ik_all, poses), _Cycle(model.IK, peer_poses), number, repeat
             )
+            wall = time.perf_counter
             batched, peer_batched, batch_ratio = _paired(
-                many, partial(model.IK_batched, list(targets)), 1, repeat
+                many, partial(model.IK_batched, list(targets)), 1, repeat, wall
+            )
+            single, peer_single, single_ratio = _paired(
+                one, partial(model.IK_batched, list(targets), num_worker_threads=1), 1, repeat, wall
             )
             batched, peer_batched = batched / n_batch, peer_batched / n_batch
+            single, peer_single = single / n_batch, peer_single / n_batch
             ours = sum(len(solver.solve_all(t)) for t in poses)
             theirs = sum(_eaik_count(model, t) for t in peer_poses)
             counts = f"{ours}/{theirs}"
@@ -201,6 +226,9 @@ def rows(quick: bool = False, n_batch: int = 1000) -> list[list[str]]:
                 f"{batched * 1e6:.2f}",
                 f"{peer_batched * 1e6:.2f}",
                 f"{1.0 / batch_ratio:.2f}" if batch_ratio == batch_ratio else "-",
+                f"{single * 1e6:.2f}",
+                f"{peer_single * 1e6:.2f}",
+                f"{1.0 / single_ratio:.2f}" if single_ratio == single_ratio else "-",
                 counts,
             ]
         )

@@ -27,6 +27,7 @@ from ._lie import (
     so3_vee,
     transform_inverse,
 )
+from ._threads import get_num_threads, limit_threads, set_num_threads
 from .errors import (
     InputError,
     InvalidScrewError,
@@ -100,6 +101,8 @@ __all__ = [
     "XacroError",
     "__version__",
     "adjoint",
+    "get_num_threads",
+    "limit_threads",
     "nearest_rotation",
     "quaternion_to_rotation",
     "rotation_to_quaternion",
@@ -109,6 +112,7 @@ __all__ = [
     "se3_hat",
     "se3_log",
     "se3_vee",
+    "set_num_threads",
     "snap_rotation",
     "so3_exp",
     "so3_hat",

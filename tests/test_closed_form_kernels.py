@@ -256,3 +256,72 @@ def test_the_single_pose_kernel_gives_the_answers_of_the_stages(name: str) -> No
             np.testing.assert_allclose(x.q, y.q, rtol=0, atol=1e-12)
             assert x.position_error == pytest.approx(y.position_error, abs=1e-12)
             assert x.orientation_error == pytest.approx(y.orientation_error, abs=1e-12)
+
+
+def _bent_poses(rng: np.random.Generator, count: int) -> list[np.ndarray]:
+    """Rigid transforms, some bent by a few times the SE(3) tolerance either way (and worse)."""
+    from scipy.spatial.transform import Rotation
+
+    from robokin._validate import SE3_TOLERANCE
+
+    out = []
+    for k in range(count):
+        T = np.eye(4)
+        T[:3, :3] = Rotation.random(random_state=int(rng.integers(1 << 30))).as_matrix()
+        T[:3, 3] = rng.normal(0.0, 2.0, 3)
+        kind = k % 6
+        size = SE3_TOLERANCE * rng.uniform(0.2, 3.0)
+        if kind == 1:  # a rotation entry off
+            T[rng.integers(3), rng.integers(3)] += size
+        elif kind == 2:  # the bottom row off
+            T[3, rng.integers(4)] += size
+        elif kind == 3:  # a reflection
+            T[:3, 0] *= -1.0
+        elif kind == 4:  # non-finite
+            T[rng.integers(4), rng.integers(4)] = (np.nan, np.inf, -np.inf)[k % 3]
+        elif kind == 5:  # scaled
+            T[:3, :3] *= 1.0 + size
+        out.append(T)
+    return out
+
+
+def test_the_single_pose_kernel_checks_targets_as_the_validator_does() -> None:
+    """is_pose gives transform_single's verdict on valid, nearly valid and invalid poses."""
+    from robokin._kernels._closed_form import is_pose
+    from robokin._validate import SE3_TOLERANCE, transform_single
+
+    rng = np.random.default_rng(11)
+    verdicts = []
+    for T in _bent_poses(rng, 600):
+        try:
+            transform_single(T, "T")
+            valid = True
+        except (robokin.NotSE3Error, robokin.NonFiniteError):
+            valid = False
+        assert is_pose(T, SE3_TOLERANCE) == valid
+        verdicts.append(valid)
+    assert 100 < sum(verdicts) < 500  # both verdicts are exercised
+
+
+@pytest.mark.parametrize("name", ["ur5", "puma560", "decoupled"])
+def test_closed_forms_refuse_bad_targets_given_unchecked(name: str) -> None:
+    """The closed forms check the (4, 4) float64 targets dispatch hands them unchecked."""
+    chain = _chain(name)
+    solver = _solver(name, chain)
+    assert solver.validates_targets
+    good = chain.fk(np.full(chain.dof, 0.3))
+    bad = good.copy()
+    bad[0, 0] += 1e-3
+    reflected = good.copy()
+    reflected[:3, 0] *= -1.0
+    broken = good.copy()
+    broken[1, 3] = np.nan
+    for T, error, text in (
+        (bad, robokin.NotSE3Error, "orthonormal"),
+        (reflected, robokin.NotSE3Error, "reflection"),
+        (broken, robokin.NonFiniteError, "T_base_target"),
+    ):
+        for call in (solver.solve_all, solver.solve, chain.ik_all, chain.ik):
+            with pytest.raises(error, match=text):
+                call(T)
+    assert len(chain.ik_all(good)) > 0

@@ -43,6 +43,7 @@ from ._closed_form_codes import (
     P_MODE,
     P_N,
     P_PITCH,
+    P_POSE,
     P_REACH,
     P_REFINE,
     P_REVOLUTE,
@@ -61,6 +62,7 @@ from ._subproblems import angle, branch, root, root_branch, trig, two_axes, two_
 
 __all__ = [
     "check",
+    "is_pose",
     "nearest_rows",
     "pick_nearest",
     "pose_residual",
@@ -144,6 +146,34 @@ def _target(T: Floats, out: Floats) -> None:
         for j in range(3):
             out[3 * i + j] = T[i, j]
         out[9 + i] = T[i, 3]
+
+
+@jit
+def is_pose(T: Floats, tolerance: float) -> bool:
+    """Whether ``T`` ``(4, 4)`` is finite and a rigid transform within ``tolerance``.
+
+    The checks of ``robokin._validate.transform_single``, in the same order of operations (so
+    both give the same verdict): every entry finite, the columns of R orthonormal and the bottow
+    row (0, 0, 0, 1) within ``tolerance`` entry-wise, det R ≥ 0.
+    """
+    total = 0.0
+    for i in range(4):
+        for j in range(4):
+            total += T[i, j]
+    if not math.isfinite(total):
+        return False
+    gram = 0.0
+    for a in range(3):
+        for b in range(a, 3):
+            dot = T[0, a] * T[0, b] + T[1, a] * T[1, b] + T[2, a] * T[2, b]
+            gram = max(gram, abs(dot - 1.0) if a == b else abs(dot))
+    bottom = max(abs(T[3, 0]), abs(T[3, 1]), abs(T[3, 2]), abs(T[3, 3] - 1.0))
+    det = (
+        T[0, 0] * (T[1, 1] * T[2, 2] - T[1, 2] * T[2, 1])
+        - T[0, 1] * (T[1, 0] * T[2, 2] - T[1, 2] * T[2, 0])
+        + T[0, 2] * (T[1, 0] * T[2, 1] - T[1, 1] * T[2, 0])
+    )
+    return gram <= tolerance and bottom <= tolerance and det >= 0.0
 
 
 @jit
@@ -881,8 +911,10 @@ def solve(
     flags: Bools,
     norms: Floats,
     slots: NDArray[np.int64],
+    start: int,
+    stop: int,
 ) -> tuple[int, bool]:
-    """Every leaf of N targets: joint values, wrapped into the limits, and pose errors on the true chain.
+    """Every leaf of targets ``start … stop − 1``: joint values, wrapped, and pose errors on the true chain.
 
     Args:
         pack: The packed solver: the family's constants (from 0, in the layout its tree
@@ -900,11 +932,14 @@ def solve(
         norms: ``(N, B, 2)`` receives ‖p − p_target‖ [m] and ‖R − R_target‖_F at the wrapped
             values of each leaf with a root (0 for the others).
         slots: ``(B,)`` receives the slots of the kept leaves (``compact``).
+        start: The first target solved.
+        stop: One past the last: only rows ``start … stop − 1`` of the outputs are written, so
+            that threads may solve disjoint spans of one batch (``robokin._threads.run_spans``).
 
     Returns:
-        ``(k, sharp)``: the number of leaves with a root (of all targets), and whether every one
-        of them is within the sharp bounds and none is singular outside the limits (the stages
-        of the pipeline then have nothing to repair).
+        ``(k, sharp)``: the number of leaves with a root (of these targets), and whether every
+        one of them is within the sharp bounds and none is singular outside the limits (the
+        stages of the pipeline then have nothing to repair).
     """
     b_count = joints.shape[2]
     n = joints.shape[3]
@@ -918,9 +953,9 @@ def solve(
     shared = ref.shape[0] == 1
     kept = 0
     clean = True
-    for i in range(T.shape[0]):
-        if i == 0 or not shared:
-            _references(ref[i], cs)
+    for i in range(start, stop):
+        if i == start or not shared:
+            _references(ref[0 if shared else i], cs)
         k, sharp = _target_leaves(
             pack,
             fields,
@@ -1063,18 +1098,32 @@ def solve_one(
         slots, whether they are final (exact match: none needs repair, as for :func:`solve`;
         approximate: no singular leaf lies outside the limits), and with a seed the index of
         the chosen one and its squared distance (as :func:`pick_nearest`; 0 and 0.0 without).
+        ``k`` is −1, and nothing is written, when ``T`` is not a finite rigid transform within
+        the packed tolerance (:func:`is_pose`): the caller's own check then says what is wrong.
     """
+    if not is_pose(T, pack[pack.shape[0] - HEADER + P_POSE]):
+        return -1, 0, False, 0, 0.0
     n = ref.shape[0]
     b_count = q.shape[0] - 1
-    values = np.empty((b_count, 2 * n))
-    raw = np.empty((b_count, n))
-    oks = np.empty(b_count, dtype=np.bool_)
-    norms = np.empty((b_count, 2))
-    slots = np.empty(b_count, dtype=np.int64)
-    last = np.empty((2, n))
-    fits = np.empty(n, dtype=np.bool_)
-    prefix = np.empty((n + 1, 4, 4))
-    cs = np.empty((n, 2))
+    # Three allocations, not ten: the scratch arrays of each type are views of one block.
+    scratch = np.empty(b_count * (3 * n + 2) + 2 * n + 16 * (n + 1) + 2 * n)
+    values = scratch[: b_count * 2 * n].reshape((b_count, 2 * n))
+    at = b_count * 2 * n
+    raw = scratch[at : at + b_count * n].reshape((b_count, n))
+    at += b_count * n
+    norms = scratch[at : at + 2 * b_count].reshape((b_count, 2))
+    at += 2 * b_count
+    last = scratch[at : at + 2 * n].reshape((2, n))
+    at += 2 * n
+    prefix = scratch[at : at + 16 * (n + 1)].reshape((n + 1, 4, 4))
+    at += 16 * (n + 1)
+    cs = scratch[at : at + 2 * n].reshape((n, 2))
+    marks = np.empty(b_count + n, dtype=np.bool_)
+    oks = marks[:b_count]
+    fits = marks[b_count:]
+    counters = np.empty(2 * b_count, dtype=np.int64)
+    slots = counters[:b_count]
+    iterations = counters[b_count:]
     _references(ref, cs)
     fields = _unpack(pack)
     prefix[0] = fields[4]
@@ -1098,9 +1147,9 @@ def solve_one(
         prefix,
     )
     approximate = pack[pack.shape[0] - HEADER + P_REFINE] != 0.0
-    iterations = np.zeros(b_count, dtype=np.int64)
     for r in range(k):
         flags[2, r] = False
+        iterations[r] = 0
     if approximate and k:
         k, clean = _refined(
             pack, fields, T, k, raw, wrapped, flags[0], flags[1], flags[2], iterations, norms, slots, prefix

@@ -25,6 +25,7 @@ __all__ = [
     "P_MODE",
     "P_N",
     "P_PITCH",
+    "P_POSE",
     "P_REACH",
     "P_REFINE",
     "P_REVOLUTE",
@@ -54,8 +55,9 @@ DECOUPLED = 6
 #: ‖ΔR‖_F into the reported orientation error (0: computed outside the kernel), the offset of the
 #: refinement's ``params`` (``robokin._kernels._refine``, ``P_SIZE`` entries; 0 on exact geometry)
 #: where the tree solves idealised axes (an approximate match: its leaves are refined before any
-#: check, so the trees skip theirs), and the two bounds a solution must meet (position [m],
-#: ‖ΔR‖_F).
+#: check, so the trees skip theirs), the two bounds a solution must meet (position [m],
+#: ‖ΔR‖_F), and the tolerance of the single-pose kernel's check that the target is a rigid
+#: transform (``robokin._validate.SE3_TOLERANCE``).
 P_FAMILY = 0
 P_N = 1
 P_LEAVES = 2
@@ -70,7 +72,8 @@ P_SHARP = 10
 P_ANGLE = 12
 P_REFINE = 13
 P_BOUNDS = 14
-HEADER = 16
+P_POSE = 16
+HEADER = 17
 #: Entries of one rigid map x ↦ R x + p in the constants: r00 … r22, then p0, p1, p2.
 MAP = 12
 #: Constants of subproblem 2 (:func:`._subproblems.two_axes`): k, 1 − k², 1/√(1 − k²), u₀, u₁, w₀, w₁.

@@ -78,6 +78,18 @@ Floats = NDArray[np.float64]
 
 
 @jit
+def _length(x: float, y: float) -> float:
+    """‖(x, y)‖ as √(x² + y²), within an ulp of ``math.hypot`` at a third of its cost.
+
+    (Measured: hypot was 14 % of a closed-form tree's time.) The trees' vectors are lengths and
+    dot products of the arm's scale: their squares neither overflow nor underflow to a wrong
+    verdict (a vector so short that its square underflows is far below the tolerances that make
+    an angle free).
+    """
+    return math.sqrt(x * x + y * y)
+
+
+@jit
 def trig(
     a: float, b: float, c: float, tol: float, reach: float, ref_c: float, ref_s: float
 ) -> tuple[float, float, float, float, bool, bool, bool]:
@@ -96,7 +108,7 @@ def trig(
         ``(cos φ, sin φ, x, y, within reach, singular, two roots)`` with φ = atan2(b, a) and
         (x, y) = (cos, sin) of acos(c/r).
     """
-    r = math.hypot(a, b)
+    r = _length(a, b)
     slack = r - abs(c)
     within = slack >= -tol * reach
     if r <= tol:
@@ -105,7 +117,7 @@ def trig(
     if reach > 1.0:  # two seeds about √(reach·tol/r) apart, as a unit (cos, sin)
         x = math.copysign(1.0, c) if singular else c / r
         y = math.sqrt(max(1.0 - x * x, min(tol * reach / r, 1.0)))
-        n = math.hypot(x, y)
+        n = _length(x, y)
         return a / r, b / r, x / n, y / n, within, singular, True
     if slack <= tol * MERGE:  # the two roots agree to rounding error: one double root
         return a / r, b / r, math.copysign(1.0, c), 0.0, within, True, False
@@ -141,7 +153,7 @@ def angle(
     """
     cc = x0 * y0 + x1 * y1
     ss = x0 * y1 - x1 * y0
-    n = math.hypot(cc, ss)
+    n = _length(cc, ss)
     if n <= tol * FREE:
         return ref_c, ref_s, True
     return cc / n, ss / n, False
@@ -153,7 +165,7 @@ def unit(x0: float, x1: float, tol: float, ref_c: float, ref_s: float) -> tuple[
 
     Free (the reference) when ‖x‖ ≤ ``tol`` · :data:`FREE`.
     """
-    n = math.hypot(x0, x1)
+    n = _length(x0, x1)
     if n <= tol * FREE:
         return ref_c, ref_s, True
     return x0 / n, x1 / n, False

@@ -345,6 +345,44 @@ class IKSolutionsBatch:
             raise SolverError(f"IKSolutionsBatch needs {shape[1]} slot labels; got {len(self.labels)}")
         _freeze_fields(self, q, shape, ("valid", "singular", "within_limits"))
 
+    @classmethod
+    def _trusted(
+        cls,
+        q: FloatArray,
+        valid: BoolArray,
+        labels: tuple[tuple[str, ...], ...],
+        singular: BoolArray,
+        within_limits: BoolArray,
+        position_error: FloatArray,
+        orientation_error: FloatArray,
+        solver: str,
+        refined: BoolArray,
+    ) -> IKSolutionsBatch:
+        """Wrap arrays a solver made for this result, freezing them in place instead of copying.
+
+        Kept for the closed-form batch: the checked constructor copies every array, 0.5 µs per
+        target of a ~4 µs PUMA 560 ``solve_all_batch`` (cProfile, 5000 targets).
+
+        For solvers' hot paths only: ``q`` ``(N, K, n)`` float64, the flags ``(N, K)`` bool and
+        the errors ``(N, K)`` float64, none of them seen by anyone else (they become read-only).
+        """
+        for array in (q, valid, singular, within_limits, position_error, orientation_error, refined):
+            array.setflags(write=False)
+        self = object.__new__(cls)
+        self.__dict__.update(
+            q=q,
+            valid=valid,
+            labels=labels,
+            singular=singular,
+            within_limits=within_limits,
+            position_error=position_error,
+            orientation_error=orientation_error,
+            solver=solver,
+            refined=refined,
+            in_collision=None,
+        )
+        return self
+
     def __len__(self) -> int:
         return int(self.q.shape[0])
 

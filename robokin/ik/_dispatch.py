@@ -422,6 +422,15 @@ def _single_target(value: ArrayLike, options: dict[str, Any]) -> tuple[FloatArra
     return target, options
 
 
+def _checked_by_solver(value: object) -> bool:
+    """Whether ``value`` is a ``(4, 4)`` float64 array: a pose that a solver may take unchecked.
+
+    Such a solver checks its targets itself (``validates_targets``: the closed forms, in their
+    single-pose kernel).
+    """
+    return type(value) is np.ndarray and value.shape == (4, 4) and value.dtype == np.float64
+
+
 def _own(solver: IKSolver, array: FloatArray | None) -> FloatArray | None:
     """``array`` as the solver may hold it: a copy, unless the solver only reads its inputs.
 
@@ -442,9 +451,17 @@ def solve_one(
     options: dict[str, Any],
 ) -> IKResult:
     """Validate the inputs and run the chosen solver on one target (pose or position)."""
-    target, options = _single_target(T_base_target, options)
-    guess = _q0(chain, q0, (), copy=False)
-    prepared = resolve_solver(chain, solver, options)
+    if _checked_by_solver(T_base_target):  # a pose: the options stand as given
+        guess = _q0(chain, q0, (), copy=False)
+        prepared = resolve_solver(chain, solver, options)
+        if getattr(prepared, "validates_targets", False):
+            target: FloatArray = cast(FloatArray, T_base_target)
+        else:
+            target = transform_single(T_base_target, "T_base_target")
+    else:
+        target, options = _single_target(T_base_target, options)
+        guess = _q0(chain, q0, (), copy=False)
+        prepared = resolve_solver(chain, solver, options)
     return prepared.solve(cast(FloatArray, _own(prepared, target)), _own(prepared, guess))
 
 
@@ -492,6 +509,13 @@ def solve_all(
     chain: Chain, T_base_target: ArrayLike, solver: str | IKSolver, options: dict[str, Any]
 ) -> IKSolutions:
     """Validate the target (pose or position) and return every solution the chosen solver finds."""
-    target, options = _single_target(T_base_target, options)
-    prepared = resolve_solver(chain, solver, options, every=True)
+    if _checked_by_solver(T_base_target):  # a pose: the options stand as given
+        prepared = resolve_solver(chain, solver, options, every=True)
+        if getattr(prepared, "validates_targets", False):
+            target: FloatArray = cast(FloatArray, T_base_target)
+        else:
+            target = transform_single(T_base_target, "T_base_target")
+    else:
+        target, options = _single_target(T_base_target, options)
+        prepared = resolve_solver(chain, solver, options, every=True)
     return prepared.solve_all(cast(FloatArray, _own(prepared, target)))

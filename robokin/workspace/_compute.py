@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._chain import Chain
+from .._threads import limit_threads
 from .._validate import require_finite
 from ..errors import InputError, ShapeError
 from ..ik._base import IKSolver, get_solver
@@ -255,6 +256,11 @@ def solve_chunk(chain: Chain, job: MapJob, start: int, stop: int) -> ChunkResult
 
 
 def solve_bundle(bundle: tuple[Chain, MapJob], start: int, stop: int) -> ChunkResult:
-    """:func:`solve_chunk` with the chain and the job given as one pair (a Dask task's result)."""
+    """:func:`solve_chunk` with the chain and the job given as one pair (a Dask task's result).
+
+    Runs on a Dask worker: its kernels use one thread (Dask keeps every core busy already; the
+    map is the same with any number of threads).
+    """
     chain, job = bundle
-    return solve_chunk(chain, job, start, stop)
+    with limit_threads(1):
+        return solve_chunk(chain, job, start, stop)

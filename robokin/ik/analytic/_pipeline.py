@@ -44,6 +44,8 @@ import numpy as np
 from ..._chain import Chain
 from ..._kernels import _closed_form_codes as codes
 from ..._kinematics import PoEModel
+from ..._threads import run_spans
+from ..._validate import SE3_TOLERANCE, transform_single
 from ...typing import FloatArray
 from .._base import AnalyticSolver
 from ._frames import Target
@@ -314,6 +316,7 @@ class Pipeline(AnalyticSolver):
         header[codes.P_ANGLE] = INV_SQRT2 if self._small_angles else 0.0
         header[codes.P_REFINE] = offsets[6] if self.approximate else 0.0
         header[codes.P_BOUNDS : codes.P_BOUNDS + 2] = self._bounds
+        header[codes.P_POSE] = SE3_TOLERANCE
         #: The packed solver the kernels read (:func:`robokin._kernels._closed_form.solve`).
         self._pack = np.concatenate([*parts, header])
         #: The single-pose path of :meth:`_one_fast` applies: a compiled tree.
@@ -383,7 +386,17 @@ class Pipeline(AnalyticSolver):
         refs = (
             self._default_ref_q if ref is None else np.ascontiguousarray(ref, dtype=np.float64).reshape(-1, n)
         )
-        count, clean = _kernels().solve(self._pack, T, refs, compact, joints, flags, norms, slots)
+        solve = _kernels().solve
+        if n_targets == 1:
+            count, clean = solve(self._pack, T, refs, compact, joints, flags, norms, slots, 0, 1)
+        else:  # spans of the batch on several threads (the kernel releases the GIL)
+            pack = self._pack
+            spans = run_spans(
+                lambda start, stop: solve(pack, T, refs, compact, joints, flags, norms, slots, start, stop),
+                n_targets,
+            )
+            count = sum(span[0] for span in spans)
+            clean = all(span[1] for span in spans)
         if compact:
             return _Leaves(
                 flags[0, :, :count],
@@ -552,6 +565,12 @@ class Pipeline(AnalyticSolver):
         as :meth:`_stages` does. None where the stages have more to do: on exact geometry a leaf
         not within the sharp bounds or singular outside the limits (near a singularity), on
         approximate geometry a singular leaf outside the limits; :meth:`_one` then runs them.
+
+        The kernel also checks that ``T`` is a finite rigid transform (callers may pass the
+        user's array unchecked, see ``ClosedFormSolver.validates_targets``).
+
+        Raises:
+            NonFiniteError, NotSE3Error: ``T`` is not a finite rigid transform.
         """
         b = len(self._labels)
         q = np.empty((b + 1, self._n))
@@ -559,6 +578,8 @@ class Pipeline(AnalyticSolver):
         flags = np.empty((3, b), dtype=bool)
         count, mask, clean, best, distance = _solve_one()(self._pack, T, ref, seed, q, errors, flags)
         if not clean:
+            if count < 0:  # not a rigid transform: the checked reader says what is wrong
+                transform_single(T, "T_base_target")
             return None
         return Fast(count, mask, q, errors, flags, best, distance)
 

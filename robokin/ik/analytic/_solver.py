@@ -20,17 +20,18 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
-from typing import Any, TypeVar
+from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 
 from ..._chain import Chain
+from ..._validate import transform_single
 from ...typing import FloatArray
 from .._base import IKBatchResult, IKResult, IKSolutions, IKSolutionsBatch, NotApplicable
 from .._joints import length_scale_of
 from ._geometry import AxisMatcher
 from ._options import OPTION_DEFAULTS, AnalyticSettings
-from ._pipeline import Block, Emit, Leaf, Pipeline, _kernels, frozen
+from ._pipeline import Block, Emit, Leaf, Pipeline, _kernels, _solve_one, frozen
 
 __all__ = ["OPTION_DEFAULTS", "AnalyticSettings", "ClosedFormSolver", "Emit", "Leaf"]
 
@@ -59,6 +60,12 @@ class ClosedFormSolver(Pipeline):
     (:class:`._pipeline.Pipeline` documents them); ``tasks`` lists the tasks the closed form
     solves (default: the full pose only).
     """
+
+    #: :meth:`solve_all` and :meth:`solve` check a ``(4, 4)`` float64 target themselves (the
+    #: single-pose kernel does, at no cost; the other paths call the checked reader), so that
+    #: ``robokin.ik._dispatch`` may hand them the caller's array unchecked. A subclass whose
+    #: ``solve_all`` or ``solve`` reads a target before checking it must set this False.
+    validates_targets: ClassVar[bool] = True
 
     @classmethod
     def for_chain(cls: type[_S], chain: Chain, **options: Any) -> _S:
@@ -100,6 +107,7 @@ class ClosedFormSolver(Pipeline):
         fast = self._fast_all(T)
         if fast is not None:  # one kernel call gave the final answers
             return IKSolutions._trusted(*fast[:6], self.name, fast[6])
+        T = transform_single(T, "T_base_target")  # (the kernel, where it ran, checked it too)
         found = self._one(T, None)
         slots = found.slots
         labels = self._labels if len(slots) == len(self._labels) else tuple(self._labels[k] for k in slots)
@@ -149,14 +157,26 @@ class ClosedFormSolver(Pipeline):
         """
         if not self._fast or self.settings.all_equivalents or T.shape != (4, 4):
             return None
-        fast = self._one_fast(T, self._default_ref_row, self._no_seed)
-        if fast is None:
+        # _one_fast written out: this is the whole of a closed-form ik_all (about 0.2 µs per
+        # numpy call, a third of the call's time before).
+        b = len(self._labels)
+        q = np.empty((b + 1, self._n))
+        errors = np.empty((4, b))
+        flags = np.empty((3, b), dtype=bool)
+        kernel = _solve_one()
+        count, mask, clean, _, _ = kernel(
+            self._pack, T, self._default_ref_row, self._no_seed, q, errors, flags
+        )
+        if not clean:
+            if count < 0:  # not a rigid transform: the checked reader says what is wrong
+                transform_single(T, "T_base_target")
             return None
-        count = fast.kept
-        q, errors, flags = frozen(fast.q), frozen(fast.errors), frozen(fast.flags)
+        q.setflags(write=False)
+        errors.setflags(write=False)
+        flags.setflags(write=False)
         return (
             q[:count],
-            self._labels_of(fast.mask),
+            self._labels_of(mask),
             flags[0, :count],
             flags[1, :count],
             errors[0, :count],
@@ -215,16 +235,17 @@ class ClosedFormSolver(Pipeline):
                 solver=self.name,
             )
         block = self._block(T, None, verify=verify)
-        return IKSolutionsBatch(
-            q=np.where(block.ok[..., None], block.q, np.nan),
-            valid=block.ok,
-            labels=self._labels,
-            singular=block.singular,
-            within_limits=block.within,
-            position_error=np.where(block.ok, block.position_error, np.nan),
-            orientation_error=np.where(block.ok, block.orientation_error, np.nan),
-            solver=self.name,
-            refined=block.refined,
+        # Every array of the block was made by this call: frozen in place, not copied.
+        return IKSolutionsBatch._trusted(
+            np.where(block.ok[..., None], block.q, np.nan),
+            block.ok,
+            self._labels,
+            block.singular,
+            block.within,
+            np.where(block.ok, block.position_error, np.nan),
+            np.where(block.ok, block.orientation_error, np.nan),
+            self.name,
+            block.refined,
         )
 
     def _pick(
@@ -287,6 +308,7 @@ class ClosedFormSolver(Pipeline):
                     int(errors[3, best]),
                     fast.distance,
                 )
+        T = transform_single(T, "T_base_target")
         found = self._one(T, ref)
         if not found.slots:
             message = "the target is out of reach: no closed-form solution exists"
