@@ -8,7 +8,10 @@
    (started before timing). Medians over ``--repeat`` runs, measured in the same run. Each
    Dask row also gives the CPU seconds spent by the driver (with the scheduler, which a local
    cluster runs in the driver's process) and by the worker processes (with their nannies) per
-   map, which shows where the second core goes on a small machine.
+   map, which shows where the second core goes on a small machine. All of these run robokin's
+   kernels on one thread (``robokin.set_num_threads(1)``; a Dask worker runs its chunks on one
+   thread anyway), so that "per worker" compares like with like; a last row times the
+   in-process map with every thread (the default when no cluster is used).
 2. **ceiling**: what two processes get from this machine at all: the baseline solver run in
    one process alone, then in two processes at once (no Dask), same targets; the ratio of
    their throughputs bounds what 2 Dask workers can reach over 1.
@@ -35,7 +38,7 @@ from typing import Any
 
 import numpy as np
 
-from robokin import robots
+from robokin import get_num_threads, robots, set_num_threads
 from robokin.ik._dispatch import resolve_solver
 from robokin.workspace import reachability_map, so3_grid
 from robokin.workspace._compute import manipulability
@@ -137,6 +140,9 @@ def throughput(repeat: int, quick: bool, res: float = 0.05) -> None:
 
     n = targets.shape[0]
     rows = []
+    # One thread for everything compared per worker (each Dask worker runs its chunks with one:
+    # robokin.limit_threads(1)); the in-process map with every thread is its own row below.
+    set_num_threads(1)
     t_base, c_base = _timed_cpu(lambda: _baseline(solver, targets), repeat)
     rows.append(
         ["solve_all_batch (baseline)", "no", 1, f"{n / t_base:,.0f}", "1.00", "", f"{c_base:.2f}", ""]
@@ -200,7 +206,29 @@ def throughput(repeat: int, quick: bool, res: float = 0.05) -> None:
                         f"{statistics.median(cpu['workers']):.2f}",
                     ]
                 )
+        set_num_threads(None)
+        threads = get_num_threads()
+        for manip in (False, True):
+            t_all, c_all = _timed_cpu(
+                lambda manip=manip: reachability_map(
+                    ur5, res, m, bounds=bounds, client="process", manipulability=manip
+                ),
+                repeat,
+            )
+            rows.append(
+                [
+                    f"reachability_map in-process, {threads} threads",
+                    "yes" if manip else "no",
+                    1,
+                    f"{n / t_all:,.0f}",
+                    f"{reference[manip] / t_all:.2f}",
+                    "",
+                    f"{c_all:.2f}",
+                    "",
+                ]
+            )
     finally:
+        set_num_threads(None)
         for cluster, client in clusters.values():
             client.close()
             cluster.close()
@@ -224,7 +252,8 @@ def throughput(repeat: int, quick: bool, res: float = 0.05) -> None:
 
 
 def _ceiling_process(bounds: np.ndarray, res: float, m: int, repeat: int, barrier: Any, out: Any) -> None:
-    """One process of :func:`ceiling`: warm up, wait for the others, time the baseline."""
+    """One process of :func:`ceiling`: warm up, wait for the others, time the baseline (one thread)."""
+    set_num_threads(1)
     solver = resolve_solver(robots.load("ur5"), "auto", {})
     targets = _box_targets(bounds, res, m)
     _baseline(solver, targets)

@@ -126,17 +126,18 @@ def _in_span(fn: Callable[[int, int], _R], start: int, stop: int) -> _R:
     return fn(start, stop)
 
 
-def run_spans(fn: Callable[[int, int], _R], count: int) -> list[_R]:
+def run_spans(fn: Callable[[int, int], _R], count: int, *, min_span: int = MIN_SPAN) -> list[_R]:
     """``fn(start, stop)`` over equal spans of ``range(count)``, on up to :func:`get_num_threads` threads.
 
     ``fn`` must touch only its own span of any shared output (the kernels write rows
     ``start … stop − 1``). One span, run in the calling thread, when the batch is small
-    (fewer than :data:`MIN_SPAN` targets per thread) or one thread is allowed.
+    (fewer than ``min_span`` targets per thread; default :data:`MIN_SPAN`, for targets of a
+    few µs each) or one thread is allowed.
 
     Returns:
         The spans' results, in span order.
     """
-    threads = min(get_num_threads(), count // MIN_SPAN)
+    threads = min(get_num_threads(), count // max(1, min_span))
     if threads <= 1:
         return [fn(0, count)]
     bounds = [count * k // threads for k in range(threads + 1)]

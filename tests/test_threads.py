@@ -120,3 +120,26 @@ def test_solve_all_batch_is_the_single_pose_answers() -> None:
         one, row = solver.solve_all(T[i]), batch[i]
         assert one.labels == row.labels
         np.testing.assert_allclose(one.q, row.q, rtol=0, atol=1e-12)
+
+
+def test_numerical_batches_do_not_depend_on_the_threads() -> None:
+    """The robust solver's batch is split too (targets are solved one by one, restarts shared)."""
+    chain = robokin.robots.load("panda")
+    rng = np.random.default_rng(9)
+    lo, hi = chain.lower, chain.upper
+    T = chain.fk(rng.uniform(lo, hi, (60, chain.dof)))
+    T[-5:, :3, 3] *= 4.0  # out of reach: the restarts run to the end
+    seeds = rng.uniform(lo, hi, (60, chain.dof))
+    answers = []
+    for threads in (1, 2, 3):
+        rk.set_num_threads(threads)
+        answers.append((chain.ik_batch(T, seeds, solver="robust"), chain.ik_batch(T, solver="robust")))
+    for other in answers[1:]:
+        for a, b in zip(answers[0], other, strict=True):
+            np.testing.assert_array_equal(a.q, b.q)
+            np.testing.assert_array_equal(a.success, b.success)
+            np.testing.assert_array_equal(a.position_error, b.position_error)
+    assert answers[0][0].success[:-5].all()
+    assert not answers[0][0].success[-5:].any()
+    single = chain.ik(T[3], seeds[3], solver="robust")
+    np.testing.assert_array_equal(single.q, answers[1][0].q[3])

@@ -78,7 +78,7 @@ Bools = NDArray[np.bool_]
 # ---------------------------------------------------------------------------------- rigid maps
 
 
-@jit
+@jit(inline=True)
 def _point(m: Floats, o: int, x: float, y: float, z: float) -> tuple[float, float, float]:
     """R v + p of the map at ``m[o:o + 12]``."""
     return (
@@ -88,7 +88,7 @@ def _point(m: Floats, o: int, x: float, y: float, z: float) -> tuple[float, floa
     )
 
 
-@jit
+@jit(inline=True)
 def _vector(m: Floats, o: int, x: float, y: float, z: float) -> tuple[float, float, float]:
     """R v."""
     return (
@@ -98,7 +98,7 @@ def _vector(m: Floats, o: int, x: float, y: float, z: float) -> tuple[float, flo
     )
 
 
-@jit
+@jit(inline=True)
 def _inverse_vector(m: Floats, o: int, x: float, y: float, z: float) -> tuple[float, float, float]:
     """Rᵀ v."""
     return (
@@ -108,7 +108,7 @@ def _inverse_vector(m: Floats, o: int, x: float, y: float, z: float) -> tuple[fl
     )
 
 
-@jit
+@jit(inline=True)
 def _unturn_point(
     m: Floats, o: int, c: float, s: float, x: float, y: float, z: float
 ) -> tuple[float, float, float]:
@@ -116,7 +116,7 @@ def _unturn_point(
     return _point(m, o, c * x + s * y, c * y - s * x, z)
 
 
-@jit
+@jit(inline=True)
 def _unturn_vector(
     m: Floats, o: int, c: float, s: float, x: float, y: float, z: float
 ) -> tuple[float, float, float]:
@@ -124,7 +124,7 @@ def _unturn_vector(
     return _vector(m, o, c * x + s * y, c * y - s * x, z)
 
 
-@jit
+@jit(inline=True)
 def _compose(a: Floats, oa: int, b: Floats, ob: int, out: Floats) -> None:
     """``out[:12]`` = the map a ∘ b (b first): R = R_a R_b, p = R_a p_b + p_a."""
     for i in range(3):
@@ -139,7 +139,7 @@ def _compose(a: Floats, oa: int, b: Floats, ob: int, out: Floats) -> None:
         out[9 + i] = a[oa + 3 * i] * x + a[oa + 3 * i + 1] * y + a[oa + 3 * i + 2] * z + a[oa + 9 + i]
 
 
-@jit
+@jit(inline=True)
 def _target(T: Floats, out: Floats) -> None:
     """``out[:12]`` = the pose ``T`` ``(4, 4)`` as a map."""
     for i in range(3):
@@ -176,7 +176,7 @@ def is_pose(T: Floats, tolerance: float) -> bool:
     return gram <= tolerance and bottom <= tolerance and det >= 0.0
 
 
-@jit
+@jit(inline=True)
 def _linear(c: Floats, o: int, cos: float, sin: float) -> tuple[float, float, float]:
     """Cos θ · A + sin θ · B + C from the 9 constants ``c[o:o + 9]`` = A, B, C (see ``_frames.swing``)."""
     return (
@@ -249,7 +249,7 @@ def _wrist(
         flags[slot + k] = singular or singw or free
 
 
-@jit
+@jit(inline=True)
 def _wrist_directions(
     c: Floats, o: int, t1: Floats
 ) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
@@ -617,7 +617,7 @@ def _planar_3r(
 # ---------------------------------------------------------------------------------- joint limits
 
 
-@jit
+@jit(inline=True)
 def _mod_two_pi(d: float) -> float:
     """``d mod 2π`` in [0, 2π); ``d`` itself when it already lies there (the same float, no division)."""
     two_pi = 2.0 * math.pi
@@ -626,7 +626,7 @@ def _mod_two_pi(d: float) -> float:
     return d % two_pi
 
 
-@jit
+@jit(inline=True)
 def _wrap_joint(x: float, limits: Floats, j: int, mode: int, principal: bool) -> tuple[float, bool]:
     """Joint j's value ``x`` as :func:`wrap` reports it, and whether it is within its limits."""
     two_pi = 2.0 * math.pi
@@ -738,7 +738,7 @@ def _unpack(
     )
 
 
-@jit
+@jit(inline=True)
 def _advance(
     prefix: Floats,
     start: int,
@@ -769,7 +769,7 @@ def _advance(
             advance_by(pose, steps[k], 1.0, 0.0, q[k])  # one source: robokin._kernels._poe
 
 
-@jit
+@jit(inline=True)
 def pose_residual(pose: Floats, T: Floats, out: Floats) -> None:
     """``out`` = (‖p − p_target‖ [m], ‖R − R_target‖_F) of ``pose`` at the target ``T``."""
     position = 0.0
@@ -784,7 +784,7 @@ def pose_residual(pose: Floats, T: Floats, out: Floats) -> None:
     out[1] = math.sqrt(rotation)
 
 
-@jit
+@jit(inline=True)
 def _same_joint(values: Floats, a: int, b: int, j: int) -> bool:
     """Whether leaves ``a`` and ``b`` hold the same (cos, sin) pair for joint j."""
     return values[a, 2 * j] == values[b, 2 * j] and values[a, 2 * j + 1] == values[b, 2 * j + 1]

@@ -91,7 +91,7 @@ def _advance(t: Floats, step: Floats, revolute: bool, pitch: float, qk: float) -
         advance_by(t, step, 1.0, 0.0, qk)
 
 
-@jit
+@jit(inline=True)
 def advance_by(t: Floats, step: Floats, c: float, s: float, shift: float) -> None:
     """Replace ``t`` by t · Z · step in place, Z the screw motion given by (cos θ, sin θ) and its shift.
 

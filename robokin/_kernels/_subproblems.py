@@ -195,7 +195,7 @@ def root_branch(prepared: tuple[float, bool, bool, bool], k: int) -> tuple[float
     return -m, within and multi, singular
 
 
-@jit
+@jit(inline=True)
 def two_axes(
     c: Floats,
     o: int,
@@ -255,7 +255,7 @@ def two_axes(
     )
 
 
-@jit
+@jit(inline=True)
 def two_axes_branch(
     c: Floats,
     o: int,

@@ -45,6 +45,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from .._chain import Chain
+from .._threads import run_spans
 from .._validate import as_float_array, require_finite
 from ..errors import ShapeError
 from ..typing import ArrayLike, FloatArray
@@ -69,6 +70,9 @@ _OPTIONS = RobustSettings.names()
 # Restart configurations are drawn in blocks of this many (the stream is the same whatever the
 # block size); a search needing more is driven attempt by attempt from Python.
 _BLOCK = 256
+#: Targets per thread below which a batch is not split: one numerical solve costs 20–50 µs,
+#: starting a span on the pool ~20 µs.
+_MIN_SPAN = 4
 
 
 @register_solver
@@ -341,7 +345,15 @@ class RobustSolver(IKSolver):
         prepared = self._prepared()
         if prepared is not None:
             args, after_random, after_seed = prepared
-            lm.solve_batch(*args, targets, seeds, random, after_random if random else after_seed, state, q)
+            rows = after_random if random else after_seed
+
+            def solve_span(start: int, stop: int) -> None:  # the rows start … stop − 1 of q and state
+                span = slice(start, stop)
+                lm.solve_batch(*args, targets[span], seeds[span], random, rows, state[span], q[span])
+
+            # Spans of the batch on several threads (the kernel releases the GIL; each target is
+            # solved alone, so the answers do not depend on the split).
+            run_spans(solve_span, count, min_span=_MIN_SPAN)
             return q, state
         deadline = None if self.timeout is None else time.perf_counter() + self.timeout
         for t in range(count):
