@@ -223,7 +223,11 @@ def resolve_solver(
     if type(solver) is str and not options:  # the common call: no isinstance test of the ABC
         version = registry_version()
         if solver == "auto":
-            return chain._cached(("auto", every, version), lambda: _auto(chain, {}, every))
+            key = ("auto", every, version)
+            found: IKSolver | None = chain._cache.get(key)  # prepared already: no closure made
+            if found is not None:
+                return found
+            return chain._cached(key, lambda: _auto(chain, {}, every))
         cls = get_solver(solver)
         return chain._cached(("solver", solver, version), lambda: cls.for_chain(chain))
     if isinstance(solver, IKSolver):
@@ -511,10 +515,10 @@ def solve_all(
     """Validate the target (pose or position) and return every solution the chosen solver finds."""
     if _checked_by_solver(T_base_target):  # a pose: the options stand as given
         prepared = resolve_solver(chain, solver, options, every=True)
-        if getattr(prepared, "validates_targets", False):
-            target: FloatArray = cast(FloatArray, T_base_target)
-        else:
-            target = transform_single(T_base_target, "T_base_target")
+        if getattr(prepared, "validates_targets", False):  # and reads it only: the caller's array
+            result: IKSolutions = prepared.solve_all(cast(FloatArray, T_base_target))
+            return result
+        target: FloatArray = transform_single(T_base_target, "T_base_target")
     else:
         target, options = _single_target(T_base_target, options)
         prepared = resolve_solver(chain, solver, options, every=True)
