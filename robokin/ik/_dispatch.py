@@ -223,11 +223,11 @@ def resolve_solver(
     if type(solver) is str and not options:  # the common call: no isinstance test of the ABC
         version = registry_version()
         if solver == "auto":
-            key = ("auto", every, version)
-            found: IKSolver | None = chain._cache.get(key)  # prepared already: no closure made
+            auto_key = ("auto", every, version)
+            found: IKSolver | None = chain._cache.get(auto_key)  # prepared already: no closure made
             if found is not None:
                 return found
-            return chain._cached(key, lambda: _auto(chain, {}, every))
+            return chain._cached(auto_key, lambda: _auto(chain, {}, every))
         cls = get_solver(solver)
         return chain._cached(("solver", solver, version), lambda: cls.for_chain(chain))
     if isinstance(solver, IKSolver):
