@@ -34,9 +34,19 @@ MIN_SPAN = 64
 _setting: list[int | None] = [None]
 _local = threading.local()
 _pool_lock = threading.Lock()
-#: The pool, its number of threads and the process that made it (a forked child makes its own:
-#: the parent's threads do not exist there).
-_pool: list[tuple[ThreadPoolExecutor, int, int]] = []
+#: The pool and its number of threads.
+_pool: list[tuple[ThreadPoolExecutor, int]] = []
+
+
+def _after_fork() -> None:
+    """In a forked child: the parent's pool threads do not exist there, and its lock may be held."""
+    global _pool_lock
+    _pool_lock = threading.Lock()
+    _pool.clear()
+
+
+if hasattr(os, "register_at_fork"):  # pragma: no branch - POSIX
+    os.register_at_fork(after_in_child=_after_fork)
 
 
 def _cores() -> int:
@@ -109,15 +119,12 @@ def limit_threads(count: int) -> Iterator[None]:
 
 def _executor(workers: int) -> ThreadPoolExecutor:
     with _pool_lock:
-        if _pool:
-            pool, size, pid = _pool[0]
-            if size >= workers and pid == os.getpid():
-                return pool
-            if pid == os.getpid():
-                pool.shutdown(wait=False)
-            _pool.clear()
+        if _pool and _pool[0][1] >= workers:
+            return _pool[0][0]
+        # A larger pool replaces a smaller one. The old one is not shut down (a batch running in
+        # another thread may still submit to it); its idle threads end once it is collected.
         pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="robokin")
-        _pool.append((pool, workers, os.getpid()))
+        _pool[:] = [(pool, workers)]
         return pool
 
 

@@ -143,3 +143,20 @@ def test_numerical_batches_do_not_depend_on_the_threads() -> None:
     assert not answers[0][0].success[-5:].any()
     single = chain.ik(T[3], seeds[3], solver="robust")
     np.testing.assert_array_equal(single.q, answers[1][0].q[3])
+
+
+def test_a_forked_child_splits_batches_with_its_own_pool() -> None:
+    """The parent's pool threads do not exist in a fork: the child makes its own pool."""
+    import multiprocessing
+
+    rk.set_num_threads(2)
+    calls = _threads.run_spans(lambda a, b: (a, b), 1000)  # the parent's pool exists now
+    assert calls == [(0, 500), (500, 1000)]
+    context = multiprocessing.get_context("fork")
+    with context.Pool(1) as pool:
+        # (without its own pool the child would wait for threads that do not exist: a timeout)
+        assert pool.apply_async(_child_spans).get(timeout=60) == [(0, 500), (500, 1000)]
+
+
+def _child_spans() -> list[tuple[int, int]]:
+    return _threads.run_spans(lambda a, b: (a, b), 1000)

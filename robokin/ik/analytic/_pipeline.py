@@ -572,16 +572,30 @@ class Pipeline(AnalyticSolver):
         Raises:
             NonFiniteError, NotSE3Error: ``T`` is not a finite rigid transform.
         """
+        count, mask, clean, best, distance, q, errors, flags = self._kernel_one(T, ref, seed)
+        if not clean:
+            return None
+        return Fast(count, mask, q, errors, flags, best, distance)
+
+    def _kernel_one(
+        self, T: FloatArray, ref: FloatArray, seed: FloatArray
+    ) -> tuple[int, int, bool, int, float, FloatArray, FloatArray, np.ndarray]:
+        """The single-pose kernel's raw answers (the fields of :class:`Fast` and its ``clean`` flag).
+
+        Returns ``(k, mask, clean, best, distance, q, errors, flags)`` as :class:`Fast` describes
+        them (a plain tuple: :meth:`ClosedFormSolver._fast_all` skips building the named one).
+
+        Raises:
+            NonFiniteError, NotSE3Error: ``T`` is not a finite rigid transform.
+        """
         b = len(self._labels)
         q = np.empty((b + 1, self._n))
         errors = np.empty((4, b))
         flags = np.empty((3, b), dtype=bool)
         count, mask, clean, best, distance = _solve_one()(self._pack, T, ref, seed, q, errors, flags)
-        if not clean:
-            if count < 0:  # not a rigid transform: the checked reader says what is wrong
-                transform_single(T, "T_base_target")
-            return None
-        return Fast(count, mask, q, errors, flags, best, distance)
+        if count < 0:  # not a rigid transform: the checked reader says what is wrong
+            transform_single(T, "T_base_target")
+        return count, mask, clean, best, distance, q, errors, flags
 
     def _angle_of(self, frobenius: FloatArray) -> FloatArray:
         """Orientation errors [rad] of solutions within the sharp bounds, from ‖R − R_target‖_F.

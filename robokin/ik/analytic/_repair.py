@@ -30,6 +30,7 @@ import numpy as np
 
 from ..._chain import Chain
 from ..._kinematics import PoEModel
+from ..._threads import run_spans
 from ...typing import FloatArray
 from ._limits import JointLimits
 from ._options import AnalyticSettings
@@ -61,6 +62,9 @@ TRACE_STEP = 0.05
 # Length of the kernels' ``params`` (``robokin._kernels._refine.P_SIZE``; tested equal, kept here
 # so that building a solver does not load numba).
 _PARAMS = 14
+#: Targets per thread below which the refinement of a batch is not split (a rounded arm's
+#: eight leaves take ~20 µs to refine; starting a span on the pool ~20 µs).
+_MIN_SPAN = 8
 
 
 @functools.cache
@@ -166,7 +170,25 @@ class Repair:
         target = np.ascontiguousarray(T, dtype=np.float64)
         arrays = (q, ok, iterations, singular)
         if all(a.flags.c_contiguous for a in arrays):  # the pipeline's fresh copies: in place
-            lost = refine(*self._fk, target, q, ok, self._params, converged, iterations, singular)
+            fk, params = self._fk, self._params
+
+            def refine_span(start: int, stop: int) -> int:  # targets start … stop − 1, in place
+                span = slice(start, stop)
+                return int(
+                    refine(
+                        *fk,
+                        target[span],
+                        q[span],
+                        ok[span],
+                        params,
+                        converged[span],
+                        iterations[span],
+                        singular[span],
+                    )
+                )
+
+            # Spans of the targets on several threads (each target is refined on its own).
+            lost = sum(run_spans(refine_span, target.shape[0], min_span=_MIN_SPAN))
         else:
             x, flags, steps, rank = (np.ascontiguousarray(a) for a in arrays)
             lost = refine(*self._fk, target, x, flags, self._params, converged, steps, rank)

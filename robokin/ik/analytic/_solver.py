@@ -31,7 +31,7 @@ from .._base import IKBatchResult, IKResult, IKSolutions, IKSolutionsBatch, NotA
 from .._joints import length_scale_of
 from ._geometry import AxisMatcher
 from ._options import OPTION_DEFAULTS, AnalyticSettings
-from ._pipeline import Block, Emit, Leaf, Pipeline, _kernels, _solve_one, frozen
+from ._pipeline import Block, Emit, Leaf, Pipeline, _kernels, frozen
 
 __all__ = ["OPTION_DEFAULTS", "AnalyticSettings", "ClosedFormSolver", "Emit", "Leaf"]
 
@@ -107,7 +107,10 @@ class ClosedFormSolver(Pipeline):
         T = np.ascontiguousarray(T_base_target, dtype=np.float64)
         fast = self._fast_all(T)
         if fast is not None:  # one kernel call gave the final answers
-            return IKSolutions._trusted(*fast[:6], self.name, fast[6])
+            q, labels, singular, within, position, orientation, refined = fast
+            return IKSolutions._trusted(
+                q, labels, singular, within, position, orientation, self.name, refined
+            )
         T = transform_single(T, "T_base_target")  # (the kernel, where it ran, checked it too)
         found = self._one(T, None)
         slots = found.slots
@@ -158,19 +161,10 @@ class ClosedFormSolver(Pipeline):
         """
         if not self._fast or self.settings.all_equivalents or T.shape != (4, 4):
             return None
-        # _one_fast written out: this is the whole of a closed-form ik_all (about 0.2 µs per
-        # numpy call, a third of the call's time before).
-        b = len(self._labels)
-        q = np.empty((b + 1, self._n))
-        errors = np.empty((4, b))
-        flags = np.empty((3, b), dtype=bool)
-        kernel = _solve_one()
-        count, mask, clean, _, _ = kernel(
-            self._pack, T, self._default_ref_row, self._no_seed, q, errors, flags
-        )
+        # The raw tuple, not Pipeline._one_fast's named one: this is the whole of a closed-form
+        # ik_all, where each Python object costs (about 0.2 µs per numpy call).
+        count, mask, clean, _, _, q, errors, flags = self._kernel_one(T, self._default_ref_row, self._no_seed)
         if not clean:
-            if count < 0:  # not a rigid transform: the checked reader says what is wrong
-                transform_single(T, "T_base_target")
             return None
         q.setflags(write=False)
         errors.setflags(write=False)
