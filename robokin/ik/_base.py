@@ -49,6 +49,20 @@ BoolArray: TypeAlias = NDArray[np.bool_]
 """A numpy bool array (flags per solution or per target); shapes are documented where used."""
 
 
+_D = TypeVar("_D")
+
+
+def _unchecked(cls: type[_D], **fields: Any) -> _D:
+    """A solution set of ``cls`` holding ``fields`` (and no collision flags), without ``__init__``.
+
+    For the trusted constructors: a frozen dataclass refuses attribute assignment, so the fields
+    go straight into the instance's dict.
+    """
+    self = object.__new__(cls)
+    self.__dict__.update(fields, in_collision=None)
+    return self
+
+
 def _frozen_array(value: Any, dtype: Any = np.float64) -> Any:
     array = np.array(value, dtype=dtype)
     array.setflags(write=False)
@@ -285,8 +299,8 @@ class IKSolutions:
         the errors ``(k,)`` float64, all of them already read-only (they may be shared between
         results).
         """
-        self = object.__new__(cls)
-        self.__dict__.update(
+        return _unchecked(
+            cls,
             q=q,
             labels=labels,
             singular=singular,
@@ -295,9 +309,7 @@ class IKSolutions:
             orientation_error=orientation_error,
             solver=solver,
             refined=refined,
-            in_collision=None,
         )
-        return self
 
     def __len__(self) -> int:
         return int(self.q.shape[0])
@@ -368,8 +380,8 @@ class IKSolutionsBatch:
         """
         for array in (q, valid, singular, within_limits, position_error, orientation_error, refined):
             array.setflags(write=False)
-        self = object.__new__(cls)
-        self.__dict__.update(
+        return _unchecked(
+            cls,
             q=q,
             valid=valid,
             labels=labels,
@@ -379,9 +391,7 @@ class IKSolutionsBatch:
             orientation_error=orientation_error,
             solver=solver,
             refined=refined,
-            in_collision=None,
         )
-        return self
 
     def __len__(self) -> int:
         return int(self.q.shape[0])
