@@ -16,11 +16,13 @@ from __future__ import annotations
 import os
 import threading
 from collections.abc import Callable, Iterator
-from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
-from typing import TypeVar
+from typing import TYPE_CHECKING, TypeVar
 
 from .errors import InputError
+
+if TYPE_CHECKING:  # imported on the first split batch: ``import robokin`` stays light
+    from concurrent.futures import ThreadPoolExecutor
 
 __all__ = ["get_num_threads", "limit_threads", "set_num_threads"]
 
@@ -118,6 +120,8 @@ def limit_threads(count: int) -> Iterator[None]:
 
 
 def _executor(workers: int) -> ThreadPoolExecutor:
+    from concurrent.futures import ThreadPoolExecutor
+
     with _pool_lock:
         if _pool and _pool[0][1] >= workers:
             return _pool[0][0]
