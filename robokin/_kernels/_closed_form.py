@@ -153,7 +153,7 @@ def is_pose(T: Floats, tolerance: float) -> bool:
     """Whether ``T`` ``(4, 4)`` is finite and a rigid transform within ``tolerance``.
 
     The checks of ``robokin._validate.transform_single``, in the same order of operations (so
-    both give the same verdict): every entry finite, the columns of R orthonormal and the bottow
+    both give the same verdict): every entry finite, the columns of R orthonormal and the bottom
     row (0, 0, 0, 1) within ``tolerance`` entry-wise, det R ≥ 0.
     """
     total = 0.0
