@@ -1118,8 +1118,6 @@ class Chain:
         """
         if free is not None or free_joint is not None:
             solutions = self._ik_all_free(T_base_target, solver, free, free_joint, options)
-        elif type(T_base_target) is np.ndarray and T_base_target.shape == (4, 4):  # the usual call
-            solutions = _dispatch().solve_all(self, T_base_target, solver, options)
         else:
             solutions = self._ik_all(T_base_target, solver, options)
         if collision is None:

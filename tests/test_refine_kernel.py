@@ -46,7 +46,7 @@ def _refine_all(qs: np.ndarray, search: bool) -> tuple[np.ndarray, np.ndarray, n
     ok = np.ones(q.shape[:2], bool) if leaves.ok is None else np.ascontiguousarray(leaves.ok)
     shape = q.shape[:2]
     converged, iterations, singular = np.empty(shape, bool), np.zeros(shape, np.int64), np.zeros(shape, bool)
-    params = solver._repair._params.copy()
+    params = solver._repair.params.copy()
     if not search:
         params[_refine.P_TRACE_LENGTH] = 0.0
     lost = _refine.refine(
@@ -106,7 +106,7 @@ def test_book_tolerances_reach_the_kernel_and_never_admit_an_answer_off_the_tole
     loose = get_solver(chain.analytic_solver).for_chain(chain, refine_eps_omega=0.5, refine_eps_v=0.5)
     from robokin._kernels import _refine
 
-    params = loose._repair._params
+    params = loose._repair.params
     assert params.shape == (_refine.P_SIZE,)
     assert (params[_refine.P_BOOK_OMEGA], params[_refine.P_BOOK_V]) == (0.5, 0.5)
     rng = np.random.default_rng(5)

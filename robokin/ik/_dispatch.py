@@ -426,13 +426,23 @@ def _single_target(value: ArrayLike, options: dict[str, Any]) -> tuple[FloatArra
     return target, options
 
 
-def _checked_by_solver(value: object) -> bool:
-    """Whether ``value`` is a ``(4, 4)`` float64 array: a pose that a solver may take unchecked.
+def _solver_and_target(
+    chain: Chain, value: ArrayLike, solver: str | IKSolver, options: dict[str, Any], *, every: bool = False
+) -> tuple[IKSolver, FloatArray]:
+    """The prepared solver for one target, and that target as the solver takes it.
 
-    Such a solver checks its targets itself (``validates_targets``: the closed forms, in their
-    single-pose kernel).
+    A ``(4, 4)`` float64 array goes to a solver that checks its targets itself
+    (``validates_targets``: the closed forms, in their single-pose kernel) unchecked; any other
+    value, or for any other solver, is checked here (a ``(3,)`` position also sets
+    ``task="position"``, see :func:`_single_target`).
     """
-    return type(value) is np.ndarray and value.shape == (4, 4) and value.dtype == np.float64
+    if type(value) is np.ndarray and value.shape == (4, 4) and value.dtype == np.float64:
+        prepared = resolve_solver(chain, solver, options, every=every)  # a pose: the options stand
+        if getattr(prepared, "validates_targets", False):
+            return prepared, value
+        return prepared, transform_single(value, "T_base_target")
+    target, options = _single_target(value, options)
+    return resolve_solver(chain, solver, options, every=every), target
 
 
 def _own(solver: IKSolver, array: FloatArray | None) -> FloatArray | None:
@@ -455,17 +465,8 @@ def solve_one(
     options: dict[str, Any],
 ) -> IKResult:
     """Validate the inputs and run the chosen solver on one target (pose or position)."""
-    if _checked_by_solver(T_base_target):  # a pose: the options stand as given
-        guess = _q0(chain, q0, (), copy=False)
-        prepared = resolve_solver(chain, solver, options)
-        if getattr(prepared, "validates_targets", False):
-            target: FloatArray = cast(FloatArray, T_base_target)
-        else:
-            target = transform_single(T_base_target, "T_base_target")
-    else:
-        target, options = _single_target(T_base_target, options)
-        guess = _q0(chain, q0, (), copy=False)
-        prepared = resolve_solver(chain, solver, options)
+    prepared, target = _solver_and_target(chain, T_base_target, solver, options)
+    guess = _q0(chain, q0, (), copy=False)
     return prepared.solve(cast(FloatArray, _own(prepared, target)), _own(prepared, guess))
 
 
@@ -513,13 +514,5 @@ def solve_all(
     chain: Chain, T_base_target: ArrayLike, solver: str | IKSolver, options: dict[str, Any]
 ) -> IKSolutions:
     """Validate the target (pose or position) and return every solution the chosen solver finds."""
-    if _checked_by_solver(T_base_target):  # a pose: the options stand as given
-        prepared = resolve_solver(chain, solver, options, every=True)
-        if getattr(prepared, "validates_targets", False):  # and reads it only: the caller's array
-            result: IKSolutions = prepared.solve_all(cast(FloatArray, T_base_target))
-            return result
-        target: FloatArray = transform_single(T_base_target, "T_base_target")
-    else:
-        target, options = _single_target(T_base_target, options)
-        prepared = resolve_solver(chain, solver, options, every=True)
+    prepared, target = _solver_and_target(chain, T_base_target, solver, options, every=True)
     return prepared.solve_all(cast(FloatArray, _own(prepared, target)))

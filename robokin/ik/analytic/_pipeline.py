@@ -386,17 +386,15 @@ class Pipeline(AnalyticSolver):
         refs = (
             self._default_ref_q if ref is None else np.ascontiguousarray(ref, dtype=np.float64).reshape(-1, n)
         )
-        solve = _kernels().solve
-        if n_targets == 1:
-            count, clean = solve(self._pack, T, refs, compact, joints, flags, norms, slots, 0, 1)
-        else:  # spans of the batch on several threads (the kernel releases the GIL)
-            pack = self._pack
-            spans = run_spans(
-                lambda start, stop: solve(pack, T, refs, compact, joints, flags, norms, slots, start, stop),
-                n_targets,
-            )
-            count = sum(span[0] for span in spans)
-            clean = all(span[1] for span in spans)
+        solve, pack = _kernels().solve, self._pack
+        # Spans of the batch on several threads (the kernel releases the GIL); one span, in this
+        # thread, for a small batch or one target.
+        spans = run_spans(
+            lambda start, stop: solve(pack, T, refs, compact, joints, flags, norms, slots, start, stop),
+            n_targets,
+        )
+        count = sum(span[0] for span in spans)
+        clean = all(span[1] for span in spans)
         if compact:
             return _Leaves(
                 flags[0, :, :count],

@@ -113,9 +113,8 @@ class Repair:
             np.ascontiguousarray(model.pitch, dtype=np.float64),
         )
         self._turns = np.where(limits.revolute, 2.0 * math.pi, 0.0)  # 2π per revolute joint
-        self._params = self._parameters(position_rows)
         #: The refinement kernels' ``params`` (:mod:`robokin._kernels._refine`), read-only.
-        self.params = self._params
+        self.params = self._parameters(position_rows)
         self._position_params = self._parameters(True)
 
     def _parameters(self, position_rows: bool) -> FloatArray:
@@ -170,7 +169,7 @@ class Repair:
         target = np.ascontiguousarray(T, dtype=np.float64)
         arrays = (q, ok, iterations, singular)
         if all(a.flags.c_contiguous for a in arrays):  # the pipeline's fresh copies: in place
-            fk, params = self._fk, self._params
+            fk, params = self._fk, self.params
 
             def refine_span(start: int, stop: int) -> int:  # targets start … stop − 1, in place
                 span = slice(start, stop)
@@ -191,7 +190,7 @@ class Repair:
             lost = sum(run_spans(refine_span, target.shape[0], min_span=_MIN_SPAN))
         else:
             x, flags, steps, rank = (np.ascontiguousarray(a) for a in arrays)
-            lost = refine(*self._fk, target, x, flags, self._params, converged, steps, rank)
+            lost = refine(*self._fk, target, x, flags, self.params, converged, steps, rank)
             q[...], iterations[...], singular[...] = x, steps, rank
         refined |= converged
         if lost:
@@ -245,7 +244,7 @@ class Repair:
                 *self._fk,
                 np.ascontiguousarray(T, dtype=np.float64),
                 np.ascontiguousarray(q, dtype=np.float64),
-                self._params,
+                self.params,
                 alone,
             )
         )
@@ -266,7 +265,7 @@ class Repair:
         """
         best = np.array(q, dtype=np.float64)  # a fresh contiguous copy, stepped in place
         target = np.ascontiguousarray(T, dtype=np.float64)
-        steps, worst = _kernels().local_newton(*self._fk, target, best, int(max_steps), self._params)
+        steps, worst = _kernels().local_newton(*self._fk, target, best, int(max_steps), self.params)
         return best, int(steps), float(worst)
 
     def track(
@@ -367,7 +366,7 @@ class Repair:
         discriminants fall below singularity_tolerance.
         """
         row = np.ascontiguousarray(q, dtype=np.float64)
-        return bool(_kernels().singular_at(*self._fk, row, self._params))
+        return bool(_kernels().singular_at(*self._fk, row, self.params))
 
     def dedupe(self, q: FloatArray, ok: np.ndarray, targets: Sequence[int] | None = None) -> None:
         """Drop leaves equal (mod 2π for revolute joints, to 1e-9) to an earlier valid leaf.

@@ -62,10 +62,10 @@ class ClosedFormSolver(Pipeline):
     """
 
     #: :meth:`solve_all` and :meth:`solve` check a ``(4, 4)`` float64 target themselves (the
-    #: single-pose kernel does, at no cost; the other paths call the checked reader) and only
-    #: read it, so that ``robokin.ik._dispatch`` may hand them the caller's array unchecked and
-    #: uncopied. A subclass whose ``solve_all`` or ``solve`` reads a target before checking it,
-    #: or keeps or changes it, must set this False.
+    #: single-pose kernel does, at no cost; the other paths call the checked reader), so that
+    #: ``robokin.ik._dispatch`` may hand them the caller's array unchecked (uncopied as well,
+    #: since they only read it: ``reads_inputs_only``). A subclass whose ``solve_all`` or
+    #: ``solve`` reads a target before checking it must set this False.
     validates_targets: ClassVar[bool] = True
 
     @classmethod
